@@ -1,0 +1,186 @@
+"""Command line: ``python -m cosim simulate ...`` and ``python -m cosim kinematics ...``.
+
+Errors the user can fix print one line, ``error: ...``, and exit with status
+2; nothing half-written is left behind.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+import numpy as np
+
+from cosim.errors import CosimError
+
+DEFAULT_FMU = "fmus/HexapodLeg.fmu"
+DEFAULT_OUT = "reports/simulate"
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        # One line, not argparse's usage block: the user asked for --help if they want it.
+        self.exit(2, f"error: {message} (see '{self.prog} --help')\n")
+
+
+def _finite(kind):
+    def parse(text):
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{kind} must be a number, got {text!r}") from None
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"{kind} must be finite, got {text!r}")
+        return v
+
+    return parse
+
+
+def build_parser():
+    p = _Parser(prog="python -m cosim", description="Hexapod-leg FMU co-simulation workbench.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    s = sub.add_parser("simulate", help="co-simulate the leg FMU along a foot path",
+                       description="Drive the leg FMU along a foot path with the closed-loop (default) or the study's open-loop controller; "
+                                   "write results.csv, summary.json and foot_path.png/.svg to --out.")
+    s.add_argument("--fmu", default=DEFAULT_FMU, help=f"FMI 3.0 Co-Simulation FMU (default {DEFAULT_FMU})")
+    s.add_argument("--scenario", choices=("stroke", "step"), default="stroke",
+                   help="stroke: the study's strictly forward stroke along x; step: stance stroke + swing arc")
+    s.add_argument("--trajectory", metavar="FILE", help="waypoints in a TOML file (overrides --scenario)")
+    s.add_argument("--step", type=_finite("step"), default=1e-3, help="communication step in s (default 0.001)")
+    s.add_argument("--duration", type=_finite("duration"), help="simulated time in s (default: the path's own)")
+    s.add_argument("--speed", type=_finite("speed"), default=20.0, help="foot speed on straight strokes, mm/s (default 20)")
+    s.add_argument("--stroke", type=_finite("stroke"), default=40.0, help="stroke length, mm (default 40)")
+    s.add_argument("--lift", type=_finite("lift"), default=20.0, help="swing lift height for 'step', mm (default 20)")
+    s.add_argument("--swing-time", type=_finite("swing time"), default=1.0, help="swing duration for 'step', s (default 1)")
+    s.add_argument("--cycles", type=int, default=1, help="number of step cycles for 'step' (default 1)")
+    s.add_argument("--q0", type=_finite("q0"), nargs=3, metavar=("Q1", "Q2", "Q3"),
+                   help="initial joint angles in degrees (default: the FMU's, 90 50 90)")
+    s.add_argument("--lengths", type=_finite("length"), nargs=3, metavar=("L1", "L2", "L3"),
+                   help="link lengths in m (default: the FMU's, 0.05 0.10 0.10)")
+    s.add_argument("--controller", choices=("closed", "open"), default="closed",
+                   help="closed (default): feedback on the measured foot, damped least squares near singular "
+                        "configurations, joint speed and angle limits; open: the study's J_v^-1 xdot_d")
+    s.add_argument("--out", default=DEFAULT_OUT, help=f"output directory (default {DEFAULT_OUT})")
+    s.add_argument("--no-plot", action="store_true", help="write the CSV and summary only")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(run=_simulate)
+
+    k = sub.add_parser("kinematics", help="transforms, Jacobian, determinant and rank at a configuration",
+                       description="Print the leg's kinematics at joint angles --q (lengths in m).")
+    k.add_argument("--q", type=_finite("q"), nargs=3, required=True, metavar=("Q1", "Q2", "Q3"),
+                   help="joint angles (rad, or degrees with --deg)")
+    k.add_argument("--deg", action="store_true", help="--q is in degrees")
+    k.add_argument("--lengths", type=_finite("length"), nargs=3, metavar=("L1", "L2", "L3"),
+                   help="link lengths in m (default 0.05 0.10 0.10)")
+    k.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
+    k.set_defaults(run=_kinematics)
+    return p
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    try:
+        return args.run(args) or 0
+    except CosimError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("error: interrupted; no results were written", file=sys.stderr)
+        return 130
+
+
+def _simulate(args):
+    from cosim import master, results, trajectory
+
+    mm = 1e-3
+    if args.trajectory:
+        def make(p0):
+            return trajectory.from_toml(args.trajectory, p0)
+    elif args.scenario == "stroke":
+        def make(p0):
+            return trajectory.stroke(p0, args.stroke * mm, args.speed * mm)
+    else:
+        def make(p0):
+            return trajectory.step_cycle(p0, args.stroke * mm, args.speed * mm, args.lift * mm,
+                                         args.swing_time, args.cycles)
+
+    q0 = None if args.q0 is None else np.deg2rad(args.q0)
+    res = master.simulate(args.fmu, make, step=args.step, duration=args.duration, q0=q0,
+                          lengths=args.lengths, controller=args.controller,
+                          progress=None if args.quiet else _progress_bar)
+    written = results.write_results(res, args.out, plot=not args.no_plot)
+    print(res.summary_text())
+    for path in written:
+        print(f"  wrote {path}")
+    return 0
+
+
+def _progress_bar(n_steps):
+    """A tqdm bar over the steps, shown only if the run lasts longer than a second."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=n_steps, unit="step", delay=1.0, file=sys.stderr, leave=False)
+
+    class _Bar:
+        def update(self, k):
+            bar.update(k - bar.n)
+
+        def close(self):
+            bar.close()
+
+    return _Bar()
+
+
+def _kinematics(args):
+    from cosim import kinematics as kin
+
+    q = np.deg2rad(args.q) if args.deg else np.asarray(args.q, dtype=float)
+    lengths = kin.STUDY_LENGTHS if args.lengths is None else args.lengths
+    try:
+        kin._lengths(lengths)
+    except ValueError as exc:
+        raise CosimError(str(exc)) from None
+    J = kin.geometric_jacobian(q, lengths)
+    Jv = J[:3]
+    out = {
+        "q_rad": q.tolist(),
+        "lengths_m": list(map(float, lengths)),
+        "T_links": [A.tolist() for A in kin.link_transforms(q, lengths)],
+        "T_frames": [T.tolist() for T in kin.frame_transforms(q, lengths)],
+        "T": kin.forward_kinematics(q, lengths).tolist(),
+        "J": J.tolist(),
+        "Jv": Jv.tolist(),
+        "det_Jv": float(np.linalg.det(Jv)),
+        "rank_Jv": kin.matrix_rank(Jv, lengths),
+        "rank_J": kin.matrix_rank(J, lengths),
+        "manipulability": kin.manipulability(q, lengths),
+        "sigma_min_Jv": kin.smallest_singular_value(q, lengths),
+    }
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    np.set_printoptions(precision=4, suppress=True)
+    deg = ", ".join(f"{x:.3f}" for x in np.rad2deg(q))
+    print(f"q = ({deg}) deg, L1, L2, L3 = {', '.join(f'{1e3 * x:g}' for x in lengths)} mm")
+    names = ["T_1^0", "T_2^1", "T_3^2"]
+    for name, A in zip(names, out["T_links"]):
+        print(f"{name} (translation in mm):\n{_mm_T(A)}")
+    print(f"T_2^0 (mm):\n{_mm_T(out['T_frames'][2])}")
+    print(f"T_3^0 (mm):\n{_mm_T(out['T'])}")
+    Jmm = np.array(J)
+    Jmm[:3] *= 1e3
+    print(f"J (6x3; linear rows in mm/rad, angular rows dimensionless):\n{Jmm}")
+    print(f"det J_v = {1e9 * out['det_Jv']:.4f} mm^3 ({out['det_Jv']:.6e} m^3)")
+    print(f"rank J_v = {out['rank_Jv']}, rank J = {out['rank_J']}")
+    print(f"manipulability = {1e9 * out['manipulability']:.4f} mm^3, smallest singular value of J_v = "
+          f"{1e3 * out['sigma_min_Jv']:.4f} mm/rad")
+    return 0
+
+
+def _mm_T(T):
+    T = np.array(T)
+    T[:3, 3] *= 1e3
+    return T

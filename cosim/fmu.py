@@ -1,0 +1,271 @@
+"""Loading and stepping an FMI 3.0 Co-Simulation FMU through fmpy.
+
+Plain functions and one small class over fmpy's FMI 3 API, in the manner of
+fmpy itself: every way an FMU can be unusable (missing file, not a zip, not
+FMI 3, no Co-Simulation interface, missing variables, a failing FMI call)
+becomes an :class:`~cosim.errors.FMUError` whose one-line message says what
+is wrong and what to do.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import shutil
+import zipfile
+
+import numpy as np
+
+from cosim.errors import FMICallError, FMUError
+
+
+def read_model_description(path):
+    """Read and check the modelDescription.xml of the FMU at ``path``.
+
+    Returns
+    -------
+    fmpy.model_description.ModelDescription
+
+    Raises
+    ------
+    FMUError
+        If the file is missing, is not an FMU, is not FMI 3.0, or has no
+        Co-Simulation interface.
+    """
+    import fmpy
+
+    path = os.fspath(path)
+    if not os.path.isfile(path):
+        raise FMUError(f"FMU not found: {path} (build it with 'make fmu' or pass --fmu PATH)")
+    if not zipfile.is_zipfile(path):
+        raise FMUError(f"not an FMU (not a zip archive): {path} (rebuild it with 'make fmu')")
+    try:
+        md = fmpy.read_model_description(path, validate=False)
+    except Exception as exc:  # fmpy raises a variety of types on a broken archive
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise FMUError(f"cannot read the model description of {path}: {first} (rebuild it with 'make fmu')") from None
+    if not str(md.fmiVersion).startswith("3."):
+        raise FMUError(f"{path} is an FMI {md.fmiVersion} FMU; this master needs FMI 3.0 Co-Simulation")
+    if md.coSimulation is None:
+        raise FMUError(f"{path} has no Co-Simulation interface; export it with Co-Simulation enabled")
+    return md
+
+
+def value_references(md, names, what="variables"):
+    """Map variable names to value references, naming every missing one at once.
+
+    Parameters
+    ----------
+    md : ModelDescription
+    names : sequence of str
+
+    Returns
+    -------
+    list of int
+        Value references, in the order of ``names``.
+    """
+    by_name = {v.name: v for v in md.modelVariables}
+    missing = [n for n in names if n not in by_name]
+    if missing:
+        raise FMUError(
+            f"the FMU {md.modelName!r} lacks the {what} {', '.join(missing)}; "
+            "use an FMU exported from modelica/HexapodLeg (make fmu)"
+        )
+    not_float = [n for n in names if by_name[n].type not in ("Float64", "Real")]
+    if not_float:
+        raise FMUError(f"the FMU variables {', '.join(not_float)} are not Float64")
+    return [by_name[n].valueReference for n in names]
+
+
+def variable(md, name):
+    """The model variable called ``name`` (fmpy ScalarVariable), or FMUError."""
+    for v in md.modelVariables:
+        if v.name == name:
+            return v
+    raise FMUError(f"the FMU {md.modelName!r} has no variable {name!r}")
+
+
+class CoSimulationFMU:
+    """One running instance of an FMI 3.0 Co-Simulation FMU.
+
+    Use as a context manager: the instance is instantiated, given its start
+    values and initialised on entry; terminated, freed and its unpacked
+    directory removed on exit.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        The ``.fmu`` file.
+    start_values : dict of str to float, optional
+        Values set by name after instantiation and before initialisation
+        (parameters such as ``L2`` and state start values such as
+        ``hip.phi``), in the FMU's units (SI).
+    start_time : float
+        Start time in s.
+    instance_name : str
+    """
+
+    def __init__(self, path, start_values=None, start_time=0.0, instance_name="leg"):
+        self.path = os.fspath(path)
+        self.model_description = read_model_description(self.path)
+        self._start_values = dict(start_values or {})
+        self._start_time = float(start_time)
+        self._instance_name = instance_name
+        self._unzipdir = None
+        self._slave = None
+        self._initialised = False
+        # Checked before anything is unpacked, so bad names fail fast.
+        self._start_refs = value_references(self.model_description, list(self._start_values), "start values")
+
+    # -- life cycle ---------------------------------------------------------
+    def __enter__(self):
+        self.open()
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    def open(self):
+        """Unpack, instantiate, set start values and initialise the FMU."""
+        import fmpy
+        from fmpy.fmi3 import FMU3Slave
+
+        md = self.model_description
+        try:
+            self._unzipdir = fmpy.extract(self.path)
+            self._slave = FMU3Slave(
+                guid=md.guid,
+                unzipDirectory=self._unzipdir,
+                modelIdentifier=md.coSimulation.modelIdentifier,
+                instanceName=self._instance_name,
+            )
+        except Exception as exc:
+            self.close()
+            raise FMUError(f"cannot load the binary of {self.path}: {_first_line(exc)} (rebuild it with 'make fmu')") from None
+        with _fmi_errors(self.path):
+            self._slave.instantiate()
+            if self._start_refs:
+                self._slave.setFloat64(self._start_refs, [float(v) for v in self._start_values.values()])
+            self._slave.enterInitializationMode(startTime=self._start_time)
+            self._slave.exitInitializationMode()
+        self._initialised = True
+
+    def close(self):
+        """Terminate and free the instance; remove the unpacked files."""
+        slave, self._slave = self._slave, None
+        if slave is not None:
+            try:
+                if self._initialised:
+                    slave.terminate()
+                slave.freeInstance()
+            except Exception:
+                pass  # a failing teardown must not hide the error that led here
+            try:
+                slave.freeLibrary()
+            except Exception:
+                pass
+        self._initialised = False
+        if self._unzipdir is not None:
+            shutil.rmtree(self._unzipdir, ignore_errors=True)
+            self._unzipdir = None
+
+    # -- data exchange ------------------------------------------------------
+    def reader(self, names):
+        """A function of no arguments that returns the named Float64 variables.
+
+        The value-reference and value buffers are allocated once, so a call
+        costs one FMI call and one copy.
+
+        Returns
+        -------
+        callable () -> 1D array, shape (len(names),)
+        """
+        refs = value_references(self.model_description, names)
+        n = len(refs)
+        vr = (ctypes.c_uint32 * n)(*refs)
+        buf = (ctypes.c_double * n)()
+        get = self._slave.fmi3GetFloat64
+        component = self._slave.component
+        view = np.frombuffer(buf, dtype=np.float64)
+
+        def read():
+            get(component, vr, n, buf, n)
+            return view.copy()
+
+        return read
+
+    def writer(self, names):
+        """A function that sets the named Float64 inputs from a sequence of floats.
+
+        Returns
+        -------
+        callable (values) -> None, ``values`` of shape (len(names),)
+        """
+        refs = value_references(self.model_description, names)
+        n = len(refs)
+        vr = (ctypes.c_uint32 * n)(*refs)
+        buf = (ctypes.c_double * n)()
+        view = np.frombuffer(buf, dtype=np.float64)
+        set_ = self._slave.fmi3SetFloat64
+        component = self._slave.component
+
+        def write(values):
+            view[:] = values
+            set_(component, vr, n, buf, n)
+
+        return write
+
+    def get(self, names):
+        """Current values of the named Float64 variables, shape (len(names),)."""
+        return self.reader(names)()
+
+    def do_step(self, t, h):
+        """Advance from communication point ``t`` by ``h`` (both in s)."""
+        _, terminate, early, last = self._slave.doStep(t, h)
+        if terminate:
+            raise FMICallError(f"the FMU {self.path} asked to terminate at t = {last:.6g} s")
+
+    def stepper(self):
+        """A function (t, h) -> None that calls fmi3DoStep, with its status checked by fmpy."""
+        do_step = self._slave.fmi3DoStep
+        component = self._slave.component
+        flags = [ctypes.c_bool() for _ in range(3)]
+        last = ctypes.c_double()
+        refs = [ctypes.byref(f) for f in flags] + [ctypes.byref(last)]
+        terminate = flags[1]
+
+        def step(t, h):
+            do_step(component, t, h, True, *refs)
+            if terminate.value:
+                raise FMICallError(f"the FMU {self.path} asked to terminate at t = {last.value:.6g} s")
+
+        return step
+
+
+def fmi_errors(path):
+    """Context manager turning fmpy's FMICallException into a one-line FMICallError."""
+    return _fmi_errors(path)
+
+
+class _fmi_errors:
+    def __init__(self, path):
+        self.path = path
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, typ, exc, tb):
+        from fmpy.fmi1 import FMICallException
+
+        if exc is not None and isinstance(exc, FMICallException):
+            raise FMICallError(
+                f"FMI call {exc.function} of {self.path} failed with status {exc.status}; "
+                "the FMU may be broken or given values it rejects"
+            ) from None
+        return False
+
+
+def _first_line(exc):
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__

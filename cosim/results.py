@@ -1,0 +1,219 @@
+"""Results of a co-simulation run: arrays, summary, and atomic file output.
+
+Arrays follow one convention: rows are communication points (time), columns
+are signals; every quantity is in SI units (s, rad, rad/s, m).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: Columns of results.csv, in order.
+CSV_COLUMNS = (
+    "time",
+    "q_1", "q_2", "q_3",
+    "qdot_cmd_1", "qdot_cmd_2", "qdot_cmd_3",
+    "foot_x_des", "foot_y_des", "foot_z_des",
+    "foot_x", "foot_y", "foot_z",
+)
+
+#: Joint origins for drawing the leg, after the standard columns.
+JOINT_COLUMNS = ("knee_x", "knee_y", "knee_z", "ankle_x", "ankle_y", "ankle_z")
+
+
+@dataclass
+class Results:
+    """One run, one row per communication point.
+
+    Attributes
+    ----------
+    time : 1D array, shape (N,), s
+    q : 2D array, shape (N, 3), rad -- joint angles read from the FMU
+    qdot_cmd : 2D array, shape (N, 3), rad/s -- commands applied from each point on
+    foot_des : 2D array, shape (N, 3), m -- desired foot position
+    foot : 2D array, shape (N, 3), m -- foot position read from the FMU
+    knee, ankle : 2D arrays, shape (N, 3), m -- joint origins read from the FMU
+    det_Jv : 1D array, shape (N,), m^3 -- det J_v at the sensed angles
+    meta : dict -- scenario, step, FMU path and hash, lengths, controller
+        (its name), and ``controller_report`` for a controller that reports
+        (where damping and limits were active, what they cost)
+    outputs : dict of str to 1D array, shape (N,) -- every other Float64
+        output of the FMU, by its FMU name and in its FMU unit, then the
+        controller's per-step signals (``ctrl_*``, closed controller only);
+        written to results.csv after the standard columns
+    """
+
+    time: np.ndarray
+    q: np.ndarray
+    qdot_cmd: np.ndarray
+    foot_des: np.ndarray
+    foot: np.ndarray
+    knee: np.ndarray
+    ankle: np.ndarray
+    det_Jv: np.ndarray
+    meta: dict = field(default_factory=dict)
+    outputs: dict = field(default_factory=dict)
+
+    @property
+    def error(self):
+        """Foot tracking error |foot - foot_des| per point, shape (N,), in m."""
+        return np.linalg.norm(self.foot - self.foot_des, axis=1)
+
+    def summary(self):
+        """Headline figures of the run (SI units), as a dict."""
+        err = self.error
+        return {
+            "scenario": self.meta.get("scenario"),
+            "controller": self.meta.get("controller"),
+            "steps": int(len(self.time) - 1),
+            "step_s": self.meta.get("step"),
+            "duration_s": float(self.time[-1]),
+            "max_error_m": float(err.max()),
+            "final_error_m": float(err[-1]),
+            "min_abs_det_Jv_m3": float(np.min(np.abs(self.det_Jv))),
+            "max_abs_qdot_rad_s": float(np.max(np.abs(self.qdot_cmd))),
+            **self._controller_summary(),
+        }
+
+    def _controller_summary(self):
+        """What a controller with a report (the closed one) says about damping and limits; {} otherwise."""
+        rep = self.meta.get("controller_report")
+        if not rep:
+            return {}
+        step = self.meta.get("step") or 0.0
+        return {
+            "damped_steps": rep["damped_steps"],
+            "damped_time_s": rep["damped_steps"] * step,
+            "damped_intervals_s": rep["damped_intervals_s"],
+            "max_damping_m_rad": rep["max_damping_m_rad"],
+            "velocity_deficit_integral_m": rep["velocity_deficit_integral_m"],
+            "max_error_while_damped_m": rep.get("max_error_while_damped_m"),
+            "speed_limited_steps": rep["speed_limited_steps"],
+            "angle_limited_steps": rep["angle_limited_steps"],
+        }
+
+    def summary_text(self):
+        """The summary as a person reads it (mm, mm^3, degrees)."""
+        s = self.summary()
+        lines = [
+            f"scenario {s['scenario']}, controller {s['controller']}: "
+            f"{s['steps']} steps of {1e3 * s['step_s']:g} ms, {s['duration_s']:.3f} s",
+            f"  max tracking error    {1e3 * s['max_error_m']:.6f} mm",
+            f"  final tracking error  {1e3 * s['final_error_m']:.6f} mm",
+            f"  smallest |det J_v|    {1e9 * s['min_abs_det_Jv_m3']:.1f} mm^3 ({s['min_abs_det_Jv_m3']:.4e} m^3)",
+            f"  largest joint speed   {s['max_abs_qdot_rad_s']:.4f} rad/s ({np.rad2deg(s['max_abs_qdot_rad_s']):.2f} deg/s)",
+        ]
+        if "damped_steps" in s:
+            where = ", ".join(f"{a:.3f}-{b:.3f}" for a, b in s["damped_intervals_s"][:4])
+            more = len(s["damped_intervals_s"]) - 4
+            where += f" (+{more} more)" if more > 0 else ""
+            lines.append(f"  damping active        {s['damped_steps']} steps ({s['damped_time_s']:.3f} s)"
+                         + (f" at t = {where} s, lambda up to {1e3 * s['max_damping_m_rad']:.3f} mm/rad" if where else ""))
+            if s["damped_steps"]:
+                lines.append(f"  tracking cost         {1e3 * s['velocity_deficit_integral_m']:.4f} mm of foot motion "
+                             f"given up, max error while damped {1e3 * s['max_error_while_damped_m']:.4f} mm")
+            lines.append(f"  limits active         speed {s['speed_limited_steps']} steps, "
+                         f"joint angle {s['angle_limited_steps']} steps")
+        return "\n".join(lines)
+
+    @property
+    def columns(self):
+        """Names of the CSV columns: :data:`CSV_COLUMNS`, the joint origins, then the extra FMU outputs."""
+        return CSV_COLUMNS + JOINT_COLUMNS + tuple(self.outputs)
+
+    def table(self):
+        """The CSV columns as one 2D array, shape (N, len(columns))."""
+        extra = [np.asarray(v)[:, None] for v in self.outputs.values()]
+        return np.column_stack([self.time, self.q, self.qdot_cmd, self.foot_des, self.foot,
+                                self.knee, self.ankle, *extra])
+
+
+def read_csv(path):
+    """Read a results.csv into a dict of column name -> 1D array."""
+    data = np.genfromtxt(path, delimiter=",", names=True)
+    return {name: np.asarray(data[name]) for name in data.dtype.names}
+
+
+def csv_text(results):
+    """results.csv content: header line, then %.17g rows (round-trips float64 exactly)."""
+    import io
+
+    buf = io.StringIO()
+    np.savetxt(buf, results.table(), delimiter=",", fmt="%.17g", header=",".join(results.columns), comments="")
+    return buf.getvalue()
+
+
+def file_sha256(path):
+    """Hex SHA-256 of a file, for recording which FMU produced a result."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+@contextlib.contextmanager
+def atomic_outputs(out_dir):
+    """Collect output files under temporary names; rename them all only on success.
+
+    Yields a function ``target(name) -> temporary path``; write each file to
+    the path it returns. If the block raises, no file of the run appears in
+    ``out_dir`` and the temporaries are removed.
+    """
+    os.makedirs(out_dir, exist_ok=True)
+    staging = tempfile.mkdtemp(prefix=".partial-", dir=out_dir)
+    names = []
+
+    def target(name):
+        names.append(name)
+        return os.path.join(staging, name)
+
+    try:
+        yield target
+        for name in names:
+            os.replace(os.path.join(staging, name), os.path.join(out_dir, name))
+    finally:
+        for name in os.listdir(staging):
+            os.remove(os.path.join(staging, name))
+        os.rmdir(staging)
+
+
+def write_results(results, out_dir, plot=True):
+    """Write results.csv, summary.json and (with ``plot``) the foot-path figures, atomically.
+
+    Returns
+    -------
+    list of str
+        The paths written.
+    """
+    written = []
+    with atomic_outputs(out_dir) as target:
+        with open(target("results.csv"), "w") as f:
+            f.write(csv_text(results))
+        with open(target("summary.json"), "w") as f:
+            json.dump({"summary": results.summary(), "meta": results.meta}, f, indent=2, default=_jsonable)
+            f.write("\n")
+        names = ["results.csv", "summary.json"]
+        if plot:
+            from cosim import plots
+
+            for ext in ("png", "svg"):
+                plots.foot_path_figure(results, target(f"foot_path.{ext}"))
+                names.append(f"foot_path.{ext}")
+        written = [os.path.join(out_dir, n) for n in names]
+    return written
+
+
+def _jsonable(x):
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, np.generic):
+        return x.item()
+    raise TypeError(type(x).__name__)

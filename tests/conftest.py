@@ -1,0 +1,26 @@
+"""Shared fixtures: the real FMU built by `make fmu`, never a stand-in."""
+
+import os
+import pathlib
+import subprocess
+import sys
+
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+LEG_FMU = ROOT / "fmus" / "HexapodLeg.fmu"
+
+
+@pytest.fixture(scope="session")
+def leg_fmu():
+    """Path of fmus/HexapodLeg.fmu; the suite fails (not skips) without it."""
+    if not LEG_FMU.is_file():
+        pytest.fail(f"{LEG_FMU} is missing: run 'make fmu' (make test does it)")
+    return str(LEG_FMU)
+
+
+def run_cli(*args, cwd=None):
+    """Run `python -m cosim ARGS` as a user would; return the CompletedProcess."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.run([sys.executable, "-m", "cosim", *map(str, args)], cwd=cwd or ROOT,
+                          capture_output=True, text=True, env=env, timeout=600)
