@@ -1,4 +1,4 @@
-"""Command line: ``python -m cosim simulate ...`` and ``python -m cosim kinematics ...``.
+"""Command line: ``python -m cosim simulate ...``, ``python -m cosim design ...`` and ``python -m cosim kinematics ...``.
 
 Errors the user can fix print one line, ``error: ...``, and exit with status
 2; nothing half-written is left behind.
@@ -65,8 +65,30 @@ def build_parser():
                         "configurations, joint speed and angle limits; open: the study's J_v^-1 xdot_d")
     s.add_argument("--out", default=DEFAULT_OUT, help=f"output directory (default {DEFAULT_OUT})")
     s.add_argument("--no-plot", action="store_true", help="write the CSV and summary only")
+    s.add_argument("--draw-leg", action="store_true",
+                   help="also draw the leg itself: leg_stills.png (poses at several instants) and leg.gif "
+                        "(the whole run animated); takes a few seconds")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(run=_simulate)
+
+    d = sub.add_parser("design", help="design the closed-loop controller's gain K on the linearised FMU",
+                       description="Linearise the leg FMU (Model Exchange, finite differences) at its initial "
+                                   "configuration, sample the loop (ZOH, one-step delay), choose K for the crossover "
+                                   "and margins asked, and compare the predicted step of the foot target with a "
+                                   "co-simulated one; write design.json, bode.png/.svg and step.png/.svg to --out.")
+    d.add_argument("--fmu", default="fmus/HexapodLegDynamic.fmu",
+                   help="leg FMU with Model Exchange (default fmus/HexapodLegDynamic.fmu)")
+    d.add_argument("--step", type=_finite("step"), default=1e-3, help="communication step in s (default 0.001)")
+    d.add_argument("--crossover", type=_finite("crossover"), default=4.0, help="loop crossover in Hz (default 4)")
+    d.add_argument("--phase-margin", type=_finite("phase margin"), default=60.0,
+                   help="least phase margin in deg (default 60)")
+    d.add_argument("--gain-margin", type=_finite("gain margin"), default=10.0,
+                   help="least gain margin in dB (default 10)")
+    d.add_argument("--target-step", type=_finite("target step"), default=1.0,
+                   help="step of the foot target along x for the check, mm (default 1)")
+    d.add_argument("--out", default="reports/design", help="output directory (default reports/design)")
+    d.add_argument("--no-plot", action="store_true", help="write design.json only")
+    d.set_defaults(run=_design)
 
     k = sub.add_parser("kinematics", help="transforms, Jacobian, determinant and rank at a configuration",
                        description="Print the leg's kinematics at joint angles --q (lengths in m).")
@@ -77,7 +99,95 @@ def build_parser():
                    help="link lengths in m (default 0.05 0.10 0.10)")
     k.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
     k.set_defaults(run=_kinematics)
+
+    e = sub.add_parser("ssp", help="run an SSP file (the closed loop as FMUs) in the Ecos co-simulation engine",
+                       description="Run an .ssp in Ecos from the file alone (step size, stop time and parameters "
+                                   "from its SystemStructure.ssd); write every output connector to --out/ssp_results.csv.")
+    e.add_argument("ssp", metavar="FILE", help="the .ssp archive (make ssp builds fmus/HexapodLegStroke.ssp)")
+    e.add_argument("--stop", type=_finite("stop time"), help="stop time in s (default: the SSD's stopTime)")
+    e.add_argument("--out", default="reports/ssp", help="output directory (default reports/ssp)")
+    e.set_defaults(run=_ssp)
+
+    i = sub.add_parser("interfaces", help="markdown interface tables generated from FMUs' modelDescription.xml",
+                       description="Write one table per FMU (variable, causality, unit, start, description).")
+    i.add_argument("fmus", nargs="+", metavar="FMU", help="the .fmu files, in the order of the tables")
+    i.add_argument("--out", help="markdown file to write (default: print)")
+    i.add_argument("--check", action="store_true", help="only compare with --out; exit 1 if it differs")
+    i.set_defaults(run=_interfaces)
+
+    r = sub.add_parser("report", help="regenerate the study: reports/report.html and report.pdf",
+                       description="Derive, simulate and write the study as one self-contained HTML file "
+                                   "and its PDF (printed by headless Chromium).")
+    r.add_argument("--fmu", default=DEFAULT_FMU, help=f"the leg FMU to co-simulate (default {DEFAULT_FMU})")
+    r.add_argument("--lengths", type=_finite("length"), nargs=3, metavar=("L1", "L2", "L3"),
+                   help="link lengths in m (default: the FMU's, 0.05 0.10 0.10)")
+    r.add_argument("--out", default="reports", help="output directory (default reports)")
+    r.set_defaults(run=_report)
     return p
+
+
+def _report(args):
+    from cosim import kinematics as kin
+    from cosim import report
+
+    if args.lengths is not None:
+        try:
+            kin._lengths(args.lengths)
+        except ValueError as exc:
+            raise CosimError(str(exc)) from None
+    written, seconds = report.build(args.out, fmu=args.fmu, lengths=args.lengths)
+    for path in written:
+        print(f"  wrote {path}")
+    print(f"report made in {seconds:.1f} s")
+    return 0
+
+
+def _ssp(args):
+    import os
+
+    from cosim import ecos
+    from cosim.results import atomic_outputs
+
+    run = ecos.run_ssp(args.ssp, stop=args.stop)
+    names = list(run.values)
+    with atomic_outputs(args.out) as target:
+        path = target("ssp_results.csv")
+        np.savetxt(path, np.column_stack([run.time] + [run.values[n] for n in names]), delimiter=",",
+                   header=",".join(["time"] + names), comments="", fmt="%.17g")
+    print(f"ran {args.ssp} in Ecos: {len(run.time) - 1} steps to t = {run.time[-1]:g} s")
+    print(f"  wrote {os.path.join(args.out, 'ssp_results.csv')}")
+    return 0
+
+
+def _interfaces(args):
+    from cosim import interfaces
+    from cosim.results import atomic_outputs
+
+    text = interfaces.document(args.fmus)
+    if args.check:
+        if not args.out:
+            raise CosimError("--check needs --out FILE to compare with")
+        try:
+            with open(args.out) as f:
+                current = f.read()
+        except OSError as exc:
+            raise CosimError(f"cannot read {args.out}: {exc.strerror}") from None
+        if current != text:
+            print(f"error: {args.out} differs from the FMUs' interfaces; regenerate it with 'make interfaces'",
+                  file=sys.stderr)
+            return 1
+        return 0
+    if not args.out:
+        sys.stdout.write(text)
+        return 0
+    import os
+
+    out_dir = os.path.dirname(os.path.abspath(args.out))
+    with atomic_outputs(out_dir) as target:
+        with open(target(os.path.basename(args.out)), "w") as f:
+            f.write(text)
+    print(f"wrote {args.out} ({len(args.fmus)} FMUs)")
+    return 0
 
 
 def main(argv=None):
@@ -111,9 +221,27 @@ def _simulate(args):
     res = master.simulate(args.fmu, make, step=args.step, duration=args.duration, q0=q0,
                           lengths=args.lengths, controller=args.controller,
                           progress=None if args.quiet else _progress_bar)
-    written = results.write_results(res, args.out, plot=not args.no_plot)
+    written = results.write_results(res, args.out, plot=not args.no_plot,
+                                    draw_leg=args.draw_leg and not args.no_plot)
     print(res.summary_text())
     for path in written:
+        print(f"  wrote {path}")
+    return 0
+
+
+def _design(args):
+    from cosim import design
+
+    if not (args.step > 0):
+        raise CosimError(f"step must be a positive number of seconds, got {args.step:g}")
+    if not (args.target_step > 0):
+        raise CosimError(f"target step must be a positive number of mm, got {args.target_step:g}")
+    result = design.run_design(args.fmu, args.out, step=args.step,
+                               spec={"crossover_hz": args.crossover, "phase_margin_deg": args.phase_margin,
+                                     "gain_margin_db": args.gain_margin},
+                               amplitude=args.target_step * 1e-3, plot=not args.no_plot)
+    print(design.summary_text(result))
+    for path in result["written"]:
         print(f"  wrote {path}")
     return 0
 

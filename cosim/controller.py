@@ -12,8 +12,10 @@ Per communication step the open controller takes the sensed joint angles ``q``
 (rad, shape (3,)) and the desired foot velocity ``xdot_d`` (m/s, base frame,
 shape (3,)) and returns joint speed commands ``qdot`` (rad/s, shape (3,))
 that solve ``J_v(q) qdot = xdot_d``. This is the study's MATLAB function
-``inv_jacobian``; the linear system is solved by LU factorisation
-(``numpy.linalg.solve``) rather than by forming ``inv(J)``.
+``inv_jacobian``; the linear system is solved by LU factorisation with
+partial pivoting (the algorithm of ``numpy.linalg.solve``, written out for
+3x3 in :func:`solve3`: numpy's per-call overhead was most of a step's time)
+rather than by forming ``inv(J)``.
 """
 
 from __future__ import annotations
@@ -71,10 +73,11 @@ class InverseJacobianController:
             At or across a singular configuration.
         """
         Jv = kinematics.linear_jacobian(q, self.lengths)
-        det = np.linalg.det(Jv) / self._det_scale
-        sign = np.sign(det)
+        qdot, det = solve3(Jv.tolist(), np.asarray(xdot_d, dtype=float).tolist())
+        det = det / self._det_scale
+        sign = 1.0 if det > 0.0 else (-1.0 if det < 0.0 else det)  # np.sign: NaN stays NaN
         crossed = self._last_det_sign != 0.0 and sign != self._last_det_sign
-        if abs(det) < self.singular_tol or crossed or not np.isfinite(det):
+        if abs(det) < self.singular_tol or crossed or not math.isfinite(det):
             when = "" if t is None else f" at t = {t:.3f} s"
             deg = ", ".join(f"{x:.1f}" for x in np.rad2deg(q))
             raise SingularityError(
@@ -83,7 +86,57 @@ class InverseJacobianController:
                 "keep the foot off the hip axis and the leg from stretching or folding flat (theta_3 = 0 or 180 deg)"
             )
         self._last_det_sign = sign
-        return np.linalg.solve(Jv, xdot_d)
+        return np.array(qdot)
+
+
+def solve3(A, b):
+    """Solve ``A x = b`` for 3x3 ``A`` by LU factorisation with partial pivoting.
+
+    The algorithm of LAPACK's dgesv (numpy.linalg.solve), unrolled, on Python
+    floats: about 1 us instead of numpy's 5-10 us per call on a 3x3 system.
+
+    Parameters
+    ----------
+    A : sequence of 3 rows of 3 floats
+    b : sequence of 3 floats
+
+    Returns
+    -------
+    x : list of 3 floats, or None if a pivot is exactly zero (A singular)
+    det : float
+        det A, the product of the pivots with the sign of the row swaps.
+    """
+    r0, r1, r2 = A
+    b0, b1, b2 = b
+    det = 1.0
+    # Column 0: the row with the largest |a_i0| (the first of equals) becomes the pivot row.
+    if abs(r1[0]) > abs(r0[0]):
+        if abs(r2[0]) > abs(r1[0]):
+            r0, r2, b0, b2, det = r2, r0, b2, b0, -det
+        else:
+            r0, r1, b0, b1, det = r1, r0, b1, b0, -det
+    elif abs(r2[0]) > abs(r0[0]):
+        r0, r2, b0, b2, det = r2, r0, b2, b0, -det
+    p0 = r0[0]
+    if p0 == 0.0:
+        return None, 0.0
+    f1, f2 = r1[0] / p0, r2[0] / p0
+    a11, a12, b1 = r1[1] - f1 * r0[1], r1[2] - f1 * r0[2], b1 - f1 * b0
+    a21, a22, b2 = r2[1] - f2 * r0[1], r2[2] - f2 * r0[2], b2 - f2 * b0
+    # Column 1 of the remaining 2x2.
+    if abs(a21) > abs(a11):
+        a11, a12, a21, a22, b1, b2, det = a21, a22, a11, a12, b2, b1, -det
+    if a11 == 0.0:
+        return None, 0.0
+    f = a21 / a11
+    a22, b2 = a22 - f * a12, b2 - f * b1
+    det = det * p0 * a11 * a22
+    if a22 == 0.0:
+        return None, det
+    x2 = b2 / a22
+    x1 = (b1 - a12 * x2) / a11
+    x0 = (b0 - r0[1] * x1 - r0[2] * x2) / p0
+    return [x0, x1, x2], det
 
 
 #: Joint angle limits of the default controller (rad), one (lower, upper) row per joint:
@@ -108,7 +161,8 @@ class ResolvedRateController:
 
         v     = xdot_d + K (x_d - x)                  task-space command, m/s
         qdot  = J_v^+ v                                damped least squares, rad/s
-        qdot *= s_speed * s_limit                      whole-vector scaling, 0 < s <= 1
+        joints that would cross an angle limit stop on it; the others re-solve v
+        qdot *= s_speed                                whole-vector scaling, 0 < s <= 1
 
     ``J_v^+ = V diag(sigma_i / (sigma_i^2 + lambda^2)) U^T`` with the damping
     scheduled on the smallest singular value sigma_min of J_v::
@@ -119,10 +173,15 @@ class ResolvedRateController:
     so ``J_v^+ = J_v^-1`` exactly away from singular configurations, and the
     gain from task to joint speed stays below ``1 / (2 lambda_max
     sqrt(1 - lambda_max^2 / sigma_0^2))`` near them (Nakamura and Hanafusa,
-    1986; Chiaverini, 1997). ``s_speed`` brings the largest joint speed down to
-    the servo's limit and ``s_limit`` stops each joint at its angle limit
-    within the step (ideal joints move ``h qdot`` in a step); both scale the
-    whole vector, so the foot keeps its direction and only slows down.
+    1986; Chiaverini, 1997). A joint whose next step (``h qdot``, as ideal
+    joints move) would cross its angle limit is stopped exactly on it and
+    the remaining joints solve ``J_free qdot_free = v - J_blocked
+    qdot_blocked`` in the least-squares sense (a 3-joint leg has no spare
+    freedom: the foot then slides along what it can still reach instead of
+    freezing). ``s_speed`` brings the largest joint speed down to the
+    servo's limit, scaling the whole vector, so the foot keeps its
+    direction and only slows down. With a servo that lags (the dynamic
+    leg) the angle look-ahead is that of the command, not of the joint.
 
     Parameters
     ----------
@@ -145,9 +204,11 @@ class ResolvedRateController:
     ----------
     log : dict of str to list
         Per call: ``t`` (s), ``sigma_min`` (m/rad), ``damping`` (lambda, m/rad),
-        ``speed_scale``, ``limit_scale`` and ``velocity_deficit`` (m/s), the
-        norm of ``J_v qdot - v``: how much of the commanded foot velocity
-        damping and scaling gave up. Cleared by :meth:`reset`.
+        ``speed_scale`` (the speed-limit factor s_speed), ``limit_blocked``
+        (how many joints were stopped on an angle limit) and
+        ``velocity_deficit`` (m/s), the norm of ``J_v qdot - v``: how much of
+        the commanded foot velocity damping and the limits gave up. Cleared
+        by :meth:`reset`.
     """
 
     name = "closed"
@@ -174,7 +235,7 @@ class ResolvedRateController:
 
     def reset(self):
         """Forget the log of a previous run."""
-        self.log = {key: [] for key in ("t", "sigma_min", "damping", "speed_scale", "limit_scale",
+        self.log = {key: [] for key in ("t", "sigma_min", "damping", "speed_scale", "limit_blocked",
                                         "velocity_deficit")}
 
     def damping(self, sigma_min):
@@ -196,25 +257,38 @@ class ResolvedRateController:
         lam = self.damping(S[-1])
         qdot = Vt.T @ ((S / (S * S + lam * lam)) * (U.T @ v))
 
+        # Angle limits first: a joint whose step would cross its limit is stopped on
+        # it, and the other joints re-solve the task without it (least squares, same
+        # damping). Scaling the whole vector instead would freeze the leg whenever the
+        # command leans on a limit, however little.
+        h = self.step
+        lo, hi = self.joint_limits[:, 0], self.joint_limits[:, 1]
+        blocked = np.zeros(3, dtype=bool)
+        for _ in range(3):
+            after = q + h * qdot
+            crossing = ~blocked & (((after > hi) & (qdot > 0)) | ((after < lo) & (qdot < 0)))
+            if not crossing.any():
+                break
+            blocked |= crossing
+            qdot[blocked] = (np.clip(q[blocked] + h * qdot[blocked], lo[blocked], hi[blocked]) - q[blocked]) / h
+            free = ~blocked
+            if free.any():
+                Jf = Jv[:, free]
+                r = v - Jv[:, blocked] @ qdot[blocked]
+                qdot[free] = np.linalg.solve(Jf.T @ Jf + (lam * lam + 1e-30) * np.eye(int(free.sum())), Jf.T @ r)
+
+        # Speed limit: scale the whole vector, so the foot keeps its direction. Scaling a
+        # step that ends inside the angle limits keeps it inside.
         peak = np.max(np.abs(qdot) / self.speed_limit)
         s_speed = 1.0 if peak <= 1.0 else 1.0 / peak
         qdot = qdot * s_speed
-
-        # Largest fraction of the step's motion each joint may make before its limit.
-        lo, hi = self.joint_limits[:, 0], self.joint_limits[:, 1]
-        move = self.step * qdot
-        room = np.where(move > 0, hi - q, np.where(move < 0, lo - q, np.inf))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            frac = np.where(move != 0, room / move, np.inf)
-        s_limit = float(np.clip(np.min(frac), 0.0, 1.0))
-        qdot = qdot * s_limit
 
         log = self.log
         log["t"].append(float(t) if t is not None else math.nan)
         log["sigma_min"].append(float(S[-1]))
         log["damping"].append(lam)
         log["speed_scale"].append(s_speed)
-        log["limit_scale"].append(s_limit)
+        log["limit_blocked"].append(int(blocked.sum()))
         log["velocity_deficit"].append(float(np.linalg.norm(Jv @ qdot - v)))
         return qdot
 
@@ -224,7 +298,7 @@ class ResolvedRateController:
             "ctrl_sigma_min_Jv": np.asarray(self.log["sigma_min"]),
             "ctrl_damping": np.asarray(self.log["damping"]),
             "ctrl_speed_scale": np.asarray(self.log["speed_scale"]),
-            "ctrl_limit_scale": np.asarray(self.log["limit_scale"]),
+            "ctrl_limit_blocked": np.asarray(self.log["limit_blocked"], dtype=float),
         }
 
     def report(self, error=None):
@@ -257,7 +331,7 @@ class ResolvedRateController:
             "max_damping_m_rad": float(lam.max()) if lam.size else 0.0,
             "min_sigma_min_Jv_m_rad": float(np.min(self.log["sigma_min"])) if lam.size else None,
             "speed_limited_steps": int(np.sum(np.asarray(self.log["speed_scale"]) < 1.0)),
-            "angle_limited_steps": int(np.sum(np.asarray(self.log["limit_scale"]) < 1.0)),
+            "angle_limited_steps": int(np.sum(np.asarray(self.log["limit_blocked"]) > 0)),
             # Foot-velocity command given up to damping and scaling, integrated over the run:
             # the foot distance (m) the ideal pseudo-inverse would have covered and this did not.
             "velocity_deficit_integral_m": float(np.sum(deficit[:-1]) * h) if deficit.size > 1 else 0.0,

@@ -15,6 +15,7 @@ single place that defines the leg's geometry.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -157,10 +158,13 @@ def linear_jacobian(q, lengths=STUDY_LENGTHS) -> np.ndarray:
     Jv : 2D array, shape (3, 3), in m/rad
     """
     L1, L2, L3 = _lengths(lengths)
-    t1, t2, t3 = _angles(q)
-    s1, c1 = np.sin(t1), np.cos(t1)
-    s2, c2 = np.sin(t2), np.cos(t2)
-    s23, c23 = np.sin(t2 + t3), np.cos(t2 + t3)
+    # Python floats and math: the master calls this every step, and numpy's
+    # per-call overhead on scalars was most of its cost (make bench); the
+    # arithmetic is the same IEEE double arithmetic.
+    t1, t2, t3 = _angles(q).tolist()
+    s1, c1 = math.sin(t1), math.cos(t1)
+    s2, c2 = math.sin(t2), math.cos(t2)
+    s23, c23 = math.sin(t2 + t3), math.cos(t2 + t3)
     reach = L1 + L3 * c23 + L2 * c2  # horizontal distance foot - hip axis
     height = L3 * s23 + L2 * s2
     return np.array(
@@ -175,8 +179,8 @@ def linear_jacobian(q, lengths=STUDY_LENGTHS) -> np.ndarray:
 def det_linear_jacobian(q, lengths=STUDY_LENGTHS) -> float:
     """det(J_v) in m^3; factorised: L2 L3 sin(theta_3) (L1 + L2 cos theta_2 + L3 cos(theta_2+theta_3))."""
     L1, L2, L3 = _lengths(lengths)
-    _, t2, t3 = _angles(q)
-    return float(L2 * L3 * np.sin(t3) * (L1 + L2 * np.cos(t2) + L3 * np.cos(t2 + t3)))
+    _, t2, t3 = _angles(q).tolist()
+    return float(L2 * L3 * math.sin(t3) * (L1 + L2 * math.cos(t2) + L3 * math.cos(t2 + t3)))
 
 
 def manipulability(q, lengths=STUDY_LENGTHS) -> float:
@@ -224,6 +228,13 @@ def reachable(p, lengths=STUDY_LENGTHS) -> bool:
 
 
 def _lengths(lengths):
+    # Fast path, taken by every per-step call (controllers keep the tuple this
+    # returns): the same checks without building an array.
+    if type(lengths) is tuple and len(lengths) == 3:
+        L1, L2, L3 = lengths
+        if (type(L1) is float and type(L2) is float and type(L3) is float
+                and 0.0 < L1 < math.inf and 0.0 < L2 < math.inf and 0.0 < L3 < math.inf):
+            return lengths
     L = np.asarray(lengths, dtype=float).reshape(-1)
     if L.shape != (3,) or not np.all(np.isfinite(L)) or np.any(L <= 0):
         raise ValueError(f"link lengths must be three positive finite numbers in m, got {lengths!r}")
@@ -231,6 +242,11 @@ def _lengths(lengths):
 
 
 def _angles(q):
+    # Fast path for the master's per-step call with a (3,) float64 array.
+    if type(q) is np.ndarray and q.dtype == np.float64 and q.shape == (3,):
+        a, b, c = q.tolist()
+        if math.isfinite(a) and math.isfinite(b) and math.isfinite(c):
+            return q
     q = np.asarray(q, dtype=float).reshape(-1)
     if q.shape != (3,):
         raise ValueError(f"joint angles must have shape (3,), got {q.shape}")

@@ -45,7 +45,7 @@ def fmu_defaults(fmu_path):
 
 
 def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None, lengths=None,
-             controller=None, progress=None):
+             controller=None, progress=None, start_values=None):
     """Run one co-simulation of the leg FMU following a desired foot path.
 
     Parameters
@@ -58,7 +58,8 @@ def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None, lengt
     step : float
         Communication step h, in s.
     duration : float, optional
-        Simulated time in s; default: the trajectory's own duration.
+        Simulated time in s, a whole number of steps; default: the
+        trajectory's own duration, rounded up to a whole number of steps.
     q0 : sequence of 3 floats, optional
         Initial joint angles in rad; default: the FMU's start values.
     lengths : sequence of 3 floats, optional
@@ -73,6 +74,9 @@ def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None, lengt
         summary and its per-step signals to the results.
     progress : callable (n_steps) -> context with update(k), optional
         Progress display; None for silence.
+    start_values : dict of str to float, optional
+        Further FMU start values by name (SI), e.g. a dynamic leg's servo
+        integrator states to start it holding still.
 
     Returns
     -------
@@ -93,7 +97,7 @@ def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None, lengt
         raise ConfigError(f"the controller was set up for a {own_step:g} s step but the run uses {step:g} s; "
                           "build it with the run's step")
 
-    start = {**dict(zip(LENGTHS, lengths)), **dict(zip(INITIAL_ANGLES, q0.tolist()))}
+    start = {**dict(zip(LENGTHS, lengths)), **dict(zip(INITIAL_ANGLES, q0.tolist())), **dict(start_values or {})}
     with CoSimulationFMU(fmu_path, start_values=start) as fmu:
         # Every other Float64 output the FMU has (joint speeds, torques of a
         # dynamic leg, ...) is recorded too, so a richer FMU needs no change here.
@@ -114,9 +118,14 @@ def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None, lengt
         T = traj.duration if duration is None else float(duration)
         if not (math.isfinite(T) and T > 0):
             raise ConfigError(f"duration must be a positive number of seconds, got {duration!r}")
-        n = int(round(T / step))
-        if n < 1 or not math.isclose(n * step, T, rel_tol=1e-9, abs_tol=1e-12):
-            raise ConfigError(f"duration {T:g} s is not a whole number of {step:g} s steps")
+        if duration is None:
+            # The path's own duration (a waypoint file at a given speed) need not be
+            # a whole number of steps: run to the next whole step, the foot holding its end.
+            n = max(1, int(math.ceil(T / step * (1.0 - 1e-12))))
+        else:
+            n = int(round(T / step))
+            if n < 1 or not math.isclose(n * step, T, rel_tol=1e-9, abs_tol=1e-12):
+                raise ConfigError(f"duration {T:g} s is not a whole number of {step:g} s steps")
 
         time = np.arange(n + 1) * step
         # Desired velocity over [t_k, t_k+1] is the chord of the desired path,
@@ -138,7 +147,8 @@ def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None, lengt
                 write(U[k])
                 do_step(time[k], step)
                 y = read()
-                if not np.all(np.isfinite(y)):
+                # The same test as np.all(np.isfinite(y)) at a fifth of its per-call cost (make bench).
+                if not all(map(math.isfinite, y.tolist())):
                     raise FMUError(f"the FMU returned non-finite outputs at t = {time[k + 1]:.6g} s")
                 if bar is not None and k % 100 == 0:
                     bar.update(k)

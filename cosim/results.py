@@ -80,7 +80,22 @@ class Results:
             "min_abs_det_Jv_m3": float(np.min(np.abs(self.det_Jv))),
             "max_abs_qdot_rad_s": float(np.max(np.abs(self.qdot_cmd))),
             **self._controller_summary(),
+            **self._servo_summary(),
         }
+
+    def _servo_summary(self):
+        """Torques and saturation of a dynamic leg (FMU outputs tau_i, sat_i, qd_i); {} for the ideal leg."""
+        out = self.outputs
+        if not all(f"tau_{j}" in out for j in (1, 2, 3)):
+            return {}
+        s = {"peak_torque_N_m": [float(np.max(np.abs(out[f"tau_{j}"]))) for j in (1, 2, 3)]}
+        if all(f"sat_{j}" in out for j in (1, 2, 3)):
+            s["time_at_torque_limit"] = [float(np.mean(np.asarray(out[f"sat_{j}"]) > 0.5)) for j in (1, 2, 3)]
+        if all(f"qd_{j}" in out for j in (1, 2, 3)) and len(self.time) > 1:
+            # Command k is held over [t_k, t_k+1]: compare it with the speed reached at t_k+1.
+            qd = np.column_stack([out[f"qd_{j}"] for j in (1, 2, 3)])
+            s["max_joint_speed_error_rad_s"] = float(np.max(np.abs(qd[1:] - self.qdot_cmd[:-1])))
+        return s
 
     def _controller_summary(self):
         """What a controller with a report (the closed one) says about damping and limits; {} otherwise."""
@@ -121,6 +136,19 @@ class Results:
                              f"given up, max error while damped {1e3 * s['max_error_while_damped_m']:.4f} mm")
             lines.append(f"  limits active         speed {s['speed_limited_steps']} steps, "
                          f"joint angle {s['angle_limited_steps']} steps")
+        if "peak_torque_N_m" in s:
+            joints = ("hip", "knee", "ankle")
+            lines.append("  peak torque           " + ", ".join(
+                f"{n} {t:.4f}" for n, t in zip(joints, s["peak_torque_N_m"])) + " N.m")
+            if "time_at_torque_limit" in s:
+                lines.append("  time at the limit     " + ", ".join(
+                    f"{n} {100 * f:.1f} %" for n, f in zip(joints, s["time_at_torque_limit"])) + " (stall torque)")
+            if "max_joint_speed_error_rad_s" in s:
+                lines.append(f"  joint speed shortfall {s['max_joint_speed_error_rad_s']:.4f} rad/s at most "
+                             "(command vs sensed speed)")
+            if any(f > 0 for f in s.get("time_at_torque_limit", ())):
+                lines.append(f"  servos saturated: the leg lags the path; foot tracking error up to "
+                             f"{1e3 * s['max_error_m']:.3f} mm")
         return "\n".join(lines)
 
     @property
@@ -185,8 +213,12 @@ def atomic_outputs(out_dir):
         os.rmdir(staging)
 
 
-def write_results(results, out_dir, plot=True):
+def write_results(results, out_dir, plot=True, draw_leg=False):
     """Write results.csv, summary.json and (with ``plot``) the foot-path figures, atomically.
+
+    With ``plot``, a run of a dynamic leg (torque outputs) also gets
+    torques.png; with ``draw_leg``, the leg itself is drawn from the FMU's
+    outputs: leg_stills.png and the animation leg.gif (:mod:`cosim.draw`).
 
     Returns
     -------
@@ -207,6 +239,15 @@ def write_results(results, out_dir, plot=True):
             for ext in ("png", "svg"):
                 plots.foot_path_figure(results, target(f"foot_path.{ext}"))
                 names.append(f"foot_path.{ext}")
+            from cosim import torque_plot
+
+            if torque_plot.has_torques(results):
+                torque_plot.torque_figure(results, target("torques.png"))
+                names.append("torques.png")
+        if draw_leg:
+            from cosim import draw
+
+            names += draw.write_leg_figures(results, target)
         written = [os.path.join(out_dir, n) for n in names]
     return written
 

@@ -328,7 +328,8 @@ def hip_axis_theta3(theta2, lengths=kinematics.STUDY_LENGTHS):
     theta2 = np.asarray(theta2, dtype=float)
     u = -(L1 + L2 * np.cos(theta2)) / L3
     with np.errstate(invalid="ignore"):
-        phi = np.where(np.abs(u) <= 1.0, np.arccos(np.clip(u, -1.0, 1.0)), np.nan)
+        # 1e-12 of slack: at the ends of the theta_2 intervals |u| = 1 up to rounding, where the branches meet.
+        phi = np.where(np.abs(u) <= 1.0 + 1e-12, np.arccos(np.clip(u, -1.0, 1.0)), np.nan)
     return phi - theta2, -phi - theta2
 
 

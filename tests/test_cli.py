@@ -122,11 +122,9 @@ def test_stroke_too_long_leaves_the_workspace(leg_fmu, tmp_path):
 
 
 def test_path_into_a_singular_configuration(leg_fmu, tmp_path):
-    # Straight down until the leg is stretched (theta_3 -> 0), stopping 1 um short of the boundary.
-    knee = 1e3 * kin.frame_origins(kin.STUDY_Q0)[1]
-    z_end = knee[2] - np.sqrt(200.0**2 - (P0_MM[1] - knee[1]) ** 2) + 1e-3
-    f = tmp_path / "down.toml"
-    f.write_text(f'units = "mm"\nspeed = 20\npoints = [[{P0_MM[0]}, {P0_MM[1]}, {z_end}]]\n')
+    # Straight along -y across the hip axis (x = y = 0), where det J_v = 0: the study's open controller stops.
+    f = tmp_path / "across.toml"
+    f.write_text(f'units = "mm"\nspeed = 20\npoints = [[{P0_MM[0]}, {P0_MM[1] - 60.0}, {P0_MM[2]}]]\n')
     out = tmp_path / "out"
     proc = run_cli("simulate", "--fmu", leg_fmu, "--trajectory", f, "--out", out, "--controller", "open")
     assert_one_line_error(proc, "singular configuration")

@@ -81,8 +81,7 @@ def test_determinant_factorisation_equals_numeric_determinant_and_study_expressi
         study = L2 * L3 * (L3 * s2 * c3**2 + L3 * c2 * s3 * c3 + L1 * s3 - L3 * s2 + L2 * c2 * s3)
         numeric = np.linalg.det(kin.linear_jacobian(q, (L1, L2, L3)))
         assert kin.det_linear_jacobian(q, (L1, L2, L3)) == pytest.approx(numeric, abs=1e-15)
-        # The study prints det with the opposite sign of det(J_v): its |det| is right.
-        assert abs(study) == pytest.approx(abs(numeric), abs=1e-15)
+        assert study == pytest.approx(numeric, abs=1e-15)
 
 
 def test_singular_configurations_lose_rank():

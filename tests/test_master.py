@@ -94,15 +94,15 @@ def test_unreachable_waypoint_is_refused_before_the_run(leg_fmu, tmp_path):
         master.simulate(leg_fmu, lambda p: trajectory.from_toml(f, p))
 
 
-def test_path_into_the_stretched_leg_raises_singularity(leg_fmu):
-    # Along -z from (0, 37.67, -140.88) the foot reaches the full-stretch
-    # circle around the knee (radius L2 + L3) and theta_3 goes to 0.
-    p0 = kin.foot_position(kin.STUDY_Q0)
-    knee = kin.frame_origins(kin.STUDY_Q0)[1]
-    dz = np.sqrt(0.2**2 - (p0[1] - knee[1]) ** 2) + p0[2] - knee[2] - 1e-7
+def test_path_across_the_hip_axis_raises_singularity(leg_fmu):
+    # Along -y from (0, 37.67, -140.88) the foot crosses the hip axis z_0 at
+    # y = 0, where det J_v (proportional to the foot's distance from the axis)
+    # vanishes. (A path into the stretched leg, theta_3 -> 0, does not do:
+    # the open controller lags 0.05 mm behind it and never gets within its
+    # guard of the singular configuration; see tests/test_controller.py.)
     with pytest.raises(SingularityError, match="singular configuration"):
         master.simulate(leg_fmu, lambda p: trajectory.Trajectory(
-            [trajectory.Line(p, p - np.array([0, 0, dz]), 0.0, 2.0, "down")], "down"),
+            [trajectory.Line(p, p - np.array([0, 0.06, 0]), 0.0, 3.0, "across")], "across"),
             controller=InverseJacobianController(kin.STUDY_LENGTHS))
 
 

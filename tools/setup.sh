@@ -13,8 +13,10 @@ say() { printf 'setup: %s\n' "$*"; }
 missing=()
 command -v zip >/dev/null 2>&1 || missing+=(zip)
 command -v cc >/dev/null 2>&1 || missing+=(gcc)
-# ecospy (the Ecos co-simulation engine the exchange tests run) links Intel TBB's libtbb.so.12.
-ldconfig -p 2>/dev/null | grep -q 'libtbb\.so\.12 ' || missing+=(libtbb12)
+# ecospy (the Ecos co-simulation engine the exchange tests run) loads Intel TBB's libtbb.so.12.
+"$PYTHON" -c "import ctypes; ctypes.CDLL('libtbb.so.12')" 2>/dev/null || missing+=(libtbb12)
+# make report prints its HTML (MathML formulas) to PDF with headless Chromium: ~1-2 minutes to install, once.
+command -v chromium >/dev/null 2>&1 || missing+=(chromium)
 if [ ${#missing[@]} -gt 0 ]; then
   if [ "$(id -u)" -ne 0 ]; then
     say "needs the Debian packages ${missing[*]}; run: sudo apt-get update && sudo apt-get install -y ${missing[*]}" >&2

@@ -28,7 +28,8 @@ figure img { max-width: 100%; }
 figcaption { font-size: 9pt; color: #222; text-align: left; margin-top: 0.3em; }
 div.note { border-left: 3px solid #c60; background: #fff6ea; padding: 0.3em 0.8em; margin: 0.6em 0;
            break-inside: avoid; print-color-adjust: exact; -webkit-print-color-adjust: exact; }
-math[display="block"] { margin: 0.5em 0; overflow-x: auto; }
+math[display="block"] { margin: 0.5em 0; }
+math.small { font-size: 82%; }
 math { font-size: 105%; }
 mtable.mat { padding: 0 0.45em; border-left: 1.3px solid; border-right: 1.3px solid;
   background:

@@ -68,11 +68,15 @@ def sub_sup(base, sub=None, sup=None):
     return f"<msup>{b}{p}</msup>"
 
 
-def equation(*parts, display=True):
+def equation(*parts, display=True, small=False):
     """A ``<math>`` element joining MathML ``parts``; plain strings '=', '+', ... become operators."""
-    items = [f"<mo>{html.escape(p)}</mo>" if p in ("=", "+", "−", "-", "×", "·", ",", "≈") else p for p in parts]
+    items = [p if p.startswith("<") else f"<mo>{html.escape(p)}</mo>" if p in _OPERATORS else mi(p) for p in parts]
     kind = "block" if display else "inline"
-    return f'<math display="{kind}"><mrow>{"".join(items)}</mrow></math>'
+    cls = ' class="small"' if small else ""
+    return f'<math display="{kind}"{cls}><mrow>{"".join(items)}</mrow></math>'
+
+
+_OPERATORS = ("=", "+", "−", "-", "×", "·", ",", "≈", "(", ")")
 
 
 def _token(text):

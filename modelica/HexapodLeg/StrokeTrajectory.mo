@@ -3,11 +3,11 @@ block StrokeTrajectory "The study's strictly forward stroke: the desired foot pa
   parameter Real speed(final quantity = "Velocity", final unit = "m/s", min = 0) = 0.02 "Foot speed along the stroke";
   parameter Types.Length stroke = 0.04 "Stroke length; the foot holds its end point after stroke / speed";
   parameter Types.Position x_start = 0 "Start point of the stroke (the foot's initial position), x, base frame";
-  parameter Types.Position y_start = 0.03767431667443038 "Start point of the stroke (the foot's initial position), y, base frame";
+  parameter Types.Position y_start = 0.037674316656756135 "Start point of the stroke (the foot's initial position), y, base frame";
   parameter Types.Position z_start = -0.14088320528055176 "Start point of the stroke (the foot's initial position), z, base frame";
-  parameter Real dir_x = 1 "Stroke direction, x component, base frame (normalised inside: any non-zero vector)";
-  parameter Real dir_y = 0 "Stroke direction, y component, base frame (normalised inside)";
-  parameter Real dir_z = 0 "Stroke direction, z component, base frame (normalised inside)";
+  parameter Real dir_x(final unit = "1") = 1 "Stroke direction, x component, base frame (normalised inside: any non-zero vector)";
+  parameter Real dir_y(final unit = "1") = 0 "Stroke direction, y component, base frame (normalised inside)";
+  parameter Real dir_z(final unit = "1") = 0 "Stroke direction, z component, base frame (normalised inside)";
 
   output Types.Position foot_x_des "Desired foot position, x, resolved in the base frame";
   output Types.Position foot_y_des "Desired foot position, y, resolved in the base frame";

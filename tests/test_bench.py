@@ -1,0 +1,81 @@
+"""`make bench` runs and writes a well-formed bench.json (the figures themselves are never judged)."""
+
+import json
+import math
+import subprocess
+
+import pytest
+
+from conftest import ROOT
+
+REQUIRED = ("master_us_per_step", "fmpy_us_per_step", "c_limit_us_per_step", "ratio_master_fmpy",
+            "ratio_master_c", "make_fmu_s", "make_simulate_s", "make_report_s", "peak_rss_mib")
+
+
+@pytest.fixture(scope="module")
+def bench(leg_fmu, tmp_path_factory):
+    out = tmp_path_factory.mktemp("bench")
+    proc = subprocess.run(["make", "-s", "bench", "BENCH_ARGS=--quick", f"BENCH_OUT={out}"], cwd=ROOT,
+                          capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    with open(out / "bench.json") as f:
+        return json.load(f), proc.stdout, out
+
+
+def _positive(x):
+    return isinstance(x, (int, float)) and math.isfinite(x) and x > 0
+
+
+def test_bench_json_has_every_entry(bench):
+    data, _, out = bench
+    for key in REQUIRED:
+        assert key in data, key
+    for key in ("master_us_per_step", "fmpy_us_per_step", "c_limit_us_per_step", "peak_rss_mib"):
+        assert _positive(data[key]), (key, data[key])
+    # The ratios are the quotients of the medians.
+    assert data["ratio_master_fmpy"] == pytest.approx(data["master_us_per_step"] / data["fmpy_us_per_step"], rel=1e-12)
+    assert data["ratio_master_c"] == pytest.approx(data["master_us_per_step"] / data["c_limit_us_per_step"], rel=1e-12)
+    # Every whole command was timed, or says why not.
+    for name in ("fmu", "simulate", "report"):
+        entry = data["commands"][name]
+        value = data[f"make_{name}_s"]
+        if entry["samples_s"]:
+            assert _positive(value) and min(entry["samples_s"]) <= value <= max(entry["samples_s"])
+        else:
+            assert value is None and (entry.get("skipped") or entry.get("failed"))
+    assert sorted(p.name for p in out.iterdir()) == ["bench.json", "bench.txt"]  # nothing half-written
+
+
+def test_bench_medians_come_from_the_repeats(bench):
+    data, _, _ = bench
+    loops = data["loops"]
+    repeats = data["config"]["repeats"]
+    for key, head in (("master", "master_us_per_step"), ("fmpy", "fmpy_us_per_step"), ("c_limit", "c_limit_us_per_step")):
+        s = loops[key]
+        assert len(s["samples"]) == repeats
+        assert s["min"] <= s["median"] <= s["max"]
+        assert s["median"] == data[head]
+        assert all(_positive(x) for x in s["samples"])
+
+
+def test_c_loop_and_fmpy_ran_the_loop_the_bench_says(bench):
+    # The C program reproduces the open master's run (same FMU, same path, the 3x3 solve in C),
+    # and fmpy's constant-input run integrates q = q0 + u t on the kinematic leg.
+    checks = bench[0]["loops"]["checks"]
+    assert checks["desired_path_matches_master"]
+    assert checks["c_loop_vs_master_open_final_outputs_max_abs_diff"] < 1e-9
+    assert checks["c_loop_vs_master_open_last_command_max_abs_diff"] < 1e-9
+    assert checks["fmpy_final_angles_vs_q0_plus_u_T_max_abs_diff"] < 1e-9
+
+
+def test_memory_run_keeps_arrays(bench):
+    m = bench[0]["memory"]
+    assert m["results_all_numpy_arrays"], m["results_not_arrays"]
+    assert m["rows"] == int(round(m["duration_s"] / m["step_s"])) + 1
+    assert m["peak_rss_mib"] >= m["rss_before_run_mib"] > 0
+
+
+def test_bench_prints_the_table_and_ratios(bench):
+    _, stdout, _ = bench
+    assert "ratio 1/2 (master / fmpy)" in stdout and "ratio 1/3 (master / C loop)" in stdout
+    assert "(3) C loop via the FMI 3 C API" in stdout

@@ -1,0 +1,131 @@
+"""`make report` as a user runs it: both files, figures in the PDF, no network references in
+the HTML, and numbers that follow the link lengths (L2 = 0.12 m against the default)."""
+
+import base64
+import re
+import subprocess
+import time
+
+import numpy as np
+import pytest
+
+from cosim import kinematics as kin
+from cosim.report import SECTIONS
+from cosim.results import file_sha256
+from conftest import ROOT, run_cli
+
+FIGURES = ("fig-singularity-map", "fig-leg-initial", "fig-loop", "fig-foot-path-stroke", "fig-time-stroke",
+           "fig-foot-path-step", "fig-time-step")
+
+
+@pytest.fixture(scope="module")
+def reports(leg_fmu, tmp_path_factory):
+    """Two reports: the default lengths and L2 = 0.12 m; each made by the command line."""
+    out = {}
+    for name, extra in (("default", []), ("L2", ["--lengths", 0.05, 0.12, 0.10])):
+        d = tmp_path_factory.mktemp(name)
+        t0 = time.perf_counter()
+        proc = run_cli("report", "--fmu", leg_fmu, "--out", d, *extra)
+        print(f"report ({name}) made in {time.perf_counter() - t0:.1f} s")  # benchmarks print, never fail
+        assert proc.returncode == 0, proc.stderr
+        out[name] = (d, (d / "report.html").read_text(encoding="utf-8"), (d / "report.pdf").read_bytes())
+    return out
+
+
+def jacobian_column(html):
+    """The computed column of the 'beside the study' table: {(row, col): value in mm/rad or 1}."""
+    names = ("ẋ", "ẏ", "ż", "ω_x", "ω_y", "ω_z")
+    found = {}
+    for m in re.finditer(r'<td class="l">(ẋ|ẏ|ż|ω_x|ω_y|ω_z) / q̇(\d)</td><td class="">(-?[\d.]+)</td>', html):
+        found[(names.index(m.group(1)), int(m.group(2)) - 1)] = float(m.group(3))
+    return found
+
+
+def images(html):
+    return dict(re.findall(r'<figure id="([\w-]+)" class="fig"><img alt="[\w-]+" src="data:image/png;base64,([^"]+)"',
+                           html))
+
+
+def test_both_files_with_every_section_in_order(reports):
+    for d, html, pdf in reports.values():
+        assert sorted(p.name for p in d.iterdir()) == ["report.html", "report.pdf"]
+        heads = re.findall(r"<h2>(\d+)\. ([^<]+)</h2>", html)
+        assert [int(n) for n, _ in heads] == list(range(1, 9))
+        assert [h for _, h in heads] == list(SECTIONS)
+        pos = [html.index(f'id="{f}"') for f in FIGURES]
+        assert pos == sorted(pos)
+        sections_of = [html[: p].count("<h2>") for p in pos]
+        assert sections_of == [4, 6, 7, 8, 8, 8, 8]
+
+
+def test_pdf_opens_and_holds_every_figure(reports):
+    for _, html, pdf in reports.values():
+        assert pdf.startswith(b"%PDF-") and pdf.rstrip().endswith(b"%%EOF")
+        n_images = len(re.findall(rb"/Subtype\s*/Image", pdf))
+        n_pages = len(re.findall(rb"/Type\s*/Page\b", pdf))
+        assert n_images == len(FIGURES) == html.count("<img ")
+        assert n_pages >= 8
+
+
+def test_html_is_self_contained(reports):
+    for _, html, _ in reports.values():
+        assert not re.search(r"""(src|href)\s*=\s*["']?(https?:|//)""", html, re.I)
+        assert "<script" not in html and "<link" not in html and "@import" not in html
+        assert not re.search(r"url\(\s*['\"]?(https?:|//)", html)
+        for data in images(html).values():
+            assert base64.b64decode(data).startswith(b"\x89PNG")
+        assert html.count("<math") > 20  # formulas as MathML
+
+
+def test_captions_name_the_run(reports, leg_fmu):
+    sha = file_sha256(leg_fmu)
+    _, html, _ = reports["default"]
+    captions = re.findall(r"<figcaption>(.*?)</figcaption>", html, re.S)
+    assert len(captions) == len(FIGURES)
+    run_captions = [c for c in captions if "Run: scenario" in c]
+    assert len(run_captions) == 4
+    for c in run_captions:
+        assert sha in c and "communication step 1 ms" in c and "HexapodLeg.fmu" in c
+
+
+def test_numbers_follow_the_lengths(reports):
+    q0 = kin.STUDY_Q0
+    for name, L in (("default", (0.05, 0.10, 0.10)), ("L2", (0.05, 0.12, 0.10))):
+        _, html, _ = reports[name]
+        table = jacobian_column(html)
+        assert len(table) == 18
+        J = kin.geometric_jacobian(q0, L)
+        J[:3] *= 1e3
+        for (i, j), v in table.items():
+            assert v == pytest.approx(J[i, j], abs=5e-5), (name, i, j)
+        assert f"L1, L2, L3 = {', '.join(f'{1e3 * x:g}' for x in L)} mm" in html
+        # The rank-1 family's knee angle, arccos(-L1 / (L2 + L3)).
+        assert f"θ2 = ±{np.rad2deg(np.arccos(-L[0] / (L[1] + L[2]))):.2f}°" in html
+    a, b = reports["default"][1], reports["L2"][1]
+    assert jacobian_column(a)[(0, 0)] != jacobian_column(b)[(0, 0)]
+    # Only the study's lengths are compared entry by entry with its table.
+    assert "truncated, not rounded (rounds to -64.28)" in a and "truncated, not rounded" not in b
+    ia, ib = images(a), images(b)
+    for fig in FIGURES:
+        if fig != "fig-loop":  # the loop diagram does not depend on the lengths
+            assert ia[fig] != ib[fig], fig
+
+
+def test_make_report_passes_the_lengths_through():
+    proc = subprocess.run(["make", "-n", "-W", "fmus/HexapodLeg.fmu", "report", "L2=0.12"], cwd=ROOT,
+                          capture_output=True, text=True)
+    line = [x for x in proc.stdout.splitlines() if "-m cosim report" in x]
+    assert line and "--lengths 0.05 0.12 0.10" in line[0] and "--out reports" in line[0]
+    proc = subprocess.run(["make", "-n", "report"], cwd=ROOT, capture_output=True, text=True)
+    assert "--lengths" not in proc.stdout
+
+
+def test_bad_lengths_and_missing_fmu_are_one_line_errors(tmp_path, leg_fmu):
+    for args, fragment in ((["--fmu", leg_fmu, "--lengths", 0.05, -0.1, 0.1], "three positive"),
+                           (["--fmu", tmp_path / "nope.fmu"], "FMU not found")):
+        out = tmp_path / "out"
+        proc = run_cli("report", "--out", out, *args)
+        assert proc.returncode == 2
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("error: ") and fragment in lines[0], proc.stderr
+        assert not out.exists() or list(out.iterdir()) == []
