@@ -253,9 +253,13 @@ class ResolvedRateController:
         q = np.asarray(q, dtype=float)
         v = np.asarray(xdot_d, dtype=float) + self.gain * (np.asarray(x_d, dtype=float) - np.asarray(x, dtype=float))
         Jv = kinematics.linear_jacobian(q, self.lengths)
-        U, S, Vt = np.linalg.svd(Jv)
-        lam = self.damping(S[-1])
-        qdot = Vt.T @ ((S / (S * S + lam * lam)) * (U.T @ v))
+        sigma_min = float(np.linalg.svd(Jv, compute_uv=False)[-1])
+        lam = self.damping(sigma_min)
+        if lam == 0.0:
+            qdot = np.linalg.solve(Jv, v)  # the exact inverse: cheaper than through the SVD
+        else:
+            U, S, Vt = np.linalg.svd(Jv)
+            qdot = Vt.T @ ((S / (S * S + lam * lam)) * (U.T @ v))
 
         # Angle limits first: a joint whose step would cross its limit is stopped on
         # it, and the other joints re-solve the task without it (least squares, same
@@ -264,7 +268,9 @@ class ResolvedRateController:
         h = self.step
         lo, hi = self.joint_limits[:, 0], self.joint_limits[:, 1]
         blocked = np.zeros(3, dtype=bool)
-        for _ in range(3):
+        after = q + h * qdot
+        inside = bool(np.all((after <= hi) & (after >= lo)))
+        for _ in range(0 if inside else 3):
             after = q + h * qdot
             crossing = ~blocked & (((after > hi) & (qdot > 0)) | ((after < lo) & (qdot < 0)))
             if not crossing.any():
@@ -285,11 +291,12 @@ class ResolvedRateController:
 
         log = self.log
         log["t"].append(float(t) if t is not None else math.nan)
-        log["sigma_min"].append(float(S[-1]))
+        log["sigma_min"].append(sigma_min)
         log["damping"].append(lam)
         log["speed_scale"].append(s_speed)
         log["limit_blocked"].append(int(blocked.sum()))
-        log["velocity_deficit"].append(float(np.linalg.norm(Jv @ qdot - v)))
+        exact = lam == 0.0 and inside and s_speed == 1.0
+        log["velocity_deficit"].append(0.0 if exact else float(np.linalg.norm(Jv @ qdot - v)))
         return qdot
 
     def signals(self):

@@ -131,8 +131,7 @@ def write_ssp(path, structure, fmus):
     """
     from cosim.fmu import read_model_description
 
-    for c in structure.components:
-        read_model_description(fmus[c.name])  # one-line FMUError for a missing or broken FMU
+    # One-line FMUError for a missing or broken FMU, SSPError for a connection it cannot take.
     check_connections(structure, {c.name: read_model_description(fmus[c.name]) for c in structure.components})
     out_dir = os.path.dirname(os.path.abspath(path))
     os.makedirs(out_dir, exist_ok=True)

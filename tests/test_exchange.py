@@ -302,6 +302,28 @@ def test_ssp_link_lengths_take_effect_in_ecos(tmp_path):
     np.testing.assert_allclose(run.stack(FOOT), master_run(True, lengths=L).foot[:501], rtol=0, atol=1e-9)
 
 
+def test_ecos_reset_repeats_the_ssp_run_bit_for_bit():
+    """Ecos's own reset path (fmi3Reset of all three FMUs, then init again) gives the same run twice."""
+    mod = ecos.ecospy()
+    with ecos.quiet_stdio():
+        sim = mod.EcosSimulation(step_size=H, ssp_path=stroke_ssp())
+    runs = []
+    try:
+        for _ in range(2):
+            with ecos.quiet_stdio():
+                assert sim.init(0.0, "stroke")
+            Y = [[sim.get_real(i) for i in FOOT + ANGLES]]
+            for _ in range(300):
+                sim.step()
+                Y.append([sim.get_real(i) for i in FOOT + ANGLES])
+            runs.append(np.array(Y))
+            sim.reset()
+    finally:
+        sim.free()
+    assert np.ptp(runs[0][:, 0]) > 1e-3
+    np.testing.assert_array_equal(runs[1], runs[0])
+
+
 # -- conformance of every FMU ----------------------------------------------------------------------
 
 def fmi3_schema():

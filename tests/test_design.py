@@ -1,0 +1,144 @@
+"""Gain design on the FMUs linearised through Model Exchange, checked against closed forms,
+python-control's own margin routine, and co-simulated steps of the foot target."""
+
+import json
+import math
+import pathlib
+
+import control
+import numpy as np
+import pytest
+
+from cosim import design, master
+from cosim import kinematics as kin
+from cosim.controller import DEFAULT_GAIN
+from cosim.linearise import linearise
+from conftest import ROOT, run_cli
+
+DYNAMIC_FMU = ROOT / "fmus" / "HexapodLegDynamic.fmu"
+
+
+@pytest.fixture(scope="session")
+def dynamic_fmu():
+    """fmus/HexapodLegDynamic.fmu (issue #4); the suite fails, not skips, without it."""
+    if not DYNAMIC_FMU.is_file():
+        pytest.fail(f"{DYNAMIC_FMU} is missing: run 'make fmu'")
+    return str(DYNAMIC_FMU)
+
+
+@pytest.fixture(scope="module")
+def kinematic_design(leg_fmu):
+    return design.design_gain(leg_fmu, step=1e-3)
+
+
+@pytest.fixture(scope="module")
+def dynamic_design(dynamic_fmu):
+    return design.design_gain(dynamic_fmu, step=1e-3)
+
+
+def test_linearised_kinematic_leg_is_integrators_through_the_jacobian(leg_fmu):
+    q0 = np.deg2rad([70.0, 30.0, 100.0])
+    L = (0.05, 0.12, 0.09)
+    start = {**dict(zip(master.LENGTHS, L)), **dict(zip(master.INITIAL_ANGLES, q0))}
+    lin = linearise(leg_fmu, master.COMMANDS, master.FOOT, start_values=start)
+    np.testing.assert_allclose(lin.x0, q0, atol=1e-15)
+    np.testing.assert_allclose(lin.A, 0.0, atol=1e-12)
+    np.testing.assert_allclose(lin.B, np.eye(3), atol=1e-9)
+    np.testing.assert_allclose(lin.C, kin.linear_jacobian(q0, L), atol=1e-9)  # the closed-form J_v
+    np.testing.assert_allclose(lin.D, 0.0, atol=1e-12)
+
+
+def test_trimmed_dynamic_leg_holds_still_in_the_cosimulation(dynamic_fmu):
+    plant, q0, lengths, trimmed = design.linear_plant(dynamic_fmu)
+    assert set(trimmed) == set(design.TRIM[0])
+    assert np.max(np.abs(plant.xdot0)) < 1e-9
+    hold = lambda p: __import__("cosim.trajectory", fromlist=["x"]).Trajectory(  # noqa: E731
+        [__import__("cosim.trajectory", fromlist=["x"]).Line(p, p, 0.0, 0.3, "hold")], "hold")
+    still = master.simulate(dynamic_fmu, hold, controller="open", start_values=trimmed)
+    sagging = master.simulate(dynamic_fmu, hold, controller="open")
+    # trimmed on the FMU's own derivatives, the co-simulated leg does not move; untrimmed it sags
+    assert np.max(np.abs(still.q - still.q[0])) < 1e-9
+    assert np.max(np.abs(sagging.q - sagging.q[0])) > 1e-4
+    # and the integrators hold the gravity torques the FMU reports
+    grav = [still.outputs[f"tau_grav_{i}"][0] for i in (1, 2, 3)]
+    np.testing.assert_allclose([trimmed[n] for n in design.TRIM[0]], grav, atol=1e-9)
+
+
+def test_kinematic_design_matches_the_closed_form(kinematic_design):
+    # Ideal joints: L(z) = K h / (z - 1) on each axis. |L| = 1 at w_c where K = 2 sin(w_c h / 2) / h,
+    # phase margin 90 - w_c h / 2 (rad -> deg), and the phase reaches -180 deg at Nyquist, |L| = K h / 2.
+    d, h = kinematic_design, 1e-3
+    wc = 2 * math.pi * design.SPEC["crossover_hz"]
+    assert d.gain == pytest.approx(2 * math.sin(wc * h / 2) / h, rel=1e-6)
+    np.testing.assert_allclose(d.crossover_hz, design.SPEC["crossover_hz"], rtol=1e-6)
+    np.testing.assert_allclose(d.phase_margin_deg, 90 - math.degrees(wc * h / 2), atol=1e-5)
+    np.testing.assert_allclose(d.gain_margin_db, 20 * math.log10(2 / (d.gain * h)), atol=1e-5)
+    assert d.coupling < 1e-9
+
+
+def test_margins_agree_with_python_control(kinematic_design, dynamic_design):
+    # python-control's stability_margins on a minimal SISO realisation of each diagonal loop.
+    for d in (kinematic_design, dynamic_design):
+        for i in range(3):
+            siso = control.minreal(d.gain * control.ss2tf(d.loop_unit[i, i]), tol=1e-9, verbose=False)
+            gm, pm, _, wpc, wgc, _ = control.stability_margins(siso)
+            assert d.phase_margin_deg[i] == pytest.approx(pm, abs=0.05)
+            assert d.crossover_hz[i] == pytest.approx(wgc / (2 * math.pi), rel=1e-3)
+            assert d.gain_margin_db[i] == pytest.approx(20 * math.log10(gm), abs=0.05)
+
+
+def test_dynamic_design_meets_the_spec_and_gives_the_default_gain(dynamic_design):
+    d = dynamic_design
+    assert np.all(d.phase_margin_deg >= design.SPEC["phase_margin_deg"])
+    assert np.all(d.gain_margin_db >= design.SPEC["gain_margin_db"])
+    assert d.crossover_hz.max() == pytest.approx(design.SPEC["crossover_hz"], rel=1e-6)
+    assert d.gain == pytest.approx(DEFAULT_GAIN, rel=0.01)  # the controller's default is this design, rounded
+    assert d.coupling < 0.05  # nearly diagonal: per-axis margins are meaningful
+    for sv in d.servo:  # the servos of #4 are well damped and much faster than this loop
+        assert sv["phase_margin_deg"] > 60 and sv["bandwidth_hz"] > 5 * d.crossover_hz.max()
+
+
+@pytest.mark.parametrize("which", ["kinematic", "dynamic"])
+def test_predicted_step_matches_the_cosimulated_one(which, kinematic_design, dynamic_design, capsys):
+    d = kinematic_design if which == "kinematic" else dynamic_design
+    c = design.compare_step(d, axis=0, amplitude=1e-3, duration=0.5)
+    p, s = c["predicted"], c["cosimulated"]
+    with capsys.disabled():
+        print(f"\n  {which} leg, 1 mm step of the target along x: rise time {1e3 * p['rise_time_s']:.1f} ms predicted, "
+              f"{1e3 * s['rise_time_s']:.1f} ms co-simulated; overshoot {p['overshoot_percent']:.3f} % / "
+              f"{s['overshoot_percent']:.3f} %; largest difference {1e3 * c['max_difference_m']:.2e} mm")
+    assert abs(c["rise_time_ratio"] - 1) <= 0.2
+    # overshoot within 20 % of the predicted one, or both under 1 % of the step (here: no overshoot)
+    assert abs(s["overshoot_percent"] - p["overshoot_percent"]) <= max(0.2 * p["overshoot_percent"], 1.0)
+    assert c["max_difference_m"] < 0.01 * c["amplitude_m"]
+    # the loop model can fail: with a wrongly assumed extra step of delay the prediction is off
+    wrong = design.design_gain(d.fmu, step=d.step, delay_steps=1)
+    wrong.gain = d.gain
+    wrong.closed_loop = control.feedback(d.gain * wrong.loop_unit, np.eye(3))
+    _, y_wrong = wrong.predicted_step(0, 1e-3, 0.5)
+    assert np.max(np.abs(c["y_cosimulated"] - y_wrong)) > 20 * c["max_difference_m"]
+
+
+def test_design_command_writes_figures_and_json(dynamic_fmu, tmp_path):
+    out = tmp_path / "design"
+    proc = run_cli("design", "--fmu", dynamic_fmu, "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    assert "K = " in proc.stdout and "rise time" in proc.stdout
+    assert sorted(p.name for p in out.iterdir()) == ["bode.png", "bode.svg", "design.json", "step.png", "step.svg"]
+    doc = json.loads((out / "design.json").read_text())
+    assert doc["design"]["gain_1_s"] == pytest.approx(DEFAULT_GAIN, rel=0.01)
+    assert abs(doc["step"]["rise_time_ratio"] - 1) <= 0.2
+
+
+@pytest.mark.parametrize("args,fragment", [
+    (["--crossover", "600"], "Nyquist"),
+    (["--fmu", "nope.fmu"], "FMU not found"),
+    (["--phase-margin", "95"], "no crossover up to"),
+])
+def test_design_command_bad_input(tmp_path, args, fragment):
+    out = tmp_path / "out"
+    proc = run_cli("design", "--out", out, *args)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ") and fragment in lines[0], proc.stderr
+    assert not out.exists() or list(pathlib.Path(out).iterdir()) == []
