@@ -69,6 +69,12 @@ simulate: $(SIM_FMU)
 test: $(FMUS)
 	$(PY) -m pytest -q tests
 
+# make design: the closed-loop controller's gain K designed on the linearised dynamic leg (issue 5):
+# Bode plot, margins, predicted vs co-simulated step, in reports/design/.
+.PHONY: design
+design: $(DYN_FMU)
+	$(PY) -m cosim design --fmu $(DYN_FMU) --out reports/design
+
 # make report [L1=0.05] [L2=0.12] [L3=0.10] [REPORT_ARGS=...]: the study regenerated, reports/report.html and .pdf.
 # Lengths not given are the FMU's (0.05, 0.10, 0.10 m).
 REPORT_LENGTHS = $(if $(L1)$(L2)$(L3),--lengths $(or $(L1),0.05) $(or $(L2),0.10) $(or $(L3),0.10))

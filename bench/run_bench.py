@@ -147,6 +147,8 @@ def report_text(data):
         f"{cfg['duration_s']:g} s = {L['n_steps']} steps, {cfg['repeats']} repeats"
         + (" [--quick]" if cfg["quick"] else ""),
         f"scenario: {cfg['scenario']}",
+        f"machine: {cfg['cpu']}, {cfg['cores']} cores, load average {cfg['load_average'][0]:.2f} at the end "
+        "(other work on the machine widens the spread; the three loops are interleaved repeat by repeat)",
         "",
         f"{'time per communication step (us)':<52}{'median':>9}{'min':>9}{'max':>9}   whole call (s, median)",
     ]
@@ -157,6 +159,8 @@ def report_text(data):
              ("(3) C loop via the FMI 3 C API (limit)", L["c_limit"], L["c_total_s"])]
     for label, s, tot in rows:
         lines.append(f"{label:<52}{_fmt(s['median']):>9}{_fmt(s['min']):>9}{_fmt(s['max']):>9}   {_fmt(tot['median'], '.4f')}")
+    lines.append("  (loop only: the master between its progress hook's start and close, fmpy between its first and "
+                 "last step_finished callback, C around its loop; whole call adds loading, checks, teardown)")
     r12, r13 = data["ratio_master_fmpy"], data["ratio_master_c"]
     verdict = "met" if r12 is not None and r12 <= 1.0 else "NOT met"
     pr = L["paired_ratio_master_fmpy"]
@@ -167,7 +171,8 @@ def report_text(data):
         f"ratio 1/3 (master / C loop) {_fmt(r13, '.1f')}",
     ]
     if L["default_controller"] != InverseJacobianController.name:
-        lines.append(f"ratio 1o/2 (open master / fmpy) {_fmt(data['ratio_master_open_fmpy'])}")
+        lines.append(f"ratio 1o/2 (open master / fmpy) {_fmt(data['ratio_master_open_fmpy'])}; "
+                     f"ratio 1o/3 (open master / C loop, the same loop) {_fmt(data['ratio_master_open_c'], '.1f')}")
     ch = L["checks"]
     lines += [
         f"checks: C loop reproduces the open master's final outputs to {ch['c_loop_vs_master_open_final_outputs_max_abs_diff']:.1e} "
@@ -273,6 +278,7 @@ def main(argv=None):
         "ratio_master_fmpy": med["master"] / med["fmpy"],
         "ratio_master_open_fmpy": med["master_open"] / med["fmpy"],
         "ratio_master_c": med["master"] / med["c_limit"],
+        "ratio_master_open_c": med["master_open"] / med["c_limit"],
         "make_fmu_s": cmd_med.get("fmu"),
         "make_simulate_s": cmd_med.get("simulate"),
         "make_report_s": cmd_med.get("report"),

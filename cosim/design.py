@@ -185,14 +185,32 @@ def unit_loop(plant, q0, lengths, step, delay_steps=0):
     return L
 
 
-def margins(L, n_grid=4000):
-    """Per-axis margins of the diagonal loops of ``L`` (discrete, 3x3), read on the unit circle.
+def frequency_grid(L, n_grid=4000):
+    """``L(e^{j 2 pi f h})`` on a logarithmic grid from 1e-3 Hz to the Nyquist frequency.
+
+    Returns
+    -------
+    f : 1D array, shape (n_grid,), Hz
+    H : 3D array, shape (3, 3, n_grid), complex
+    """
+    f = np.logspace(-3, math.log10(0.5 / L.dt), n_grid)
+    return f, np.asarray(L(np.exp(2j * math.pi * f * L.dt)))
+
+
+def margins(L, gain=1.0, grid=None):
+    """Per-axis margins of the diagonal loops of ``gain * L`` (``L`` discrete, 3x3), read on the unit circle.
 
     ``L_ii(e^{j w h})`` is evaluated on a logarithmic grid from 1e-3 Hz to
     the Nyquist frequency; each crossing of |L| = 1 (gain crossover) and of
     the phase through -180 deg (mod 360) is refined by Brent's method. The
     phase margin is the least over the gain crossovers, the gain margin the
     least over the phase crossovers (inf if there is none).
+
+    Parameters
+    ----------
+    L : control.StateSpace, discrete, 3x3
+    gain : float
+    grid : (f, H) from :func:`frequency_grid` of ``L``, optional (computed if not given)
 
     Returns
     -------
@@ -203,13 +221,13 @@ def margins(L, n_grid=4000):
     from scipy.optimize import brentq
 
     h = L.dt
-    f = np.logspace(-3, math.log10(0.5 / h), n_grid)
+    f, Hgrid = grid if grid is not None else frequency_grid(L)
     out = np.empty((4, 3))
     for i in range(3):
         def H(fq, i=i):
-            return complex(np.asarray(L(np.exp(2j * math.pi * fq * h)))[i, i])
+            return gain * complex(np.asarray(L(np.exp(2j * math.pi * fq * h)))[i, i])
 
-        vals = np.array([H(fq) for fq in f])
+        vals = gain * Hgrid[i, i]
         logmag = np.log(np.abs(vals))
         phase = np.unwrap(np.angle(vals))
         # Phase distance to the nearest -180 deg + k 360 deg, as a continuous function for the root finder.
@@ -278,11 +296,12 @@ def design_gain(fmu_path=DEFAULT_DYNAMIC_FMU, step=1e-3, crossover_hz=SPEC["cros
                           f"got {crossover_hz!r} Hz")
     plant, q0, lengths, trimmed = linear_plant(fmu_path, q0, lengths)
     L1 = unit_loop(plant, q0, lengths, step, delay_steps)
+    grid = frequency_grid(L1)
     f = float(crossover_hz)
     for _ in range(400):
         mag, _ = _gain_at(L1, f)
         K = float(1.0 / mag.max())  # the axis with the largest loop gain crosses at f, the others below
-        wc, pm, gm, wpc = margins(K * L1)
+        wc, pm, gm, wpc = margins(L1, K, grid)
         if np.all(pm >= phase_margin_deg) and np.all(gm >= gain_margin_db):
             break
         f *= 0.98

@@ -127,7 +127,7 @@ def test_closed_controller_tracks_the_study_stroke_within_0_02_mm(leg_fmu):
 
 
 # 100 cycles of 3 s are 300 000 steps per controller at 1 ms (about 25 s for the open and 40 s for
-# the closed controller on this machine); the suite runs them at 2 ms. tools/bench_drift.py gives
+# the closed controller on this machine); the suite runs them at 2 ms. bench/drift.py gives
 # the 1 ms figures.
 DRIFT_STEP = 2e-3
 

@@ -9,7 +9,7 @@ import control
 import numpy as np
 import pytest
 
-from cosim import design, master
+from cosim import design, master, trajectory
 from cosim import kinematics as kin
 from cosim.controller import DEFAULT_GAIN
 from cosim.linearise import linearise
@@ -52,8 +52,9 @@ def test_trimmed_dynamic_leg_holds_still_in_the_cosimulation(dynamic_fmu):
     plant, q0, lengths, trimmed = design.linear_plant(dynamic_fmu)
     assert set(trimmed) == set(design.TRIM[0])
     assert np.max(np.abs(plant.xdot0)) < 1e-9
-    hold = lambda p: __import__("cosim.trajectory", fromlist=["x"]).Trajectory(  # noqa: E731
-        [__import__("cosim.trajectory", fromlist=["x"]).Line(p, p, 0.0, 0.3, "hold")], "hold")
+    def hold(p):
+        return trajectory.Trajectory([trajectory.Line(p, p, 0.0, 0.3, "hold")], "hold")
+
     still = master.simulate(dynamic_fmu, hold, controller="open", start_values=trimmed)
     sagging = master.simulate(dynamic_fmu, hold, controller="open")
     # trimmed on the FMU's own derivatives, the co-simulated leg does not move; untrimmed it sags
@@ -76,15 +77,45 @@ def test_kinematic_design_matches_the_closed_form(kinematic_design):
     assert d.coupling < 1e-9
 
 
-def test_margins_agree_with_python_control(kinematic_design, dynamic_design):
-    # python-control's stability_margins on a minimal SISO realisation of each diagonal loop.
-    for d in (kinematic_design, dynamic_design):
-        for i in range(3):
-            siso = control.minreal(d.gain * control.ss2tf(d.loop_unit[i, i]), tol=1e-9, verbose=False)
-            gm, pm, _, wpc, wgc, _ = control.stability_margins(siso)
-            assert d.phase_margin_deg[i] == pytest.approx(pm, abs=0.05)
-            assert d.crossover_hz[i] == pytest.approx(wgc / (2 * math.pi), rel=1e-3)
-            assert d.gain_margin_db[i] == pytest.approx(20 * math.log10(gm), abs=0.05)
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # python-control evaluates the pole at z = 1
+def test_kinematic_margins_agree_with_python_control(kinematic_design):
+    # python-control's stability_margins on the exact loop K h / (z - 1), written out.
+    d, h = kinematic_design, 1e-3
+    gm, pm, _, wpc, wgc, _ = control.stability_margins(control.tf([d.gain * h], [1, -1], h))
+    np.testing.assert_allclose(d.phase_margin_deg, pm, atol=1e-4)
+    np.testing.assert_allclose(d.crossover_hz, wgc / (2 * math.pi), rtol=1e-4)
+    # python-control does not count the phase touching -180 deg exactly at the Nyquist frequency
+    # (it reports gm = inf); the closed-loop pole 1 - g K h reaches -1 at g = 2 / (K h), which is
+    # what the design reports (test_kinematic_design_matches_the_closed_form).
+    assert gm == math.inf and np.all(np.isfinite(d.gain_margin_db))
+
+
+def test_dynamic_margins_agree_with_an_independent_evaluation(dynamic_design):
+    # The loop rebuilt without python-control: scipy's ZOH of the FMU's (A, B, C, D), then
+    # C (zI - A_d)^-1 B_d J_v^-1 evaluated with numpy. (python-control's own stability_margins
+    # is no reference here: on these non-minimal realisations it returns a 17 deg phase margin.)
+    from scipy.signal import cont2discrete
+
+    d, h = dynamic_design, 1e-3
+    p = d.plant
+    Ad, Bd, Cd, Dd, _ = cont2discrete((p.A, p.B, p.C, p.D), h, method="zoh")
+    M = np.linalg.inv(kin.linear_jacobian(d.q0, d.lengths))
+
+    def loop(f_hz, i):
+        z = np.exp(2j * math.pi * f_hz * h)
+        return d.gain * ((Cd @ np.linalg.solve(z * np.eye(len(Ad)) - Ad, Bd) + Dd) @ M)[i, i]
+
+    for i in range(3):
+        Lc = loop(d.crossover_hz[i], i)
+        assert abs(Lc) == pytest.approx(1.0, abs=1e-6)
+        assert 180 + math.degrees(np.angle(Lc)) == pytest.approx(d.phase_margin_deg[i], abs=1e-4)
+        Lp = loop(d.phase_crossover_hz[i], i)
+        assert abs(math.degrees(np.angle(-Lp))) < 1e-4  # on the negative real axis
+        assert -20 * math.log10(abs(Lp)) == pytest.approx(d.gain_margin_db[i], abs=1e-4)
+        # one gain crossover: |L| > 1 below it and < 1 above it, on a grid of its own
+        f = np.logspace(-2, math.log10(0.5 / h), 300)
+        mags = np.array([abs(loop(fq, i)) for fq in f])
+        assert np.all((mags > 1) == (f < d.crossover_hz[i]))
 
 
 def test_dynamic_design_meets_the_spec_and_gives_the_default_gain(dynamic_design):

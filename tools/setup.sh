@@ -26,11 +26,6 @@ if [ ${#missing[@]} -gt 0 ]; then
   apt-get update -qq
   DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >/dev/null
 fi
-if ! command -v cargo >/dev/null 2>&1; then
-  say "cargo (Rust) is needed to build rumoca==${RUMOCA_VERSION} from source; install it with rustup, then run 'make setup' again" >&2
-  exit 1
-fi
-
 if [ ! -x .venv/bin/python ]; then
   say "creating .venv with $($PYTHON --version)"
   "$PYTHON" -m venv .venv
@@ -39,6 +34,10 @@ say "installing pinned Python packages (requirements.txt, constraints.txt)"
 .venv/bin/python -m pip install -q --disable-pip-version-check -r requirements.txt -c constraints.txt
 
 if ! .venv/bin/python -c "import rumoca, importlib.metadata as m; assert m.version('rumoca') == '${RUMOCA_VERSION}'" 2>/dev/null; then
+  if ! command -v cargo >/dev/null 2>&1 && ! ls "${PIP_CACHE_DIR:-$HOME/.cache/pip}"/wheels/*/*/*/*/rumoca-"${RUMOCA_VERSION}"-*.whl >/dev/null 2>&1; then
+    say "cargo (Rust) is needed to build rumoca==${RUMOCA_VERSION} from source; install it with rustup, then run 'make setup' again" >&2
+    exit 1
+  fi
   say "installing rumoca==${RUMOCA_VERSION}: pip compiles it from its Rust sources with cargo;"
   say "the first time this takes about 15-25 minutes on 2 cores (pip caches the wheel for later set-ups)"
   # A lighter release profile roughly halves the compile time; the compiler

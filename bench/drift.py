@@ -1,6 +1,6 @@
 """Benchmark (prints, never fails): foot drift over N step cycles, open vs closed controller.
 
-    .venv/bin/python tools/bench_drift.py [--cycles 100] [--step 0.001] [--fmu fmus/HexapodLeg.fmu]
+    .venv/bin/python bench/drift.py [--cycles 100] [--step 0.001] [--fmu fmus/HexapodLeg.fmu]
 
 Drift is |foot at the end of the last cycle - foot at the start| (each
 cycle is closed, so an ideal leg returns exactly); the wall time per run is

@@ -1,0 +1,199 @@
+"""Report section: the ideal (kinematic) leg against the dynamic leg on the same scenarios (issue 4).
+
+Both FMUs run under the same controller and desired path; the section
+compares the foot tracking error of each, the dynamic leg's joint torques
+against the servos' stall torque, where the torque saturates, and the servo
+lag (the delay between commanded and sensed joint speed).
+
+Wiring it into the report (``cosim.report.render``): run
+:func:`comparison_runs` and add ``("The ideal and the dynamic leg",
+ideal_vs_dynamic(pairs))`` to the sections.
+"""
+
+from __future__ import annotations
+
+import io
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from cosim import master, trajectory  # noqa: E402
+from cosim.report.html import esc, figure, p, table  # noqa: E402
+from cosim.torque_plot import stall_torques  # noqa: E402
+
+JOINTS = ("hip", "knee", "ankle")
+
+#: The scenarios compared: name -> (stroke m, stance speed m/s, lift m, swing time s). The first is the
+#: report's step cycle; the second swings ten times faster, beyond what the servos can follow.
+SCENARIOS = {
+    "step cycle": (0.04, 0.02, 0.02, 1.0),
+    "fast swing": (0.04, 0.02, 0.02, 0.1),
+}
+
+
+def holding_start_values(dynamic_fmu, lengths=None):
+    """Start values of the servo integrators that hold the leg still at its initial angles.
+
+    The integrators start at 0 by default (servos switched on unloaded), so the
+    leg first sags under gravity; started at the gravity torques g(q0), read
+    from the FMU's ``tau_grav_i`` outputs, the servos hold it from t = 0.
+
+    Returns
+    -------
+    dict of str to float
+        ``hip_servo.tau_i``, ``knee_servo.tau_i``, ``ankle_servo.tau_i`` (N·m).
+    """
+    from cosim.fmu import CoSimulationFMU
+
+    start = {} if lengths is None else dict(zip(master.LENGTHS, lengths))
+    with CoSimulationFMU(dynamic_fmu, start_values=start) as fmu:
+        g = fmu.get(["tau_grav_1", "tau_grav_2", "tau_grav_3"])
+    return {f"{name}_servo.tau_i": float(x) for name, x in zip(JOINTS, g)}
+
+
+def comparison_runs(ideal_fmu, dynamic_fmu, lengths=None, step=1e-3, controller="open", hold=True):
+    """Each scenario of :data:`SCENARIOS` on both FMUs.
+
+    With ``hold``, the dynamic leg's servos start holding it against gravity
+    (:func:`holding_start_values`), so the comparison shows the servo lag and
+    the torque limit rather than the sag at switch-on.
+
+    Returns
+    -------
+    list of (name, ideal Results, dynamic Results)
+    """
+    held = holding_start_values(dynamic_fmu, lengths) if hold else None
+    out = []
+    for name, (stroke, speed, lift, swing) in SCENARIOS.items():
+        def make(p0, a=stroke, v=speed, h=lift, s=swing):
+            return trajectory.step_cycle(p0, a, v, h, s, 1)
+
+        ideal = master.simulate(ideal_fmu, make, step=step, lengths=lengths, controller=controller)
+        dyn = master.simulate(dynamic_fmu, make, step=step, lengths=lengths, controller=controller,
+                              start_values=held)
+        dyn.meta["servo_start"] = "holding g(q0)" if hold else "unloaded"
+        out.append((name, ideal, dyn))
+    return out
+
+
+def servo_lag(res, max_lag=0.2):
+    """Delay (s) per joint that best aligns the sensed speed with the commanded one, shape (3,).
+
+    The command held over [t_k, t_k+1] is compared with the speed qd(t + d)
+    for d on a grid of communication steps up to ``max_lag``; the lag is the
+    d of least mean squared difference (0 for an ideal joint).
+    """
+    t = res.time
+    h = float(t[1] - t[0])
+    lags = np.arange(0, int(round(max_lag / h)) + 1)
+    out = np.empty(3)
+    for j in range(3):
+        qd = res.outputs[f"qd_{j + 1}"]
+        cmd = res.qdot_cmd[:, j]
+        n = len(t) - lags[-1] - 1
+        cost = [np.mean((qd[1 + k:1 + k + n] - cmd[:n]) ** 2) for k in lags]
+        out[j] = lags[int(np.argmin(cost))] * h
+    return out
+
+
+def saturation_intervals(res, j):
+    """Time intervals (s) during which servo j (0-based) is at its torque limit: list of (start, end)."""
+    sat = np.asarray(res.outputs[f"sat_{j + 1}"]) > 0.5
+    t = res.time
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], sat.astype(int), [0]])))
+    return [(float(t[a]), float(t[min(b, len(t) - 1)])) for a, b in zip(edges[::2], edges[1::2])]
+
+
+def _png(fig):
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=130)
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def comparison_figure(name, ideal, dyn, stall):
+    """Foot error of both legs over time, and the dynamic leg's torques against the stall torque (PNG bytes)."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.6), constrained_layout=True)
+    ax = axes[0]
+    ax.plot(ideal.time, 1e3 * ideal.error, color="tab:blue", lw=1.2, label="ideal leg (HexapodLeg)")
+    ax.plot(dyn.time, 1e3 * dyn.error, color="tab:red", lw=1.2, label="dynamic leg (HexapodLegDynamic)")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("foot tracking error [mm]")
+    ax.set_title(f"{name}: foot tracking error", fontsize=9)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ax = axes[1]
+    colours = ("tab:green", "tab:orange", "tab:purple")
+    for j in range(3):
+        ax.plot(dyn.time, dyn.outputs[f"tau_{j + 1}"], color=colours[j], lw=1.2, label=f"{JOINTS[j]} torque")
+    if stall is not None:
+        ax.axhline(stall.max(), color="k", ls="--", lw=1.0, label=f"± stall torque {stall.max():.2f} N·m")
+        ax.axhline(-stall.max(), color="k", ls="--", lw=1.0)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("actuator torque [N·m]")
+    ax.set_title(f"{name}: dynamic leg, servo torques", fontsize=9)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, ncol=2)
+    return _png(fig)
+
+
+def ideal_vs_dynamic(pairs, figure_number="9"):
+    """The section's HTML: a table per scenario and leg, and one figure per scenario.
+
+    Parameters
+    ----------
+    pairs : list of (name, ideal Results, dynamic Results), from :func:`comparison_runs`
+    figure_number : str
+        Prefix of the figure numbers (the section's number).
+    """
+    from cosim.report.sections_simulation import run_caption
+
+    dyn0 = pairs[0][2]
+    stall = stall_torques(dyn0.meta.get("fmu"))
+    out = [p(
+        "The ideal leg of the previous sections follows every joint speed command at once. The dynamic leg "
+        "(<code>HexapodLeg.LegDynamic</code>) has the same frames and links with mass and inertia (hobby servos of "
+        "the MG996R class at the joints, their masses included), gravity along −z<sub>0</sub>, and at each joint a "
+        "speed-controlled servo whose torque is limited to its stall torque"
+        + (f" ({', '.join(f'{x:.2f}' for x in stall)} N·m)" if stall is not None else "")
+        + ", with viscous friction and the rotor inertia through the gearbox. Both run the same controller and "
+        "desired foot path; the dynamic leg's accelerations were checked against Pinocchio (tests/test_dynamics.py). "
+        + ("Its servos start holding the leg against gravity (integrators at g(q<sub>0</sub>)); started unloaded, "
+           "the leg would first sag under its weight. " if dyn0.meta.get("servo_start") == "holding g(q0)" else "")
+        + "The controller is the report's open-loop one, so whatever the servos lose is not made up later. "
+        "Servo lag: the delay that best aligns each sensed joint speed with its command. A servo also lags in "
+        "angle: its integral gain K<sub>i</sub> acts as a position stiffness, so a joint carrying a torque τ "
+        "(friction, gravity, inertia) trails its commanded angle by about τ / K<sub>i</sub>.")]
+    rows = []
+    for name, ideal, dyn in pairs:
+        s = dyn.summary()
+        lag = servo_lag(dyn)
+        sat = [saturation_intervals(dyn, j) for j in range(3)]
+        for leg, r in (("ideal", ideal), ("dynamic", dyn)):
+            e = 1e3 * r.error
+            row = [esc(name), leg, f"{e.max():.4f}", f"{np.sqrt(np.mean(e ** 2)):.4f}", f"{e[-1]:.4f}"]
+            if leg == "dynamic":
+                row += [" / ".join(f"{x:.3f}" for x in s["peak_torque_N_m"]),
+                        " / ".join(f"{100 * x:.1f}" for x in s["time_at_torque_limit"]),
+                        " / ".join(f"{1e3 * x:.0f}" for x in lag)]
+            else:
+                row += ["–", "–", "0 / 0 / 0"]
+            rows.append(row)
+        where = "; ".join(f"{JOINTS[j]}: " + ", ".join(f"{a:.3f}–{b:.3f} s" for a, b in sat[j][:3])
+                          + (f" (+{len(sat[j]) - 3} more)" if len(sat[j]) > 3 else "")
+                          for j in range(3) if sat[j])
+        rows_note = f"<b>{esc(name)}</b>: " + (f"the torque saturates at {where}." if where else
+                                               "no servo reaches its stall torque.")
+        out.append(p(rows_note))
+    out.insert(1, table(["scenario", "leg", "max error [mm]", "RMS error [mm]", "final error [mm]",
+                         "peak |τ| hip/knee/ankle [N·m]", "time at limit [%]", "servo lag [ms]"], rows,
+                        left_columns=(0, 1)))
+    for i, (name, ideal, dyn) in enumerate(pairs, 1):
+        out.append(figure(comparison_figure(name, ideal, dyn, stall), (
+            f"<b>Figure {figure_number}.{i}</b>: {esc(name)}: foot tracking error of the ideal and the dynamic leg "
+            "(left) and the dynamic leg's actuator torques against the stall torque (right). Ideal: "
+            + run_caption(ideal) + " Dynamic: " + run_caption(dyn)), f"fig-dynamic-{i}"))
+    return "".join(out)
