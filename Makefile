@@ -95,7 +95,7 @@ bench: $(LEG_FMU) $(BENCH_C)
 $(BENCH_C): bench/c_loop.c | $(STAMP)
 	@mkdir -p $(@D)
 	cc -O2 -Wall -I"$$($(PY) -c 'import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), "c-code"))')" \
-	  -o $@ bench/c_loop.c -ldl -lm
+	  -o $@.partial bench/c_loop.c -ldl -lm && mv -f $@.partial $@
 
 clean:
 	rm -rf reports fmus/build fmus/*.fmu .pytest_cache

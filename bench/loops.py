@@ -128,7 +128,7 @@ def time_fmpy(fmu_path, step, duration, start_values, u_const):
     total = time.perf_counter() - t0
     n = len(res) - 1
     # The first callback comes after the first step: the stamps span n - 1 steps.
-    per_step = (stamps["last"] - stamps["first"]) / (stamps["calls"] - 1)
+    per_step = (stamps["last"] - stamps["first"]) / (stamps["calls"] - 1) if stamps["calls"] > 1 else total / max(n, 1)
     return {"loop_us_per_step": 1e6 * per_step, "total_s": total, "n_steps": n}, res
 
 

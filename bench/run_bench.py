@@ -41,6 +41,7 @@ import commands  # noqa: E402
 import loops  # noqa: E402
 from cosim import master  # noqa: E402
 from cosim.controller import InverseJacobianController  # noqa: E402
+from cosim.errors import CosimError  # noqa: E402
 from cosim.results import atomic_outputs, file_sha256  # noqa: E402
 
 #: Settings of a full run and of --quick.
@@ -237,6 +238,14 @@ def main(argv=None):
     cfg = dict(QUICK if args.quick else FULL)
     cfg["duration"] = args.duration or cfg["duration"]
     cfg["repeats"] = args.repeats or cfg["repeats"]
+    n = round(cfg["duration"] / args.step) if args.step > 0 else 0
+    if not (args.step > 0 and n >= 2 and abs(n * args.step - cfg["duration"]) <= 1e-9 * cfg["duration"]):
+        print(f"error: --duration {cfg['duration']:g} s must be at least two whole --step {args.step:g} s steps",
+              file=sys.stderr)
+        return 2
+    if cfg["repeats"] < 1:
+        print(f"error: --repeats must be at least 1, got {cfg['repeats']}", file=sys.stderr)
+        return 2
     for path, what in ((args.fmu, "FMU"), (args.c_loop, "C loop program")):
         if not os.path.isfile(path):
             print(f"error: the {what} {path} is missing; run 'make bench' (it builds both)", file=sys.stderr)
@@ -248,8 +257,12 @@ def main(argv=None):
     import fmpy
 
     data = {}
-    lengths, q0, start = start_values(args.fmu)
-    data["loops"] = measure_loops(args.fmu, args.c_loop, args.step, cfg["duration"], cfg["repeats"], log)
+    try:
+        lengths, q0, start = start_values(args.fmu)
+        data["loops"] = measure_loops(args.fmu, args.c_loop, args.step, cfg["duration"], cfg["repeats"], log)
+    except (CosimError, RuntimeError) as exc:  # a broken FMU or C loop: one line, no traceback
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     log("bench: where the step time goes")
     default = data["loops"]["default_controller"]
     controllers = {"open": InverseJacobianController(lengths)}

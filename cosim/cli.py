@@ -84,6 +84,8 @@ def build_parser():
                    help="least phase margin in deg (default 60)")
     d.add_argument("--gain-margin", type=_finite("gain margin"), default=10.0,
                    help="least gain margin in dB (default 10)")
+    d.add_argument("--delay-steps", type=int, choices=(0, 1), default=0,
+                   help="extra steps of loop delay: 0 for this master, 1 for a Jacobi engine such as Ecos (default 0)")
     d.add_argument("--target-step", type=_finite("target step"), default=1.0,
                    help="step of the foot target along x for the check, mm (default 1)")
     d.add_argument("--out", default="reports/design", help="output directory (default reports/design)")
@@ -239,7 +241,8 @@ def _design(args):
     result = design.run_design(args.fmu, args.out, step=args.step,
                                spec={"crossover_hz": args.crossover, "phase_margin_deg": args.phase_margin,
                                      "gain_margin_db": args.gain_margin},
-                               amplitude=args.target_step * 1e-3, plot=not args.no_plot)
+                               amplitude=args.target_step * 1e-3, plot=not args.no_plot,
+                               delay_steps=args.delay_steps)
     print(design.summary_text(result))
     for path in result["written"]:
         print(f"  wrote {path}")

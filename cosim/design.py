@@ -361,7 +361,11 @@ def cosimulated_step(design, fmu_path=None, axis=0, amplitude=1e-3, duration=0.5
 
     The target sits at ``p0 + amplitude e_axis`` from t = 0 (the desired
     path is constant, so the feedforward is 0 and only the feedback acts);
-    the FMU starts at the design's operating point (trimmed servos).
+    the FMU starts at the design's operating point (trimmed servos). For a
+    design with ``delay_steps=1`` the controller is wrapped in
+    :class:`cosim.ecos.OneStepDelay`, which applies the command of the
+    previous communication point as a Jacobi-type engine (Ecos, the SSP
+    run) does.
 
     Returns
     -------
@@ -382,6 +386,12 @@ def cosimulated_step(design, fmu_path=None, axis=0, amplitude=1e-3, duration=0.5
                                      [("step target", target)])
 
     ctrl = ResolvedRateController(design.lengths, gain=design.gain, step=design.step)
+    if design.delay_steps == 1:
+        from cosim.ecos import OneStepDelay
+
+        ctrl = OneStepDelay(ctrl)
+    elif design.delay_steps:
+        raise ConfigError(f"a co-simulated check exists for 0 or 1 steps of delay, not {design.delay_steps}")
     res = master.simulate(fmu_path, make, step=design.step, duration=duration, q0=design.q0,
                           lengths=design.lengths, controller=ctrl, start_values=design.start_values)
     return res.time, res.foot[:, axis] - res.foot[0, axis], res
@@ -487,7 +497,7 @@ def step_figure(design, comparison, path):
 
 
 def run_design(fmu_path=DEFAULT_DYNAMIC_FMU, out_dir="reports/design", step=1e-3, spec=None, axis=0,
-               amplitude=1e-3, duration=0.5, plot=True):
+               amplitude=1e-3, duration=0.5, plot=True, delay_steps=0):
     """Design K, check it on a co-simulated step, and write figures and design.json to ``out_dir``.
 
     This is the entry point for the report: the returned dict has the
@@ -503,7 +513,8 @@ def run_design(fmu_path=DEFAULT_DYNAMIC_FMU, out_dir="reports/design", step=1e-3
     from cosim.results import atomic_outputs
 
     spec = {**SPEC, **(spec or {})}
-    d = design_gain(fmu_path, step, spec["crossover_hz"], spec["phase_margin_deg"], spec["gain_margin_db"])
+    d = design_gain(fmu_path, step, spec["crossover_hz"], spec["phase_margin_deg"], spec["gain_margin_db"],
+                    delay_steps=delay_steps)
     c = compare_step(d, axis, amplitude, duration)
     step_summary = {k: v for k, v in c.items() if k not in ("t", "y_predicted", "y_cosimulated")}
     names = []

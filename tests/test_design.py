@@ -150,6 +150,30 @@ def test_predicted_step_matches_the_cosimulated_one(which, kinematic_design, dyn
     assert np.max(np.abs(c["y_cosimulated"] - y_wrong)) > 20 * c["max_difference_m"]
 
 
+def test_one_step_delay_of_a_jacobi_engine_is_modelled(dynamic_fmu):
+    # The loop as Ecos or the SSP run closes it: the command of t_k-1 applied over [t_k, t_k+1]
+    # (cosim.ecos.OneStepDelay in our master). A 20 Hz crossover makes the delay show; a 0.05 mm
+    # step keeps the joints below their speed limit (linear). Such an engine applies u_0 over the
+    # first two steps where the z^-1 model applies 0 over the first, so the curves differ early
+    # (by ~9 % of the step); rise time and overshoot agree.
+    kw = dict(step=1e-3, crossover_hz=20.0, phase_margin_deg=30.0)
+    d1 = design.design_gain(dynamic_fmu, delay_steps=1, **kw)
+    c1 = design.compare_step(d1, amplitude=5e-5, duration=0.2)
+    p1, s1 = c1["predicted"], c1["cosimulated"]
+    assert s1["overshoot_percent"] > 10.0  # the delay shows
+    assert abs(c1["rise_time_ratio"] - 1) <= 0.2
+    assert abs(s1["overshoot_percent"] - p1["overshoot_percent"]) <= 0.2 * p1["overshoot_percent"]
+    # the undelayed model of the same gain misses that overshoot by more than 20 %
+    d0 = design.design_gain(dynamic_fmu, **kw)
+    assert d0.gain == pytest.approx(d1.gain, rel=1e-9)  # same crossover: the delay only adds phase
+    _, y0 = d0.predicted_step(0, 5e-5, 0.2)
+    p0 = design.step_figures(y0, c1["t"], 5e-5)
+    assert abs(s1["overshoot_percent"] - p0["overshoot_percent"]) > 0.2 * p0["overshoot_percent"]
+    # and without the delay our master's run is the undelayed model, number for number
+    c0 = design.compare_step(d0, amplitude=5e-5, duration=0.2)
+    assert c0["max_difference_m"] < 1e-5 * c0["amplitude_m"]
+
+
 def test_design_command_writes_figures_and_json(dynamic_fmu, tmp_path):
     out = tmp_path / "design"
     proc = run_cli("design", "--fmu", dynamic_fmu, "--out", out)
@@ -173,3 +197,15 @@ def test_design_command_bad_input(tmp_path, args, fragment):
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("error: ") and fragment in lines[0], proc.stderr
     assert not out.exists() or list(pathlib.Path(out).iterdir()) == []
+
+
+def test_report_section_carries_the_designs_numbers(leg_fmu, dynamic_fmu):
+    from cosim.report import sections_controller
+
+    html = sections_controller.controller_section(leg_fmu, dynamic_fmu, step=2e-3, cycles=3)
+    d = design.design_gain(dynamic_fmu, step=2e-3)
+    assert f"K = {d.gain:.2f} s<sup>−1</sup>" in html
+    assert html.count("<figure") == 2 and "data:image/png;base64," in html
+    for i in range(3):
+        assert f"<td class=\"\">{d.phase_margin_deg[i]:.1f}</td>" in html
+    assert "<td class=\"l\">open</td>" in html and "<td class=\"l\">closed</td>" in html
