@@ -79,8 +79,9 @@ design: $(DYN_FMU)
 # Lengths not given are the FMU's (0.05, 0.10, 0.10 m).
 REPORT_LENGTHS = $(if $(L1)$(L2)$(L3),--lengths $(or $(L1),0.05) $(or $(L2),0.10) $(or $(L3),0.10))
 REPORT_ARGS ?=
-report: $(LEG_FMU)
-	$(PY) -m cosim report --fmu $(LEG_FMU) --out reports $(REPORT_LENGTHS) $(REPORT_ARGS)
+# Sections 9-10 (issues 4, 5) run the dynamic leg FMU too.
+report: $(LEG_FMU) $(DYN_FMU)
+	$(PY) -m cosim report --fmu $(LEG_FMU) --dynamic-fmu $(DYN_FMU) --out reports $(REPORT_LENGTHS) $(REPORT_ARGS)
 
 # Benchmarks (bench/run_bench.py): master vs fmpy.simulate_fmu vs the loop in C,
 # whole commands, memory. BENCH_ARGS=--quick for a short run.

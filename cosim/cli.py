@@ -121,6 +121,8 @@ def build_parser():
                        description="Derive, simulate and write the study as one self-contained HTML file "
                                    "and its PDF (printed by headless Chromium).")
     r.add_argument("--fmu", default=DEFAULT_FMU, help=f"the leg FMU to co-simulate (default {DEFAULT_FMU})")
+    r.add_argument("--dynamic-fmu", default="fmus/HexapodLegDynamic.fmu",
+                   help="the dynamic leg FMU of sections 9-10 (default fmus/HexapodLegDynamic.fmu)")
     r.add_argument("--lengths", type=_finite("length"), nargs=3, metavar=("L1", "L2", "L3"),
                    help="link lengths in m (default: the FMU's, 0.05 0.10 0.10)")
     r.add_argument("--out", default="reports", help="output directory (default reports)")
@@ -137,7 +139,13 @@ def _report(args):
             kin._lengths(args.lengths)
         except ValueError as exc:
             raise CosimError(str(exc)) from None
-    written, seconds = report.build(args.out, fmu=args.fmu, lengths=args.lengths)
+    import os
+
+    if not os.path.isfile(args.dynamic_fmu):
+        # Checked first: sections 9-10 come after the study's eight, which take a while to compute.
+        raise CosimError(f"dynamic leg FMU not found: {args.dynamic_fmu} (build it with 'make fmu' or pass "
+                         "--dynamic-fmu PATH)")
+    written, seconds = report.build(args.out, fmu=args.fmu, lengths=args.lengths, dynamic_fmu=args.dynamic_fmu)
     for path in written:
         print(f"  wrote {path}")
     print(f"report made in {seconds:.1f} s")

@@ -1,7 +1,8 @@
 """Foot-velocity controllers: the study's open-loop one and the closed-loop default.
 
 Every controller is a callable ``controller(t, q, x, x_d, xdot_d) -> qdot``
-with a ``name`` and a ``reset()``:
+with a ``name`` and a ``reset(n_calls=None)`` (the master calls it before a
+run with the number of calls the run will make):
 
 * :class:`InverseJacobianController` (``"open"``) reproduces the study;
 * :class:`ResolvedRateController` (``"closed"``) is the default: feedback on
@@ -52,7 +53,8 @@ class InverseJacobianController:
         self.singular_tol = float(singular_tol)
         self._last_det_sign = 0.0
 
-    def reset(self):
+    def reset(self, n_calls=None):
+        """Forget the previous run's determinant sign (``n_calls`` is unused: nothing is logged)."""
         self._last_det_sign = 0.0
 
     def normalised_det(self, q):
@@ -183,6 +185,12 @@ class ResolvedRateController:
     direction and only slows down. With a servo that lags (the dynamic
     leg) the angle look-ahead is that of the command, not of the joint.
 
+    Per call the work is scalar: J_v = R(theta_1) B with R orthogonal and B
+    block-diagonal (hip; knee and ankle, see
+    :func:`cosim.kinematics.linear_jacobian_factors`), so sigma_min, the
+    inverse and the damped least squares are those of a scalar and of a
+    2x2 matrix, in closed form, with the results of the 3x3 SVD to rounding.
+
     Parameters
     ----------
     lengths : sequence of 3 floats
@@ -202,13 +210,17 @@ class ResolvedRateController:
 
     Attributes
     ----------
-    log : dict of str to list
-        Per call: ``t`` (s), ``sigma_min`` (m/rad), ``damping`` (lambda, m/rad),
-        ``speed_scale`` (the speed-limit factor s_speed), ``limit_blocked``
-        (how many joints were stopped on an angle limit) and
-        ``velocity_deficit`` (m/s), the norm of ``J_v qdot - v``: how much of
-        the commanded foot velocity damping and the limits gave up. Cleared
-        by :meth:`reset`.
+    log : dict of str to 1D float array, each of shape (calls,)
+        Per call: ``t`` (s; NaN for ``t=None``), ``sigma_min`` (m/rad),
+        ``damping`` (lambda, m/rad), ``speed_scale`` (the speed-limit factor
+        s_speed), ``limit_blocked`` (how many joints were stopped on an angle
+        limit) and ``velocity_deficit`` (m/s), the norm of ``J_v qdot - v``:
+        how much of the commanded foot velocity damping and the limits gave
+        up. Views of one preallocated array (:class:`SignalLog`), not Python
+        lists; cleared by :meth:`reset`.
+
+    The parameters are read once, at construction: build a new controller to
+    change them.
     """
 
     name = "closed"
@@ -231,12 +243,24 @@ class ResolvedRateController:
             raise ConfigError(f"damping needs 0 < lambda_max < sigma_0 (m/rad), got {lambda_max!r}, {sigma_0!r}")
         self.sigma_0 = float(sigma_0)
         self.lambda_max = float(lambda_max)
+        # The per-call path reads its parameters as tuples of Python floats.
+        self._gain = tuple(self.gain.tolist())
+        self._speed_limit = tuple(self.speed_limit.tolist())
+        self._lower, self._upper = tuple(limits[:, 0].tolist()), tuple(limits[:, 1].tolist())
         self.reset()
 
-    def reset(self):
-        """Forget the log of a previous run."""
-        self.log = {key: [] for key in ("t", "sigma_min", "damping", "speed_scale", "limit_blocked",
-                                        "velocity_deficit")}
+    def reset(self, n_calls=None):
+        """Forget the log of a previous run; ``n_calls`` (optional) is how many calls the next run makes.
+
+        The master passes its number of communication points, so the log is
+        allocated once at its final size; without it the log grows as needed.
+        """
+        self._log = SignalLog(LOG_FIELDS, n_calls)
+
+    @property
+    def log(self):
+        """The per-call log: name -> 1D float array view, one entry per call (see the class docstring)."""
+        return self._log.columns()
 
     def damping(self, sigma_min):
         """Damping lambda (m/rad) scheduled on the smallest singular value ``sigma_min`` (m/rad)."""
@@ -250,62 +274,117 @@ class ResolvedRateController:
         Arguments as :meth:`InverseJacobianController.__call__`; ``x`` (the
         foot position measured by the FMU, m) closes the loop.
         """
-        q = np.asarray(q, dtype=float)
-        v = np.asarray(xdot_d, dtype=float) + self.gain * (np.asarray(x_d, dtype=float) - np.asarray(x, dtype=float))
-        Jv = kinematics.linear_jacobian(q, self.lengths)
-        sigma_min = float(np.linalg.svd(Jv, compute_uv=False)[-1])
+        # Everything below is Python float arithmetic on the factors of J_v = R B
+        # (kinematics.linear_jacobian_factors): numpy's per-call overhead on 3x3 and
+        # scalar operations (svd, solve, clip, norm) was most of a step's time (make bench).
+        c1, s1, reach, ((a, b), (c, d)) = kinematics.linear_jacobian_factors(q, self.lengths)
+        q0, q1, q2 = _floats3(q)
+        px, py, pz = _floats3(x)
+        dx, dy, dz = _floats3(x_d)
+        vx, vy, vz = _floats3(xdot_d)
+        g0, g1, g2 = self._gain
+        vx, vy, vz = vx + g0 * (dx - px), vy + g1 * (dy - py), vz + g2 * (dz - pz)
+        # The command in the leg's frame (e_t, e_r, e_z): J_v qdot = v  <=>  B qdot = R^T v.
+        wt, wr, wz = c1 * vy - s1 * vx, c1 * vx + s1 * vy, vz
+
+        # J_v's singular values are |reach| and those of A (R is orthogonal).
+        det_a = a * d - b * c
+        sigma_min = min(abs(reach), _smallest_singular_value_2x2(a, b, c, d, det_a))
         lam = self.damping(sigma_min)
-        if lam == 0.0:
-            qdot = np.linalg.solve(Jv, v)  # the exact inverse: cheaper than through the SVD
-        else:
-            U, S, Vt = np.linalg.svd(Jv)
-            qdot = Vt.T @ ((S / (S * S + lam * lam)) * (U.T @ v))
+        mu = lam * lam
+        # Damped least squares B^T (B B^T + mu I)^-1 w, block by block: the exact inverse
+        # B^-1 w when mu = 0. For A, with its adjugate adj A = [[d, -b], [-c, a]]:
+        #   A^T (A A^T + mu I)^-1 = (det(A) adj(A) + mu A^T) / (det(A)^2 + mu |A|_F^2 + mu^2),
+        # since A^T adj(A)^T = det(A) I. Unlike the normal equations this does not square
+        # A's condition number; it equals V diag(sigma / (sigma^2 + lambda^2)) U^T w.
+        qd0 = reach * wt / (reach * reach + mu)
+        den = det_a * det_a + mu * (a * a + b * b + c * c + d * d) + mu * mu
+        qd1 = (det_a * (d * wr - b * wz) + mu * (a * wr + c * wz)) / den
+        qd2 = (det_a * (a * wz - c * wr) + mu * (b * wr + d * wz)) / den
 
         # Angle limits first: a joint whose step would cross its limit is stopped on
         # it, and the other joints re-solve the task without it (least squares, same
         # damping). Scaling the whole vector instead would freeze the leg whenever the
         # command leans on a limit, however little.
         h = self.step
-        lo, hi = self.joint_limits[:, 0], self.joint_limits[:, 1]
-        blocked = np.zeros(3, dtype=bool)
-        after = q + h * qdot
-        inside = bool(np.all((after <= hi) & (after >= lo)))
-        for _ in range(0 if inside else 3):
-            after = q + h * qdot
-            crossing = ~blocked & (((after > hi) & (qdot > 0)) | ((after < lo) & (qdot < 0)))
-            if not crossing.any():
-                break
-            blocked |= crossing
-            qdot[blocked] = (np.clip(q[blocked] + h * qdot[blocked], lo[blocked], hi[blocked]) - q[blocked]) / h
-            free = ~blocked
-            if free.any():
-                Jf = Jv[:, free]
-                r = v - Jv[:, blocked] @ qdot[blocked]
-                qdot[free] = np.linalg.solve(Jf.T @ Jf + (lam * lam + 1e-30) * np.eye(int(free.sum())), Jf.T @ r)
+        (lo0, lo1, lo2), (hi0, hi1, hi2) = self._lower, self._upper
+        inside = (lo0 <= q0 + h * qd0 <= hi0) and (lo1 <= q1 + h * qd1 <= hi1) and (lo2 <= q2 + h * qd2 <= hi2)
+        n_blocked = 0
+        if not inside:
+            qd = [qd0, qd1, qd2]
+            columns = ((reach, 0.0, 0.0), (0.0, a, c), (0.0, b, d))  # of B, m/rad
+            n_blocked = self._stop_on_limits((q0, q1, q2), qd, (wt, wr, wz), columns, mu)
+            qd0, qd1, qd2 = qd
 
         # Speed limit: scale the whole vector, so the foot keeps its direction. Scaling a
         # step that ends inside the angle limits keeps it inside.
-        peak = np.max(np.abs(qdot) / self.speed_limit)
+        l0, l1, l2 = self._speed_limit
+        peak = max(abs(qd0) / l0, abs(qd1) / l1, abs(qd2) / l2)
         s_speed = 1.0 if peak <= 1.0 else 1.0 / peak
-        qdot = qdot * s_speed
+        if s_speed != 1.0:
+            qd0, qd1, qd2 = qd0 * s_speed, qd1 * s_speed, qd2 * s_speed
 
-        log = self.log
-        log["t"].append(float(t) if t is not None else math.nan)
-        log["sigma_min"].append(sigma_min)
-        log["damping"].append(lam)
-        log["speed_scale"].append(s_speed)
-        log["limit_blocked"].append(int(blocked.sum()))
-        exact = lam == 0.0 and inside and s_speed == 1.0
-        log["velocity_deficit"].append(0.0 if exact else float(np.linalg.norm(Jv @ qdot - v)))
-        return qdot
+        # |J_v qdot - v| = |B qdot - w| (R is orthogonal); zero by construction when exact.
+        exact = mu == 0.0 and inside and s_speed == 1.0
+        deficit = 0.0 if exact else math.hypot(reach * qd0 - wt, a * qd1 + b * qd2 - wr, c * qd1 + d * qd2 - wz)
+        self._log.append((math.nan if t is None else float(t), sigma_min, lam, s_speed, n_blocked, deficit))
+        return np.array((qd0, qd1, qd2))
+
+    def _stop_on_limits(self, q, qd, w, columns, mu):
+        """Stop the joints whose next step would cross an angle limit on it; the others re-solve.
+
+        Parameters
+        ----------
+        q : tuple of 3 floats
+            Joint angles, rad.
+        qd : list of 3 floats
+            Joint speeds, rad/s; changed in place.
+        w : tuple of 3 floats
+            Foot velocity command in the leg's frame (e_t, e_r, e_z), m/s.
+        columns : tuple of 3 tuples of 3 floats
+            The columns of B (J_v = R B), m/rad.
+        mu : float
+            Damping lambda^2, (m/rad)^2.
+
+        Returns
+        -------
+        int
+            How many joints were stopped on a limit.
+        """
+        h = self.step
+        lo, hi = self._lower, self._upper
+        blocked = [False, False, False]
+        # At most three rounds: each blocks at least one more joint or ends.
+        for _ in range(3):
+            crossing = [i for i in range(3) if not blocked[i] and (
+                (q[i] + h * qd[i] > hi[i] and qd[i] > 0.0) or (q[i] + h * qd[i] < lo[i] and qd[i] < 0.0))]
+            if not crossing:
+                break
+            for i in crossing:
+                blocked[i] = True
+            stopped = [i for i in range(3) if blocked[i]]
+            for i in stopped:
+                qd[i] = (min(max(q[i] + h * qd[i], lo[i]), hi[i]) - q[i]) / h  # lands on the limit
+            free = [i for i in range(3) if not blocked[i]]
+            if free:
+                # What the free joints still have to deliver, and their damped least squares
+                # (1e-30: a well-defined solve even undamped and rank-deficient).
+                rest = [w[k] - sum(columns[i][k] * qd[i] for i in stopped) for k in range(3)]
+                for i, value in zip(free, _regularised_least_squares([columns[i] for i in free], rest, mu + 1e-30)):
+                    qd[i] = value
+        return sum(blocked)
 
     def signals(self):
-        """The log as arrays, for results.csv: name -> 1D array, one entry per call."""
+        """The log as arrays, for results.csv: name -> 1D array, one entry per call.
+
+        Contiguous copies, so the results do not hold on to (or change with) the log.
+        """
+        log = self.log
         return {
-            "ctrl_sigma_min_Jv": np.asarray(self.log["sigma_min"]),
-            "ctrl_damping": np.asarray(self.log["damping"]),
-            "ctrl_speed_scale": np.asarray(self.log["speed_scale"]),
-            "ctrl_limit_blocked": np.asarray(self.log["limit_blocked"], dtype=float),
+            "ctrl_sigma_min_Jv": log["sigma_min"].copy(),
+            "ctrl_damping": log["damping"].copy(),
+            "ctrl_speed_scale": log["speed_scale"].copy(),
+            "ctrl_limit_blocked": log["limit_blocked"].copy(),
         }
 
     def report(self, error=None):
@@ -321,9 +400,10 @@ class ResolvedRateController:
         -------
         dict
         """
-        t = np.asarray(self.log["t"])
-        lam = np.asarray(self.log["damping"])
-        deficit = np.asarray(self.log["velocity_deficit"])
+        log = self.log
+        t = log["t"]
+        lam = log["damping"]
+        deficit = log["velocity_deficit"]
         h = self.step
         damped = lam > 0
         rep = {
@@ -336,9 +416,9 @@ class ResolvedRateController:
             "damped_steps": int(damped.sum()),
             "damped_intervals_s": _intervals(t, damped, h),
             "max_damping_m_rad": float(lam.max()) if lam.size else 0.0,
-            "min_sigma_min_Jv_m_rad": float(np.min(self.log["sigma_min"])) if lam.size else None,
-            "speed_limited_steps": int(np.sum(np.asarray(self.log["speed_scale"]) < 1.0)),
-            "angle_limited_steps": int(np.sum(np.asarray(self.log["limit_blocked"]) > 0)),
+            "min_sigma_min_Jv_m_rad": float(np.min(log["sigma_min"])) if lam.size else None,
+            "speed_limited_steps": int(np.sum(log["speed_scale"] < 1.0)),
+            "angle_limited_steps": int(np.sum(log["limit_blocked"] > 0)),
             # Foot-velocity command given up to damping and scaling, integrated over the run:
             # the foot distance (m) the ideal pseudo-inverse would have covered and this did not.
             "velocity_deficit_integral_m": float(np.sum(deficit[:-1]) * h) if deficit.size > 1 else 0.0,
@@ -349,6 +429,107 @@ class ResolvedRateController:
             rep["max_error_while_damped_m"] = float(error[damped].max()) if damped.any() else 0.0
             rep["max_error_undamped_m"] = float(error[~damped].max()) if (~damped).any() else 0.0
         return rep
+
+
+#: The closed controller's per-call log, in the order of its columns (see ResolvedRateController.log).
+LOG_FIELDS = ("t", "sigma_min", "damping", "speed_scale", "limit_blocked", "velocity_deficit")
+
+
+class SignalLog:
+    """Per-call scalar signals in one preallocated float64 array, one row per call.
+
+    Python lists cost 32 bytes and an object per number (11 MiB for a 60 s
+    run at 1 ms); here a call costs one row assignment and 8 bytes per
+    number. Given the number of calls the array is allocated once; beyond
+    its capacity it doubles (amortised constant time per call).
+
+    Parameters
+    ----------
+    fields : sequence of str
+        Names of the columns.
+    capacity : int, optional
+        Calls to make room for (default 4096).
+    """
+
+    def __init__(self, fields, capacity=None):
+        self.fields = tuple(fields)
+        capacity = 4096 if capacity is None else max(int(capacity), 1)
+        self._rows = np.empty((capacity, len(self.fields)))
+        self._n = 0
+
+    def __len__(self):
+        return self._n
+
+    @property
+    def capacity(self):
+        """Rows allocated (calls the log holds before it next grows)."""
+        return self._rows.shape[0]
+
+    def append(self, row):
+        """Add one call's values (a tuple of floats, one per field)."""
+        n = self._n
+        if n == self._rows.shape[0]:
+            grown = np.empty((2 * n, len(self.fields)))
+            grown[:n] = self._rows
+            self._rows = grown
+        self._rows[n] = row
+        self._n = n + 1
+
+    def columns(self):
+        """Name -> 1D array view (shape (calls,)) of the values so far."""
+        rows = self._rows[:self._n]
+        return {name: rows[:, i] for i, name in enumerate(self.fields)}
+
+
+def _floats3(a):
+    """The numbers of a 1D array_like of shape (3,) as a list of Python numbers.
+
+    An array, as the master passes, goes straight through ``tolist`` (a fifth of
+    the cost of ``np.asarray``); a wrong length fails where the caller unpacks it.
+    """
+    return a.tolist() if type(a) is np.ndarray else np.asarray(a, dtype=float).tolist()
+
+
+def _smallest_singular_value_2x2(a, b, c, d, det):
+    """Smallest singular value of ``[[a, b], [c, d]]`` whose determinant is ``det``.
+
+    The singular values are ``Q + R`` and ``|Q - R|`` with ``Q = |(a + d, c - b)| / 2``
+    and ``R = |(a - d, c + b)| / 2`` (Blinn, 1996); the small one is taken as
+    ``|det| / (Q + R)``, which keeps its relative accuracy near a singular
+    matrix, where ``Q - R`` cancels.
+    """
+    sigma_max = 0.5 * (math.hypot(a + d, c - b) + math.hypot(a - d, c + b))
+    return abs(det) / sigma_max if sigma_max > 0.0 else 0.0
+
+
+def _regularised_least_squares(columns, r, mu):
+    """``x`` minimising ``|C x - r|^2 + mu |x|^2`` for a C of one or two columns.
+
+    The normal equations ``(C^T C + mu I) x = C^T r``, solved in closed form.
+
+    Parameters
+    ----------
+    columns : list of 1 or 2 tuples of 3 floats
+        The columns of C.
+    r : sequence of 3 floats
+    mu : float
+        > 0, or the columns independent.
+
+    Returns
+    -------
+    list of 1 or 2 floats
+    """
+    def dot(u, w):
+        return u[0] * w[0] + u[1] * w[1] + u[2] * w[2]
+
+    if len(columns) == 1:
+        (u,) = columns
+        return [dot(u, r) / (dot(u, u) + mu)]
+    u, w = columns
+    guu, gww, guw = dot(u, u) + mu, dot(w, w) + mu, dot(u, w)
+    bu, bw = dot(u, r), dot(w, r)
+    det = guu * gww - guw * guw
+    return [(gww * bu - guw * bw) / det, (guu * bw - guw * bu) / det]
 
 
 def _intervals(t, active, h):

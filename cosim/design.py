@@ -440,10 +440,11 @@ def bode_figure(design, path):
     f = np.logspace(-2, math.log10(0.5 / h), 600)
     H = np.asarray(design.loop_unit(np.exp(2j * math.pi * f * h))) * design.gain
     fig, (am, ap) = plt.subplots(2, 1, figsize=(8, 7), sharex=True, constrained_layout=True)
-    for i, color in zip(range(3), ("tab:blue", "tab:orange", "tab:green")):
+    # Line styles as well as colours: the axes' loops nearly coincide, and the page may be printed in grey.
+    for i, color, ls in zip(range(3), ("tab:blue", "tab:orange", "tab:green"), ("-", "--", ":")):
         Hi = H[i, i]
-        am.semilogx(f, 20 * np.log10(np.abs(Hi)), color=color, label=f"{'xyz'[i]} axis")
-        ap.semilogx(f, np.rad2deg(np.unwrap(np.angle(Hi))), color=color, label=f"{'xyz'[i]} axis")
+        am.semilogx(f, 20 * np.log10(np.abs(Hi)), color=color, ls=ls, lw=1.6, label=f"{'xyz'[i]} axis")
+        ap.semilogx(f, np.rad2deg(np.unwrap(np.angle(Hi))), color=color, ls=ls, lw=1.6, label=f"{'xyz'[i]} axis")
     am.axhline(0, color="k", lw=0.8)
     ap.axhline(-180, color="k", lw=0.8)
     for i in range(3):
@@ -453,7 +454,7 @@ def bode_figure(design, path):
                 xy=(design.crossover_hz[i], design.phase_margin_deg[i] - 180), xytext=(0.05, 0.2),
                 textcoords="axes fraction", arrowprops={"arrowstyle": "->"}, fontsize=9)
     gm = design.gain_margin_db
-    am.set_ylabel("|K L(e^{jωh})| [dB]")
+    am.set_ylabel(r"$|K\,L(e^{j\omega h})|$ [dB]")
     ap.set_ylabel("phase [deg]")
     ap.set_xlabel("frequency [Hz] (up to the Nyquist frequency 1/(2h))")
     am.set_title("loop gain, broken at the foot-position error")

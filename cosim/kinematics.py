@@ -157,23 +157,63 @@ def linear_jacobian(q, lengths=STUDY_LENGTHS) -> np.ndarray:
     -------
     Jv : 2D array, shape (3, 3), in m/rad
     """
+    c1, s1, reach, ((a, b), (c, d)) = linear_jacobian_factors(q, lengths)
+    # J_v = R B written out (see linear_jacobian_factors).
+    return np.array(
+        [
+            [-s1 * reach, c1 * a, c1 * b],
+            [c1 * reach, s1 * a, s1 * b],
+            [0.0, c, d],
+        ]
+    )
+
+
+def linear_jacobian_factors(q, lengths=STUDY_LENGTHS):
+    """J_v factored as ``R(theta_1) B``: a rotation about z_0 times a block-diagonal matrix.
+
+    The hip turns the leg's vertical plane about z_0; the knee and ankle move
+    the foot inside that plane. With the unit vectors ``e_t = (-s1, c1, 0)``
+    (horizontal, normal to the leg's plane: where the hip swings the foot),
+    ``e_r = (c1, s1, 0)`` (horizontal, in the plane) and ``e_z = (0, 0, 1)``
+    as the columns of the rotation ``R`` (s1, c1 = sin, cos theta_1)::
+
+        J_v = R B,   B = [[reach, 0, 0],
+                          [0,     a, b],
+                          [0,     c, d]]
+
+    ``reach`` (m) is the foot's horizontal distance from the hip axis (signed:
+    negative behind it) and ``A = [[a, b], [c, d]]`` (m/rad) is the planar
+    Jacobian of knee and ankle in (e_r, e_z). Since R is orthogonal, J_v's
+    singular values are ``|reach|`` and those of A, ``det A = -L2 L3 sin theta_3``,
+    and any least-squares problem in J_v splits into a scalar one and a 2x2 one
+    (the closed-loop controller uses this instead of a 3x3 SVD per step).
+
+    Parameters
+    ----------
+    q : 1D array_like, shape (3,)
+        Joint angles in rad.
+    lengths : sequence of 3 floats
+        Link lengths (L1, L2, L3) in m.
+
+    Returns
+    -------
+    c1, s1 : float
+        cos theta_1 and sin theta_1.
+    reach : float
+        In m/rad (the hip's column of B: foot speed per hip speed).
+    A : tuple of 2 tuples of 2 floats
+        ((a, b), (c, d)) in m/rad.
+    """
     L1, L2, L3 = _lengths(lengths)
     # Python floats and math: the master calls this every step, and numpy's
     # per-call overhead on scalars was most of its cost (make bench); the
     # arithmetic is the same IEEE double arithmetic.
     t1, t2, t3 = _angles(q).tolist()
-    s1, c1 = math.sin(t1), math.cos(t1)
     s2, c2 = math.sin(t2), math.cos(t2)
     s23, c23 = math.sin(t2 + t3), math.cos(t2 + t3)
     reach = L1 + L3 * c23 + L2 * c2  # horizontal distance foot - hip axis
     height = L3 * s23 + L2 * s2
-    return np.array(
-        [
-            [-s1 * reach, -c1 * height, -L3 * s23 * c1],
-            [c1 * reach, -s1 * height, -L3 * s23 * s1],
-            [0.0, -L3 * c23 - L2 * c2, -L3 * c23],
-        ]
-    )
+    return math.cos(t1), math.sin(t1), reach, ((-height, -L3 * s23), (-L3 * c23 - L2 * c2, -L3 * c23))
 
 
 def det_linear_jacobian(q, lengths=STUDY_LENGTHS) -> float:

@@ -71,7 +71,8 @@ def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None, lengt
         :class:`InverseJacobianController`. A controller with
         ``joint_limits`` has the path checked against them before the run;
         one with ``report()`` / ``signals()`` adds its figures to the
-        summary and its per-step signals to the results.
+        summary and its per-step signals to the results. One with
+        ``reset(n_calls)`` is reset before the run with its number of calls.
     progress : callable (n_steps) -> context with update(k), optional
         Progress display; None for silence.
     start_values : dict of str to float, optional
@@ -90,8 +91,6 @@ def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None, lengt
     if q0.shape != (3,) or not np.all(np.isfinite(q0)):
         raise ConfigError(f"initial joint angles must be three finite numbers, got {q0.tolist()}")
     controller = make_controller(controller, lengths, step)
-    if hasattr(controller, "reset"):
-        controller.reset()
     own_step = getattr(controller, "step", None)
     if own_step is not None and not math.isclose(own_step, step, rel_tol=1e-12):
         raise ConfigError(f"the controller was set up for a {own_step:g} s step but the run uses {step:g} s; "
@@ -127,6 +126,9 @@ def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None, lengt
             if n < 1 or not math.isclose(n * step, T, rel_tol=1e-9, abs_tol=1e-12):
                 raise ConfigError(f"duration {T:g} s is not a whole number of {step:g} s steps")
 
+        if hasattr(controller, "reset"):
+            # One call per communication point: the controller can size its log once.
+            controller.reset(n_calls=n + 1)
         time = np.arange(n + 1) * step
         # Desired velocity over [t_k, t_k+1] is the chord of the desired path,
         # so a held command lands on the next desired point to first order

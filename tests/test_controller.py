@@ -88,6 +88,97 @@ def test_joint_limit_is_reached_not_crossed():
     assert ctrl.log["limit_blocked"][-1] == 1
 
 
+def reference_command(ctrl, q, x, x_d, xdot_d):
+    """The closed controller's algorithm in a second formulation: numpy's 3x3 SVD and solves.
+
+    Returns qdot (rad/s), sigma_min (m/rad), lambda (m/rad), s_speed, joints blocked and |J_v qdot - v| (m/s).
+    """
+    v = xdot_d + ctrl.gain * (x_d - x)
+    J = kin.linear_jacobian(q, ctrl.lengths)
+    U, S, Vt = np.linalg.svd(J)
+    lam = ctrl.damping(S[-1])
+    qdot = Vt.T @ ((S / (S * S + lam * lam)) * (U.T @ v))
+    h, lo, hi = ctrl.step, ctrl.joint_limits[:, 0], ctrl.joint_limits[:, 1]
+    blocked = np.zeros(3, dtype=bool)
+    for _ in range(3):
+        after = q + h * qdot
+        crossing = ~blocked & (((after > hi) & (qdot > 0)) | ((after < lo) & (qdot < 0)))
+        if not crossing.any():
+            break
+        blocked |= crossing
+        qdot[blocked] = (np.clip(q[blocked] + h * qdot[blocked], lo[blocked], hi[blocked]) - q[blocked]) / h
+        free = ~blocked
+        if free.any():
+            Jf, r = J[:, free], v - J[:, blocked] @ qdot[blocked]
+            qdot[free] = np.linalg.solve(Jf.T @ Jf + (lam * lam + 1e-30) * np.eye(int(free.sum())), Jf.T @ r)
+    peak = np.max(np.abs(qdot) / ctrl.speed_limit)
+    s = 1.0 if peak <= 1.0 else 1.0 / peak
+    qdot = s * qdot
+    return qdot, S[-1], lam, s, int(blocked.sum()), np.linalg.norm(J @ qdot - v), S[0]
+
+
+def test_closed_form_command_equals_the_svd_formulation_near_singularities_and_limits():
+    # The controller's scalar closed forms (J_v = R B) against numpy's SVD, on random states:
+    # generic, near the stretched leg (theta_3 ~ 0), near the hip axis (reach ~ 0), both at once,
+    # on and past the joint limits, and too fast for the servos.
+    rng = np.random.default_rng(7)
+    h = 2e-3
+    ctrl = ResolvedRateController(step=h)
+    lo, hi = ctrl.joint_limits[:, 0], ctrl.joint_limits[:, 1]
+    seen = {"damped": 0, "blocked": 0, "scaled": 0, "exact": 0}
+    for k in range(3000):
+        kind = k % 5
+        q = rng.uniform(lo, hi)
+        if kind == 1:
+            q[2] = rng.choice([0.0, 1e-9, 1e-4, 1e-2, 0.05])
+        elif kind in (2, 3):  # theta_2 putting the foot on the hip axis: L2 c2 + L3 c23 = -L1
+            q[2] = 0.0 if kind == 3 else rng.uniform(0.5, 2.5)
+            R = abs(0.1 + 0.1 * np.exp(1j * q[2]))
+            q[1] = np.angle(0.1 + 0.1 * np.exp(1j * q[2])) + np.arccos(-0.05 / R) + rng.choice([0.0, 1e-8, 1e-3])
+        elif kind == 4:
+            j = rng.integers(3)
+            q[j] = rng.choice([lo[j], hi[j]]) + rng.choice([-1e-3, -1e-6, 0.0, 1e-6, 1e-3])
+        x = kin.foot_position(q)
+        x_d = x + rng.normal(scale=1e-4, size=3)
+        v = kin.linear_jacobian(q) @ rng.normal(scale=rng.choice([0.1, 1.0, 10.0]), size=3)
+        qdot = ctrl(k * h, q, x, x_d, v)
+        ref, sigma, lam, s, n_blocked, deficit, sigma_max = reference_command(ctrl, q, x, x_d, v)
+        log = {name: column[-1] for name, column in ctrl.log.items()}
+        # Differences are rounding of J's entries amplified by the (damped) condition number.
+        kappa = sigma_max / max(sigma, lam)
+        vv = np.linalg.norm(v + ctrl.gain * (x_d - x))
+        scale = max(np.abs(ref).max(), vv / max(sigma, 2 * lam))
+        assert np.abs(qdot - ref).max() <= 1e-14 * kappa**2 * scale + 1e-300
+        assert log["sigma_min"] == pytest.approx(sigma, abs=1e-14 * sigma_max)
+        assert log["damping"] == pytest.approx(lam, abs=1e-12 * ctrl.lambda_max)
+        assert log["limit_blocked"] == n_blocked
+        assert log["speed_scale"] == pytest.approx(s, rel=1e-14 * kappa**2)
+        assert log["velocity_deficit"] == pytest.approx(deficit, abs=1e-14 * kappa**2 * (vv + sigma_max * scale))
+        seen["damped"] += lam > 0
+        seen["blocked"] += n_blocked > 0
+        seen["scaled"] += s < 1
+        seen["exact"] += log["velocity_deficit"] == 0.0
+    assert min(seen.values()) > 100, seen  # every branch was exercised
+    assert len(ctrl.log["t"]) == 3000 and ctrl.log["t"][-1] == 2999 * h
+
+
+def test_log_is_arrays_sized_by_reset_and_growing_beyond():
+    ctrl = ResolvedRateController(gain=0.0)
+    ctrl.reset(n_calls=3)
+    q = np.array(kin.STUDY_Q0)
+    for k in range(10):  # past the announced number of calls: the log grows
+        ctrl(None if k == 0 else 0.001 * k, q, P0, P0, np.array([0.01 * k, 0.0, 0.0]))
+    log = ctrl.log
+    assert all(isinstance(c, np.ndarray) and c.shape == (10,) for c in log.values())
+    assert np.isnan(log["t"][0]) and log["t"][9] == 0.001 * 9
+    np.testing.assert_allclose(log["sigma_min"], kin.smallest_singular_value(q), rtol=1e-12)  # the same q every call
+    sig = ctrl.signals()
+    np.testing.assert_array_equal(sig["ctrl_speed_scale"], log["speed_scale"])
+    assert sig["ctrl_damping"].flags["C_CONTIGUOUS"] and sig["ctrl_limit_blocked"].dtype == float
+    ctrl.reset()
+    assert all(c.shape == (0,) for c in ctrl.log.values()) and sig["ctrl_speed_scale"].shape == (10,)
+
+
 def test_bad_parameters_are_refused():
     with pytest.raises(ConfigError, match="joint limits"):
         ResolvedRateController(joint_limits=[(0, 1), (1, 0), (0, 1)])
@@ -192,6 +283,14 @@ def test_feedback_overshoot_does_not_cross_a_joint_limit(leg_fmu):
     assert held.q[:, 2].max() <= lim[2, 1] + 1e-12
     assert held.summary()["angle_limited_steps"] > 0
     assert held.error[-1] < 1e-6  # and the foot still gets there
+
+
+def test_master_sizes_the_log_once_for_the_run(leg_fmu):
+    ctrl = ResolvedRateController()
+    r = master.simulate(leg_fmu, lambda p: trajectory.stroke(p, 0.04, 0.02), duration=0.3, controller=ctrl)
+    assert len(ctrl._log) == ctrl._log.capacity == len(r.time) == 301  # allocated at its final size
+    np.testing.assert_array_equal(r.outputs["ctrl_sigma_min_Jv"], ctrl.log["sigma_min"])
+    np.testing.assert_array_equal(ctrl.log["t"], r.time)
 
 
 def test_waypoint_beyond_the_joint_limits_is_refused_before_the_run(leg_fmu, tmp_path):

@@ -84,6 +84,21 @@ def test_determinant_factorisation_equals_numeric_determinant_and_study_expressi
         assert study == pytest.approx(numeric, abs=1e-15)
 
 
+def test_linear_jacobian_factors_rebuild_the_geometric_jacobian_and_split_its_singular_values():
+    for q, L in zip(RANDOM_Q, RANDOM_L):
+        c1, s1, reach, A = kin.linear_jacobian_factors(q, L)
+        R = np.array([[-s1, c1, 0.0], [c1, s1, 0.0], [0.0, 0.0, 1.0]])  # columns e_t, e_r, e_z
+        np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-15)
+        B = np.zeros((3, 3))
+        B[0, 0], B[1:, 1:] = reach, A
+        J = kin.geometric_jacobian(q, L)[:3]  # the direct method: an independent computation
+        np.testing.assert_allclose(R @ B, J, atol=1e-15)
+        assert reach == pytest.approx(np.hypot(*kin.foot_position(q, L)[:2]) * np.sign(reach), abs=1e-15)
+        assert np.linalg.det(A) == pytest.approx(-L[1] * L[2] * np.sin(q[2]), abs=1e-15)
+        split = np.sort(np.concatenate([[abs(reach)], np.linalg.svd(A, compute_uv=False)]))[::-1]
+        np.testing.assert_allclose(split, np.linalg.svd(J, compute_uv=False), rtol=1e-12, atol=1e-15)
+
+
 def test_singular_configurations_lose_rank():
     stretched = (0.3, 0.4, 0.0)  # theta_3 = 0: leg straight
     over_hip = (0.2, np.pi / 2, np.pi / 6)  # L1 + L2 c2 + L3 c23 = 0.05 - 0.1 * 0.5 = 0: foot on the hip axis

@@ -1,5 +1,6 @@
 """`make report` as a user runs it: both files, figures in the PDF, no network references in
-the HTML, and numbers that follow the link lengths (L2 = 0.12 m against the default)."""
+the HTML, and numbers that follow the link lengths (L2 = 0.12 m against the default), in the
+study's eight sections and in sections 9 (ideal vs dynamic leg) and 10 (controller design)."""
 
 import base64
 import re
@@ -9,13 +10,17 @@ import time
 import numpy as np
 import pytest
 
+from cosim import design
 from cosim import kinematics as kin
-from cosim.report import SECTIONS
+from cosim.report import SECTIONS, sections_dynamics
 from cosim.results import file_sha256
 from conftest import ROOT, run_cli
 
 FIGURES = ("fig-singularity-map", "fig-leg-initial", "fig-loop", "fig-foot-path-stroke", "fig-time-stroke",
-           "fig-foot-path-step", "fig-time-step")
+           "fig-foot-path-step", "fig-time-step", "fig-dynamic-1", "fig-dynamic-2", "fig-10-bode", "fig-10-step")
+#: The section (1-based) each of FIGURES is in.
+FIGURE_SECTIONS = [4, 6, 7, 8, 8, 8, 8, 9, 9, 10, 10]
+DYN_FMU = ROOT / "fmus" / "HexapodLegDynamic.fmu"
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +30,7 @@ def reports(leg_fmu, tmp_path_factory):
     for name, extra in (("default", []), ("L2", ["--lengths", 0.05, 0.12, 0.10])):
         d = tmp_path_factory.mktemp(name)
         t0 = time.perf_counter()
-        proc = run_cli("report", "--fmu", leg_fmu, "--out", d, *extra)
+        proc = run_cli("report", "--fmu", leg_fmu, "--dynamic-fmu", DYN_FMU, "--out", d, *extra)
         print(f"report ({name}) made in {time.perf_counter() - t0:.1f} s")  # benchmarks print, never fail
         assert proc.returncode == 0, proc.stderr
         out[name] = (d, (d / "report.html").read_text(encoding="utf-8"), (d / "report.pdf").read_bytes())
@@ -50,12 +55,12 @@ def test_both_files_with_every_section_in_order(reports):
     for d, html, pdf in reports.values():
         assert sorted(p.name for p in d.iterdir()) == ["report.html", "report.pdf"]
         heads = re.findall(r"<h2>(\d+)\. ([^<]+)</h2>", html)
-        assert [int(n) for n, _ in heads] == list(range(1, 9))
+        assert [int(n) for n, _ in heads] == list(range(1, 11)) and len(SECTIONS) == 10
         assert [h for _, h in heads] == list(SECTIONS)
         pos = [html.index(f'id="{f}"') for f in FIGURES]
         assert pos == sorted(pos)
         sections_of = [html[: p].count("<h2>") for p in pos]
-        assert sections_of == [4, 6, 7, 8, 8, 8, 8]
+        assert sections_of == FIGURE_SECTIONS
 
 
 def test_pdf_opens_and_holds_every_figure(reports):
@@ -64,7 +69,7 @@ def test_pdf_opens_and_holds_every_figure(reports):
         n_images = len(re.findall(rb"/Subtype\s*/Image", pdf))
         n_pages = len(re.findall(rb"/Type\s*/Page\b", pdf))
         assert n_images == len(FIGURES) == html.count("<img ")
-        assert n_pages >= 8
+        assert n_pages >= 10
 
 
 def test_html_is_self_contained(reports):
@@ -78,14 +83,25 @@ def test_html_is_self_contained(reports):
 
 
 def test_captions_name_the_run(reports, leg_fmu):
-    sha = file_sha256(leg_fmu)
-    _, html, _ = reports["default"]
-    captions = re.findall(r"<figcaption>(.*?)</figcaption>", html, re.S)
-    assert len(captions) == len(FIGURES)
-    run_captions = [c for c in captions if "Run: scenario" in c]
-    assert len(run_captions) == 4
-    for c in run_captions:
-        assert sha in c and "communication step 1 ms" in c and "HexapodLeg.fmu" in c
+    sha, dyn_sha = file_sha256(leg_fmu), file_sha256(DYN_FMU)
+    for name, mm in (("default", "50, 100, 100"), ("L2", "50, 120, 100")):
+        _, html, _ = reports[name]
+        captions = dict(re.findall(r'<figure id="([\w-]+)" class="fig">.*?<figcaption>(.*?)</figcaption>', html, re.S))
+        assert list(captions) == list(FIGURES)
+        run_captions = [c for c in captions.values() if "Run: scenario" in c]
+        assert len(run_captions) == 7  # 4 in section 8, 2 in section 9, the target step in section 10
+        for fig in ("fig-foot-path-stroke", "fig-time-stroke", "fig-foot-path-step", "fig-time-step"):
+            c = captions[fig]
+            assert sha in c and "communication step 1 ms" in c and "HexapodLeg.fmu" in c
+        for i in (1, 2):  # both legs' runs, each with its FMU and hash
+            c = captions[f"fig-dynamic-{i}"]
+            assert c.count("Run: scenario") == 2 and c.count(f"L1, L2, L3 = {mm} mm") == 2
+            assert sha in c and dyn_sha in c and "HexapodLeg.fmu" in c and "HexapodLegDynamic.fmu" in c
+            assert f"<b>Figure 9.{i}</b>" in c and "communication step 1 ms" in c
+        for i, fig in ((1, "fig-10-bode"), (2, "fig-10-step")):
+            c = captions[fig]
+            assert f"<b>Figure 10.{i}</b>" in c and dyn_sha in c and "HexapodLegDynamic.fmu" in c
+            assert "communication step 1 ms" in c and f"L1, L2, L3 = {mm} mm" in c
 
 
 def test_numbers_follow_the_lengths(reports):
@@ -109,6 +125,30 @@ def test_numbers_follow_the_lengths(reports):
     for fig in FIGURES:
         if fig != "fig-loop":  # the loop diagram does not depend on the lengths
             assert ia[fig] != ib[fig], fig
+    # Only with other lengths than the FMUs' do sections 9 and 10 say the bodies were not rescaled.
+    assert "are not rescaled" not in a and b.count("are not rescaled") == 2
+
+
+def test_sections_9_and_10_follow_the_lengths(reports, leg_fmu):
+    # Sections 9 and 10 recomputed here at L2 = 0.12 m, outside the report: their numbers must be in it.
+    L = (0.05, 0.12, 0.10)
+    _, html, _ = reports["L2"]
+    pairs = sections_dynamics.comparison_runs(leg_fmu, str(DYN_FMU), L)
+    for name, ideal, dyn in pairs:
+        assert dyn.meta["lengths_m"] == list(L) and ideal.meta["lengths_m"] == list(L)
+        # The dynamic FMU took the lengths: its foot at t = 0 is the DH chain's at these lengths (independent).
+        np.testing.assert_allclose(dyn.foot[0], kin.foot_position(dyn.meta["q0_rad"], L), atol=1e-12)
+        for r in (ideal, dyn):
+            assert f"<td class=\"\">{1e3 * r.error.max():.4f}</td>" in html, name
+    _, html_default, _ = reports["default"]
+    default_pairs = sections_dynamics.comparison_runs(leg_fmu, str(DYN_FMU))
+    assert f"{1e3 * default_pairs[0][2].error.max():.4f}" in html_default
+    assert default_pairs[0][2].error.max() != pairs[0][2].error.max()
+    d = design.design_gain(str(DYN_FMU), step=1e-3, lengths=L)
+    assert d.lengths == L
+    assert f"K = {d.gain:.2f} s<sup>−1</sup>" in html
+    for i in range(3):
+        assert f"<td class=\"\">{d.phase_margin_deg[i]:.1f}</td>" in html
 
 
 def test_make_report_passes_the_lengths_through():
@@ -116,13 +156,15 @@ def test_make_report_passes_the_lengths_through():
                           capture_output=True, text=True)
     line = [x for x in proc.stdout.splitlines() if "-m cosim report" in x]
     assert line and "--lengths 0.05 0.12 0.10" in line[0] and "--out reports" in line[0]
+    assert "--dynamic-fmu fmus/HexapodLegDynamic.fmu" in line[0]
     proc = subprocess.run(["make", "-n", "report"], cwd=ROOT, capture_output=True, text=True)
     assert "--lengths" not in proc.stdout
 
 
 def test_bad_lengths_and_missing_fmu_are_one_line_errors(tmp_path, leg_fmu):
     for args, fragment in ((["--fmu", leg_fmu, "--lengths", 0.05, -0.1, 0.1], "three positive"),
-                           (["--fmu", tmp_path / "nope.fmu"], "FMU not found")):
+                           (["--fmu", tmp_path / "nope.fmu"], "FMU not found"),
+                           (["--fmu", leg_fmu, "--dynamic-fmu", tmp_path / "nope.fmu"], "dynamic leg FMU not found")):
         out = tmp_path / "out"
         proc = run_cli("report", "--out", out, *args)
         assert proc.returncode == 2

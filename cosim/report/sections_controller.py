@@ -5,9 +5,9 @@ margins, predicted vs co-simulated step of the foot target), the servo
 check, and the two cases the open-loop controller fails: drift over many
 step cycles and a path into the stretched leg.
 
-Wiring it into the report (``cosim.report.render``): add
-``("The closed-loop controller", controller_section(ideal_fmu, dynamic_fmu, step))``
-to the sections.
+The report (``cosim.report.render``) has it as section 10, with the
+report's link lengths: ``controller_section(ideal_fmu, dynamic_fmu, step,
+lengths=lengths)``.
 """
 
 from __future__ import annotations
@@ -17,8 +17,9 @@ import io
 import numpy as np
 
 from cosim import design, master, trajectory
-from cosim.controller import DEFAULT_SPEED_LIMIT, InverseJacobianController
-from cosim.report.html import figure, p, table
+from cosim.controller import DEFAULT_GAIN, DEFAULT_SPEED_LIMIT, InverseJacobianController
+from cosim.report.html import esc, figure, p, table
+from cosim.results import file_sha256
 
 
 def _png(draw, *args):
@@ -39,25 +40,28 @@ def stretched_path(p0, q0, lengths):
                                  "stretch", [("stretched", low)])
 
 
-def controller_runs(ideal_fmu, step=1e-3, cycles=100):
+def controller_runs(ideal_fmu, step=1e-3, cycles=100, lengths=None):
     """The open and the closed controller on the two cases: drift over ``cycles`` step cycles, stretched leg.
+
+    ``lengths`` (m, 3 floats) are set in the FMU; default: the FMU's.
 
     Returns
     -------
     dict
         ``drift``: name -> Results of the step cycles; ``stretch``: name -> Results.
     """
-    lengths, q0 = master.fmu_defaults(ideal_fmu)
+    default_lengths, q0 = master.fmu_defaults(ideal_fmu)
+    lengths = tuple(default_lengths if lengths is None else (float(x) for x in lengths))
     drift = {name: master.simulate(ideal_fmu, lambda p0: trajectory.step_cycle(p0, cycles=cycles), step=step,
-                                   controller=name) for name in ("open", "closed")}
+                                   lengths=lengths, controller=name) for name in ("open", "closed")}
     path = lambda p0: stretched_path(p0, q0, lengths)  # noqa: E731
-    stretch = {"open": master.simulate(ideal_fmu, path, step=step,
+    stretch = {"open": master.simulate(ideal_fmu, path, step=step, lengths=lengths,
                                        controller=InverseJacobianController(lengths, singular_tol=0.0)),
-               "closed": master.simulate(ideal_fmu, path, step=step)}
+               "closed": master.simulate(ideal_fmu, path, step=step, lengths=lengths)}
     return {"drift": drift, "stretch": stretch, "cycles": cycles}
 
 
-def controller_section(ideal_fmu, dynamic_fmu, step=1e-3, cycles=100, figure_number="10"):
+def controller_section(ideal_fmu, dynamic_fmu, step=1e-3, cycles=100, figure_number="10", lengths=None):
     """The section's HTML.
 
     Parameters
@@ -71,10 +75,19 @@ def controller_section(ideal_fmu, dynamic_fmu, step=1e-3, cycles=100, figure_num
         Step cycles of the drift comparison.
     figure_number : str
         Prefix of the figure numbers.
+    lengths : 3 floats, m, optional
+        Link lengths set in both FMUs (the design's operating point and the
+        runs); default: the FMUs' own.
     """
-    d = design.design_gain(dynamic_fmu or ideal_fmu, step=step)
+    d = design.design_gain(dynamic_fmu or ideal_fmu, step=step, lengths=lengths)
     c = design.compare_step(d)
-    runs = controller_runs(ideal_fmu, step, cycles)
+    runs = controller_runs(ideal_fmu, step, cycles, lengths=d.lengths)
+    mm = ", ".join(f"{1e3 * x:g}" for x in d.lengths)
+    # Which computation produced the figures: the FMU file and its hash, the step, the lengths.
+    made_by = (f"FMU <code>{esc(d.fmu)}</code> SHA-256 <code>{file_sha256(d.fmu)}</code>, communication step "
+               f"{1e3 * step:g} ms, L1, L2, L3 = {mm} mm, linearised at q0 = "
+               f"({', '.join(f'{x:g}' for x in np.rad2deg(d.q0))})°.")
+    rounded = abs(d.gain - DEFAULT_GAIN) <= 0.01 * DEFAULT_GAIN
     pred, sim = c["predicted"], c["cosimulated"]
 
     out = [p(
@@ -85,6 +98,14 @@ def controller_section(ideal_fmu, dynamic_fmu, step=1e-3, cycles=100, figure_num
         "least squares near singular configurations (damping scheduled on the smallest singular value of "
         "J<sub>v</sub>: exact away from them, bounded near them), the servos' speed limit enforced by scaling the "
         "whole command, and joint angle limits that are never crossed.")]
+    default_lengths, _ = master.fmu_defaults(d.fmu)
+    if not np.allclose(d.lengths, default_lengths, rtol=0, atol=1e-12):
+        # The dynamic FMU takes any link lengths, but its bodies are parameters of their own: say what was kept.
+        out.append(p(
+            f"Lengths: the report's L1, L2, L3 = {mm} mm are set in both FMUs. The dynamic leg's masses, centres "
+            "of mass and inertias are its own parameters, chosen for the default "
+            f"{', '.join(f'{1e3 * x:g}' for x in default_lengths)} mm leg, and are not rescaled: the plant below is "
+            "the default bodies on the new links."))
 
     out.append(p(
         f"<b>Gain design.</b> The plant is <code>{d.fmu}</code> linearised around its initial configuration "
@@ -93,8 +114,11 @@ def controller_section(ideal_fmu, dynamic_fmu, step=1e-3, cycles=100, figure_num
         f"{1e3 * step:g} ms; a command written at t<sub>k</sub> first shows in the outputs at t<sub>k+1</sub> (the "
         "one-step delay of co-simulation). Spec: crossover "
         f"{d.spec['crossover_hz']:g} Hz, phase margin ≥ {d.spec['phase_margin_deg']:g}°, gain margin ≥ "
-        f"{d.spec['gain_margin_db']:g} dB. Result: K = {d.gain:.2f} s<sup>−1</sup> (the controller's default is "
-        "this value rounded)."))
+        f"{d.spec['gain_margin_db']:g} dB. Result: K = {d.gain:.2f} s<sup>−1</sup> "
+        + (f"(the controller's default K = {DEFAULT_GAIN:g} s<sup>−1</sup>, used in the runs below, is this value "
+           "rounded)." if rounded else
+           f"(the controller's default K = {DEFAULT_GAIN:g} s<sup>−1</sup>, used in the runs below, was designed "
+           "for the FMU's default lengths and differs from this design by more than 1 %).")))
     rows = [[f"{'xyz'[i]}", f"{d.crossover_hz[i]:.3f}", f"{d.phase_margin_deg[i]:.1f}",
              "∞" if not np.isfinite(d.gain_margin_db[i]) else f"{d.gain_margin_db[i]:.1f}"] for i in range(3)]
     out.append(table(["foot axis", "crossover [Hz]", "phase margin [°]", "gain margin [dB]"], rows))
@@ -102,14 +126,19 @@ def controller_section(ideal_fmu, dynamic_fmu, step=1e-3, cycles=100, figure_num
         out.append(table(["joint servo", "speed-loop crossover [Hz]", "phase margin [°]", "bandwidth [Hz]"],
                          [[s["joint"], f"{s['crossover_hz']:.1f}", f"{s['phase_margin_deg']:.1f}",
                            f"{s['bandwidth_hz']:.1f}"] for s in d.servo]))
-    out.append(figure(_png(design.bode_figure, d), f"Bode plot of the sampled loop K L(e<sup>jωh</sup>), broken at "
-                      f"the foot-position error, per foot axis ({d.fmu}, h = {1e3 * step:g} ms).",
+    out.append(figure(_png(design.bode_figure, d), f"<b>Figure {figure_number}.1</b>: Bode plot of the sampled "
+                      f"loop K L(e<sup>jωh</sup>), K = {d.gain:.2f} s<sup>−1</sup>, broken at the foot-position "
+                      "error, per foot axis (x solid, y dashed, z dotted, in the base frame; x and y nearly coincide); "
+                      "the 0 dB and −180° lines are black, the crossovers grey dotted. Computed from the " + made_by,
                       f"fig-{figure_number}-bode"))
     out.append(figure(_png(design.step_figure, d, c),
-                      f"Step of the foot target by {1e3 * c['amplitude_m']:g} mm along x: the linear sampled loop's "
+                      f"<b>Figure {figure_number}.2</b>: step of the foot target by {1e3 * c['amplitude_m']:g} mm "
+                      "along x: the linear sampled loop's "
                       f"prediction against the co-simulated FMU. Rise time (10–90 %) {1e3 * pred['rise_time_s']:.1f} "
                       f"ms predicted, {1e3 * sim['rise_time_s']:.1f} ms co-simulated; overshoot "
-                      f"{pred['overshoot_percent']:.2f} % and {sim['overshoot_percent']:.2f} %.",
+                      f"{pred['overshoot_percent']:.2f} % and {sim['overshoot_percent']:.2f} %. Run: scenario "
+                      f"<b>target step</b>, controller closed (K = {d.gain:.2f} s<sup>−1</sup>), servos trimmed to "
+                      "hold the leg, " + made_by,
                       f"fig-{figure_number}-step"))
 
     dr = runs["drift"]
@@ -118,7 +147,8 @@ def controller_section(ideal_fmu, dynamic_fmu, step=1e-3, cycles=100, figure_num
     closed = st["closed"].summary()
     out.append(p(
         f"<b>Drift and singular configurations.</b> Over {runs['cycles']} step cycles on the kinematic leg "
-        f"(h = {1e3 * step:g} ms), and along a path straight down until the leg is stretched (θ<sub>3</sub> = 0) "
+        f"(<code>{esc(ideal_fmu)}</code> SHA-256 <code>{file_sha256(ideal_fmu)}</code>, h = {1e3 * step:g} ms, "
+        f"L1, L2, L3 = {mm} mm), and along a path straight down until the leg is stretched (θ<sub>3</sub> = 0) "
         "and back, with the study's controller (its singularity guard off, as the study ran it) and the default:"))
     out.append(table(
         ["controller", f"foot drift after {runs['cycles']} cycles [mm]", "max error, step cycles [mm]",

@@ -5,9 +5,9 @@ compares the foot tracking error of each, the dynamic leg's joint torques
 against the servos' stall torque, where the torque saturates, and the servo
 lag (the delay between commanded and sensed joint speed).
 
-Wiring it into the report (``cosim.report.render``): run
-:func:`comparison_runs` and add ``("The ideal and the dynamic leg",
-ideal_vs_dynamic(pairs))`` to the sections.
+The report (``cosim.report.render``) has it as section 9: it runs
+:func:`comparison_runs` with the report's link lengths and adds
+``ideal_vs_dynamic(pairs, figure_number="9")``.
 """
 
 from __future__ import annotations
@@ -116,7 +116,7 @@ def _png(fig):
 
 def comparison_figure(name, ideal, dyn, stall):
     """Foot error of both legs over time, and the dynamic leg's torques against the stall torque (PNG bytes)."""
-    fig, axes = plt.subplots(1, 2, figsize=(11, 3.6), constrained_layout=True)
+    fig, axes = plt.subplots(1, 2, figsize=(9.5, 3.8), constrained_layout=True)  # ~0.75 scale on A4: 7 pt labels
     ax = axes[0]
     ax.plot(ideal.time, 1e3 * ideal.error, color="tab:blue", lw=1.2, label="ideal leg (HexapodLeg)")
     ax.plot(dyn.time, 1e3 * dyn.error, color="tab:red", lw=1.2, label="dynamic leg (HexapodLegDynamic)")
@@ -132,11 +132,13 @@ def comparison_figure(name, ideal, dyn, stall):
     if stall is not None:
         ax.axhline(stall.max(), color="k", ls="--", lw=1.0, label=f"± stall torque {stall.max():.2f} N·m")
         ax.axhline(-stall.max(), color="k", ls="--", lw=1.0)
+        # Headroom above the stall line: the torques never go there, so the legend hides no data.
+        ax.set_ylim(-1.15 * stall.max(), 1.75 * stall.max())
     ax.set_xlabel("time [s]")
     ax.set_ylabel("actuator torque [N·m]")
     ax.set_title(f"{name}: dynamic leg, servo torques", fontsize=9)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, ncol=2)
+    ax.legend(fontsize=8, ncol=2, loc="upper center")
     return _png(fig)
 
 
@@ -167,6 +169,16 @@ def ideal_vs_dynamic(pairs, figure_number="9"):
         "Servo lag: the delay that best aligns each sensed joint speed with its command. A servo also lags in "
         "angle: its integral gain K<sub>i</sub> acts as a position stiffness, so a joint carrying a torque τ "
         "(friction, gravity, inertia) trails its commanded angle by about τ / K<sub>i</sub>.")]
+    lengths = dyn0.meta.get("lengths_m")
+    default_lengths, _ = master.fmu_defaults(dyn0.meta["fmu"])
+    if lengths is not None and not np.allclose(lengths, default_lengths, rtol=0, atol=1e-12):
+        # Both FMUs take any link lengths; the dynamic leg's bodies are parameters of their own.
+        out.append(p(
+            f"Lengths: both legs run with L1, L2, L3 = {', '.join(f'{1e3 * x:g}' for x in lengths)} mm. The "
+            "dynamic leg's masses, centres of mass and inertias are its own parameters, chosen for the default "
+            f"{', '.join(f'{1e3 * x:g}' for x in default_lengths)} mm leg, and are not rescaled with the links: "
+            "these runs are the default bodies (servos included) on the new links."))
+    n_intro = len(out)  # the table goes after the introduction
     rows = []
     for name, ideal, dyn in pairs:
         s = dyn.summary()
@@ -188,7 +200,7 @@ def ideal_vs_dynamic(pairs, figure_number="9"):
         rows_note = f"<b>{esc(name)}</b>: " + (f"the torque saturates at {where}." if where else
                                                "no servo reaches its stall torque.")
         out.append(p(rows_note))
-    out.insert(1, table(["scenario", "leg", "max error [mm]", "RMS error [mm]", "final error [mm]",
+    out.insert(n_intro, table(["scenario", "leg", "max error [mm]", "RMS error [mm]", "final error [mm]",
                          "peak |τ| hip/knee/ankle [N·m]", "time at limit [%]", "servo lag [ms]"], rows,
                         left_columns=(0, 1)))
     for i, (name, ideal, dyn) in enumerate(pairs, 1):
