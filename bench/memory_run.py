@@ -79,6 +79,8 @@ def main():
         "results_not_arrays": not_arrays,
         "controller_python_list_entries": sum(len(v) for v in lists.values()),
         "controller_python_lists_mib": log_bytes / 2**20,
+        # The same log kept as numpy arrays (the closed controller's SignalLog): their bytes.
+        "controller_log_arrays_mib": sum(v.nbytes for v in log.values() if isinstance(v, np.ndarray)) / 2**20,
     }))
 
 

@@ -197,7 +197,8 @@ def report_text(data):
             f"peak RSS {m['peak_rss_mib']:.1f} MiB, {m['rss_before_run_mib']:.1f} MiB of it before the run; "
             f"result arrays {m['results_arrays_mib']:.1f} MiB (all numpy arrays: {m['results_all_numpy_arrays']}); "
             f"controller's per-step Python lists {m.get('controller_python_list_entries', 0)} entries, "
-            f"{m.get('controller_python_lists_mib', 0.0):.1f} MiB")
+            f"{m.get('controller_python_lists_mib', 0.0):.1f} MiB, "
+            f"its per-step log as numpy arrays {m.get('controller_log_arrays_mib', 0.0):.1f} MiB")
     lines += ["", "where one master step goes (each operation timed alone, us per call):"]
     costs = data["call_costs_us"]
     for name, us in costs.items():
