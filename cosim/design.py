@@ -47,6 +47,7 @@ import numpy as np
 
 from cosim import kinematics
 from cosim.errors import ConfigError
+from cosim.results import jsonable
 
 #: The default design specification: loop crossover (Hz), least phase margin (deg), least gain margin (dB).
 SPEC = {"crossover_hz": 4.0, "phase_margin_deg": 60.0, "gain_margin_db": 10.0}
@@ -521,7 +522,7 @@ def run_design(fmu_path=DEFAULT_DYNAMIC_FMU, out_dir="reports/design", step=1e-3
     names = []
     with atomic_outputs(out_dir) as target:
         with open(target("design.json"), "w") as fh:
-            json.dump({"design": d.summary(), "step": step_summary}, fh, indent=2, default=_jsonable)
+            json.dump({"design": d.summary(), "step": step_summary}, fh, indent=2, default=jsonable)
             fh.write("\n")
         names.append("design.json")
         if plot:
@@ -564,9 +565,3 @@ def _finite_or_none(x):
     return float(x) if np.isfinite(x) else None
 
 
-def _jsonable(x):
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, np.generic):
-        return x.item()
-    raise TypeError(type(x).__name__)

@@ -155,16 +155,7 @@ class CoSimulationFMU:
         """Terminate and free the instance; remove the unpacked files."""
         slave, self._slave = self._slave, None
         if slave is not None:
-            try:
-                if self._initialised:
-                    slave.terminate()
-                slave.freeInstance()
-            except Exception:
-                pass  # a failing teardown must not hide the error that led here
-            try:
-                slave.freeLibrary()
-            except Exception:
-                pass
+            release(slave, terminate=self._initialised)
         self._initialised = False
         if self._unzipdir is not None:
             shutil.rmtree(self._unzipdir, ignore_errors=True)
@@ -241,6 +232,19 @@ class CoSimulationFMU:
                 raise FMICallError(f"the FMU {self.path} asked to terminate at t = {last.value:.6g} s")
 
         return step
+
+
+def release(instance, terminate=False):
+    """Terminate (optionally), free and unload an fmpy FMU instance, ignoring failures.
+
+    Used on the way out of a run, often because of an error: a failing
+    teardown must not hide the error that led here.
+    """
+    for call in (("terminate",) if terminate else ()) + ("freeInstance", "freeLibrary"):
+        try:
+            getattr(instance, call)()
+        except Exception:
+            pass
 
 
 def fmi_errors(path):

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim.errors import FMUError
-from cosim.fmu import fmi_errors, read_model_description, value_references
+from cosim.fmu import fmi_errors, read_model_description, release, value_references
 
 
 @dataclass
@@ -163,13 +163,6 @@ def linearise(fmu_path, inputs, outputs, start_values=None, u0=None, rel_delta=1
             fmu.terminate()
     finally:
         if fmu is not None:
-            try:
-                fmu.freeInstance()
-            except Exception:
-                pass  # a failing teardown must not hide the error that led here
-            try:
-                fmu.freeLibrary()
-            except Exception:
-                pass
+            release(fmu)
         shutil.rmtree(unzipdir, ignore_errors=True)
     return LinearModel(A, B, C, D, x0, u0, xdot0, states, tuple(inputs), tuple(outputs))

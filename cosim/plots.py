@@ -33,7 +33,7 @@ def foot_path_figure(results, path):
     ax3.set_zlabel("z [mm]", labelpad=8)
     ax3.tick_params(axis="z", pad=4)
     ax3.set_title("foot path, base frame 0")
-    _equal_3d(ax3, np.vstack([des, sim]))
+    equal_axes_3d(ax3, np.vstack([des, sim]))
     ax3.legend(loc="upper left", fontsize=8)
 
     for i, (a, b, name) in enumerate([(0, 1, "x–y plane (top view)"), (0, 2, "x–z plane (side view)")]):
@@ -65,7 +65,8 @@ def foot_path_figure(results, path):
     plt.close(fig)
 
 
-def _equal_3d(ax, pts):
+def equal_axes_3d(ax, pts):
+    """Equal scaling on the three axes of a 3D plot around points ``pts`` (shape (N, 3), any one unit)."""
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     c, r = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 1.0)
     ax.set_xlim(c[0] - r, c[0] + r)

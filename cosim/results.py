@@ -230,7 +230,7 @@ def write_results(results, out_dir, plot=True, draw_leg=False):
         with open(target("results.csv"), "w") as f:
             f.write(csv_text(results))
         with open(target("summary.json"), "w") as f:
-            json.dump({"summary": results.summary(), "meta": results.meta}, f, indent=2, default=_jsonable)
+            json.dump({"summary": results.summary(), "meta": results.meta}, f, indent=2, default=jsonable)
             f.write("\n")
         names = ["results.csv", "summary.json"]
         if plot:
@@ -252,7 +252,8 @@ def write_results(results, out_dir, plot=True, draw_leg=False):
     return written
 
 
-def _jsonable(x):
+def jsonable(x):
+    """``json.dump`` default: numpy arrays and scalars as plain lists and numbers."""
     if isinstance(x, np.ndarray):
         return x.tolist()
     if isinstance(x, np.generic):

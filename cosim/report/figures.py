@@ -20,6 +20,7 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import FancyArrowPatch, FancyBboxPatch  # noqa: E402
 
 from cosim import kinematics, symbolic  # noqa: E402
+from cosim.plots import equal_axes_3d  # noqa: E402
 
 DPI = 130
 
@@ -135,7 +136,7 @@ def leg_drawing(q, lengths, triad=None):
     ax.set_xlabel("x0 [mm]")
     ax.set_ylabel("y0 [mm]")
     ax.set_zlabel("z0 [mm]")
-    _equal_3d(ax, np.vstack([P, P + size, P - size]))
+    equal_axes_3d(ax, np.vstack([P, P + size, P - size]))
     ax.set_title("3D view, base frame 0", fontsize=10)
     ax.legend(loc="upper left", fontsize=7.5)
 
@@ -253,15 +254,6 @@ def time_histories(results):
                  f"FMU {os.path.basename(str(meta.get('fmu')))} sha256 {str(meta.get('fmu_sha256'))[:12]}",
                  fontsize=9)
     return _png(fig)
-
-
-def _equal_3d(ax, pts):
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    c, r = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 1.0)
-    ax.set_xlim(c[0] - r, c[0] + r)
-    ax.set_ylim(c[1] - r, c[1] + r)
-    ax.set_zlim(c[2] - r, c[2] + r)
-    ax.set_box_aspect((1, 1, 1))
 
 
 def _mm(lengths):
