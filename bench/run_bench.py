@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
+import math
 import os
 import platform
 import statistics
@@ -42,7 +43,7 @@ import loops  # noqa: E402
 from cosim import master  # noqa: E402
 from cosim.controller import InverseJacobianController  # noqa: E402
 from cosim.errors import CosimError  # noqa: E402
-from cosim.results import atomic_outputs, file_sha256  # noqa: E402
+from cosim.results import atomic_outputs, check_out_dir, file_sha256  # noqa: E402
 
 #: Settings of a full run and of --quick.
 FULL = {"duration": 6.0, "repeats": 7, "command_repeats": 3, "memory_duration": 60.0, "calls": 5000}
@@ -224,6 +225,18 @@ def report_text(data):
 
 
 def main(argv=None):
+    """Run the bench; a bad argument, a broken FMU or Ctrl-C gives one line and writes nothing."""
+    try:
+        return _run(argv)
+    except CosimError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("error: interrupted; nothing was written", file=sys.stderr)
+        return 130
+
+
+def _run(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--fmu", default=os.path.join(ROOT, "fmus", "HexapodLeg.fmu"), help="the FMU (default fmus/HexapodLeg.fmu)")
     p.add_argument("--c-loop", default=os.path.join(ROOT, "reports", "bench", "c_loop"),
@@ -237,9 +250,11 @@ def main(argv=None):
     args = p.parse_args(argv)
 
     cfg = dict(QUICK if args.quick else FULL)
-    cfg["duration"] = args.duration or cfg["duration"]
-    cfg["repeats"] = args.repeats or cfg["repeats"]
-    n = round(cfg["duration"] / args.step) if args.step > 0 else 0
+    # "is None", not "or": --repeats 0 or --duration 0 is an error, not the default.
+    cfg["duration"] = cfg["duration"] if args.duration is None else args.duration
+    cfg["repeats"] = cfg["repeats"] if args.repeats is None else args.repeats
+    ok = math.isfinite(args.step) and args.step > 0 and math.isfinite(cfg["duration"])
+    n = round(cfg["duration"] / args.step) if ok else 0
     if not (args.step > 0 and n >= 2 and abs(n * args.step - cfg["duration"]) <= 1e-9 * cfg["duration"]):
         print(f"error: --duration {cfg['duration']:g} s must be at least two whole --step {args.step:g} s steps",
               file=sys.stderr)
@@ -251,6 +266,11 @@ def main(argv=None):
         if not os.path.isfile(path):
             print(f"error: the {what} {path} is missing; run 'make bench' (it builds both)", file=sys.stderr)
             return 2
+    if not os.access(args.c_loop, os.X_OK):
+        print(f"error: the C loop program {args.c_loop} is not executable; run 'make bench' (it builds it)",
+              file=sys.stderr)
+        return 2
+    check_out_dir(args.out)  # before two minutes of timing, not after
 
     def log(msg):
         print(msg, file=sys.stderr, flush=True)

@@ -1,5 +1,9 @@
 import sys
 
-from cosim.cli import main
+try:
+    from cosim.cli import main
+except KeyboardInterrupt:  # Ctrl-C while the imports load: the same one line as during a run
+    print("error: interrupted; no results were written", file=sys.stderr)
+    sys.exit(130)
 
 sys.exit(main())

@@ -141,6 +141,9 @@ def _report(args):
             raise CosimError(str(exc)) from None
     import os
 
+    from cosim.results import check_out_dir
+
+    check_out_dir(args.out)  # before the sections, which take a while
     if not os.path.isfile(args.dynamic_fmu):
         # Checked first: sections 9-10 come after the study's eight, which take a while to compute.
         raise CosimError(f"dynamic leg FMU not found: {args.dynamic_fmu} (build it with 'make fmu' or pass "
@@ -156,8 +159,9 @@ def _ssp(args):
     import os
 
     from cosim import ecos
-    from cosim.results import atomic_outputs
+    from cosim.results import atomic_outputs, check_out_dir
 
+    check_out_dir(args.out)
     run = ecos.run_ssp(args.ssp, stop=args.stop)
     names = list(run.values)
     with atomic_outputs(args.out) as target:
@@ -192,6 +196,8 @@ def _interfaces(args):
         return 0
     import os
 
+    if os.path.isdir(args.out):
+        raise CosimError(f"--out {args.out} is a directory; pass the markdown file to write, e.g. {args.out}/INTERFACES.md")
     out_dir = os.path.dirname(os.path.abspath(args.out))
     with atomic_outputs(out_dir) as target:
         with open(target(os.path.basename(args.out)), "w") as f:
@@ -210,11 +216,20 @@ def main(argv=None):
     except KeyboardInterrupt:
         print("error: interrupted; no results were written", file=sys.stderr)
         return 130
+    except MemoryError:
+        print("error: out of memory; no results were written: use a larger --step or a shorter --duration",
+              file=sys.stderr)
+        return 2
 
 
 def _simulate(args):
     from cosim import master, results, trajectory
 
+    # Checked here in the units the user typed (mm, mm/s), before they become m and m/s.
+    for name, value, unit in (("speed", args.speed, "mm/s"), ("stroke", args.stroke, "mm")):
+        if not value > 0:
+            raise CosimError(f"--{name} must be a positive number of {unit}, got {value:g}")
+    results.check_out_dir(args.out)  # before the run, not after it
     mm = 1e-3
     if args.trajectory:
         def make(p0):
@@ -246,6 +261,13 @@ def _design(args):
         raise CosimError(f"step must be a positive number of seconds, got {args.step:g}")
     if not (args.target_step > 0):
         raise CosimError(f"target step must be a positive number of mm, got {args.target_step:g}")
+    if not (0 <= args.phase_margin < 180):
+        raise CosimError(f"--phase-margin must be between 0 and 180 deg, got {args.phase_margin:g}")
+    if not (args.gain_margin >= 0):
+        raise CosimError(f"--gain-margin must be >= 0 dB, got {args.gain_margin:g}")
+    from cosim.results import check_out_dir
+
+    check_out_dir(args.out)
     result = design.run_design(args.fmu, args.out, step=args.step,
                                spec={"crossover_hz": args.crossover, "phase_margin_deg": args.phase_margin,
                                      "gain_margin_db": args.gain_margin},

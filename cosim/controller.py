@@ -233,6 +233,11 @@ class ResolvedRateController:
         if not (isinstance(step, (int, float)) and math.isfinite(step) and step > 0):
             raise ConfigError(f"step must be a positive number of seconds, got {step!r}")
         self.step = float(step)
+        if float(self.gain.max()) * self.step >= 2.0:
+            # The sampled error obeys e_k+1 = (1 - K h) e_k: it grows without bound for K h >= 2.
+            raise ConfigError(f"the closed controller's gain K = {self.gain.max():g} 1/s with a {self.step:g} s step "
+                              f"is unstable (K h = {self.gain.max() * self.step:.3g} >= 2); use a step below "
+                              f"{2.0 / self.gain.max():.3g} s, or --controller open")
         self.speed_limit = _positive_vector(speed_limit, "joint speed limit (rad/s)")
         limits = np.asarray(joint_limits, dtype=float)
         if limits.shape != (3, 2) or not np.all(np.isfinite(limits)) or np.any(limits[:, 0] >= limits[:, 1]):
@@ -387,7 +392,7 @@ class ResolvedRateController:
             "ctrl_limit_blocked": log["limit_blocked"].copy(),
         }
 
-    def report(self, error=None):
+    def report(self, error=None, applied=None):
         """Where damping and scaling were active and what they cost, SI units.
 
         Parameters
@@ -395,15 +400,22 @@ class ResolvedRateController:
         error : 1D array, shape (N,), optional
             Foot tracking error |x - x_d| (m) at the same points as the calls,
             to say how large it was while damping was active.
+        applied : int, optional
+            How many leading calls gave a command that was held over a step
+            (the master: its number of steps; its call at the last point is
+            never applied). Steps, intervals and the deficit count those
+            only; default: every call, the deficit all but the last.
 
         Returns
         -------
         dict
         """
         log = self.log
-        t = log["t"]
-        lam = log["damping"]
+        m = log["t"].size if applied is None else min(int(applied), log["t"].size)
+        t = log["t"][:m]
+        lam = log["damping"][:m]
         deficit = log["velocity_deficit"]
+        held = deficit[:-1] if applied is None else deficit[:m]
         h = self.step
         damped = lam > 0
         rep = {
@@ -412,20 +424,20 @@ class ResolvedRateController:
             "joint_limits_rad": self.joint_limits.tolist(),
             "sigma_0_m_rad": self.sigma_0,
             "lambda_max_m_rad": self.lambda_max,
-            "calls": int(t.size),
+            "calls": int(log["t"].size),
             "damped_steps": int(damped.sum()),
             "damped_intervals_s": _intervals(t, damped, h),
             "max_damping_m_rad": float(lam.max()) if lam.size else 0.0,
-            "min_sigma_min_Jv_m_rad": float(np.min(log["sigma_min"])) if lam.size else None,
-            "speed_limited_steps": int(np.sum(log["speed_scale"] < 1.0)),
-            "angle_limited_steps": int(np.sum(log["limit_blocked"] > 0)),
+            "min_sigma_min_Jv_m_rad": float(np.min(log["sigma_min"])) if log["t"].size else None,
+            "speed_limited_steps": int(np.sum(log["speed_scale"][:m] < 1.0)),
+            "angle_limited_steps": int(np.sum(log["limit_blocked"][:m] > 0)),
             # Foot-velocity command given up to damping and scaling, integrated over the run:
             # the foot distance (m) the ideal pseudo-inverse would have covered and this did not.
-            "velocity_deficit_integral_m": float(np.sum(deficit[:-1]) * h) if deficit.size > 1 else 0.0,
-            "max_velocity_deficit_m_s": float(deficit.max()) if deficit.size else 0.0,
+            "velocity_deficit_integral_m": float(np.sum(held) * h),
+            "max_velocity_deficit_m_s": float(deficit[:m].max()) if m else 0.0,
         }
         if error is not None:
-            error = np.asarray(error, dtype=float)
+            error = np.asarray(error, dtype=float)[:m]
             rep["max_error_while_damped_m"] = float(error[damped].max()) if damped.any() else 0.0
             rep["max_error_undamped_m"] = float(error[~damped].max()) if (~damped).any() else 0.0
         return rep

@@ -240,7 +240,15 @@ def margins(L, gain=1.0, grid=None):
         rel = phase + np.pi - 2 * np.pi * k
         pc = []
         for j in np.flatnonzero((np.sign(rel[:-1]) * np.sign(rel[1:]) < 0) & (k[:-1] == k[1:])):
-            pc.append(brentq(lambda fq, pn=phase[j], kk=k[j]: _phase_offset(H, fq, pn, kk), f[j], f[j + 1]))
+            def offset(fq, pn=phase[j], kk=k[j]):
+                return _phase_offset(H, fq, pn, kk)
+
+            if offset(f[j]) * offset(f[j + 1]) < 0:
+                pc.append(brentq(offset, f[j], f[j + 1]))
+            else:
+                # The crossing sits on a grid point to rounding (at the Nyquist frequency L is real, its
+                # phase -180 deg to the last bit) and re-evaluating flips the sign: brentq would raise.
+                pc.append(float(f[j] + (f[j + 1] - f[j]) * rel[j] / (rel[j] - rel[j + 1])))
         if abs(rel[-1]) < 1e-6:
             pc.append(f[-1])  # the phase reaches -180 deg exactly at the Nyquist frequency (ideal integrator)
         gms = [-20 * math.log10(abs(H(fq))) for fq in pc]
@@ -418,8 +426,17 @@ def compare_step(design, axis=0, amplitude=1e-3, duration=0.5, fmu_path=None):
         of the step), the arrays ``t``, ``y_predicted``, ``y_cosimulated``
         (m), and ``max_difference_m``.
     """
+    from cosim.master import check_step_count
+
+    check_step_count(duration / design.step, design.step)
     t, y_pred = design.predicted_step(axis, amplitude, duration)
     t_sim, y_sim, _ = cosimulated_step(design, fmu_path, axis, amplitude, duration)
+    for y in (y_pred, y_sim):
+        if not np.max(y / amplitude) >= 0.9:
+            # step_info needs the 90 % point; a loop this slow is no design to check.
+            raise ConfigError(f"the designed loop (K = {design.gain:.3g} 1/s, crossover "
+                              f"{np.nanmax(design.crossover_hz):.3g} Hz) does not reach 90 % of the target step "
+                              f"within the {duration:g} s check; ask for smaller margins or a higher crossover")
     pred, sim = step_figures(y_pred, t, amplitude), step_figures(y_sim, t_sim, amplitude)
     return {
         "axis": "xyz"[axis], "amplitude_m": amplitude, "predicted": pred, "cosimulated": sim,

@@ -236,6 +236,12 @@ def run_ssp(ssp_path, identifiers=None, stop=None):
         identifiers = [f"{c.name}::{n}" for c in structure.components
                        for n, kind in c.connectors.items() if kind == "output"]
     T = structure.stop if stop is None else float(stop)
+    if not (math.isfinite(T) and T > structure.start):
+        raise ssp.SSPError(f"{ssp_path}: the stop time must be after the start time {structure.start:g} s, "
+                           f"got {T:g} s")
+    from cosim.master import check_step_count
+
+    check_step_count((T - structure.start) / structure.step, structure.step)
     n = int(round((T - structure.start) / structure.step))
     if n < 1 or not math.isclose(structure.start + n * structure.step, T, rel_tol=1e-9, abs_tol=1e-12):
         raise ssp.SSPError(f"{ssp_path}: the run from {structure.start:g} s to {T:g} s "

@@ -27,6 +27,15 @@ COMMANDS = ("qdot_cmd_1", "qdot_cmd_2", "qdot_cmd_3")
 LENGTHS = ("L1", "L2", "L3")
 #: Start values that set the initial joint angles (rad), in joint order.
 INITIAL_ANGLES = ("hip.phi", "knee.phi", "ankle.phi")
+#: Most communication steps in one run (5000 s at 1 ms): its arrays and CSV stay within a few GB.
+MAX_STEPS = 5_000_000
+
+
+def check_step_count(n, step):
+    """ConfigError if a run of ``n`` steps of ``step`` s exceeds :data:`MAX_STEPS`."""
+    if n > MAX_STEPS:
+        raise ConfigError(f"a run of {n:.3g} steps of {step:g} s is too long (at most {MAX_STEPS:.0e} steps, "
+                          "memory); use a larger --step or a shorter run")
 
 
 def fmu_defaults(fmu_path):
@@ -86,7 +95,10 @@ def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None, lengt
     if not (isinstance(step, (int, float)) and math.isfinite(step) and step > 0):
         raise ConfigError(f"step must be a positive number of seconds, got {step!r}")
     default_lengths, default_q0 = fmu_defaults(fmu_path)
-    lengths = kinematics._lengths(default_lengths if lengths is None else lengths)
+    try:
+        lengths = kinematics._lengths(default_lengths if lengths is None else lengths)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
     q0 = np.asarray(default_q0 if q0 is None else q0, dtype=float)
     if q0.shape != (3,) or not np.all(np.isfinite(q0)):
         raise ConfigError(f"initial joint angles must be three finite numbers, got {q0.tolist()}")
@@ -117,6 +129,7 @@ def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None, lengt
         T = traj.duration if duration is None else float(duration)
         if not (math.isfinite(T) and T > 0):
             raise ConfigError(f"duration must be a positive number of seconds, got {duration!r}")
+        check_step_count(T / step, step)
         if duration is None:
             # The path's own duration (a waypoint file at a given speed) need not be
             # a whole number of steps: run to the next whole step, the foot holding its end.
@@ -171,7 +184,8 @@ def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None, lengt
     }
     outputs = {name: Y[:, 12 + i] for i, name in enumerate(extra)}
     if hasattr(controller, "report"):
-        meta["controller_report"] = controller.report(np.linalg.norm(Y[:, 3:6] - p_des, axis=1))
+        # The command computed at the last point is never applied: count the n steps only.
+        meta["controller_report"] = controller.report(np.linalg.norm(Y[:, 3:6] - p_des, axis=1), applied=n)
     if hasattr(controller, "signals"):
         outputs.update(controller.signals())
     return Results(

@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cosim.errors import CosimError
+
 #: Columns of results.csv, in order.
 CSV_COLUMNS = (
     "time",
@@ -195,8 +197,13 @@ def atomic_outputs(out_dir):
     the path it returns. If the block raises, no file of the run appears in
     ``out_dir`` and the temporaries are removed.
     """
-    os.makedirs(out_dir, exist_ok=True)
-    staging = tempfile.mkdtemp(prefix=".partial-", dir=out_dir)
+    check_out_dir(out_dir)
+    try:
+        os.makedirs(out_dir, exist_ok=True)
+        staging = tempfile.mkdtemp(prefix=".partial-", dir=out_dir)
+    except OSError as exc:
+        raise CosimError(f"cannot write to the output directory {out_dir}: {exc.strerror}; "
+                         "pass a writable directory with --out") from None
     names = []
 
     def target(name):
@@ -204,13 +211,36 @@ def atomic_outputs(out_dir):
         return os.path.join(staging, name)
 
     try:
-        yield target
-        for name in names:
-            os.replace(os.path.join(staging, name), os.path.join(out_dir, name))
+        try:
+            yield target
+            for name in names:
+                os.replace(os.path.join(staging, name), os.path.join(out_dir, name))
+        except OSError as exc:
+            # A full disk, or a directory where an output file should go: one line, not a traceback.
+            where = exc.filename2 or exc.filename or out_dir
+            raise CosimError(f"cannot write {where}: {exc.strerror}; free the space or pass another --out") from None
     finally:
         for name in os.listdir(staging):
             os.remove(os.path.join(staging, name))
         os.rmdir(staging)
+
+
+def check_out_dir(out_dir):
+    """Raise CosimError unless ``out_dir`` is, or can be made as, a writable directory.
+
+    Called before a long run, so a bad ``--out`` fails at once and creates nothing.
+    """
+    path = os.path.abspath(os.fspath(out_dir))
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise CosimError(f"the output directory {out_dir} is a file, not a directory; pass another --out")
+    parent = path
+    while not os.path.exists(parent):
+        parent = os.path.dirname(parent)
+    if not os.path.isdir(parent):
+        raise CosimError(f"cannot make the output directory {out_dir}: {parent} is a file; pass another --out")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise CosimError(f"cannot write to the output directory {out_dir}: {parent} is not writable; "
+                         "pass a writable directory with --out")
 
 
 def write_results(results, out_dir, plot=True, draw_leg=False):

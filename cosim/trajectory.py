@@ -277,6 +277,8 @@ def from_toml(path, p0):
         raise ConfigError(f"trajectory file not found: {path}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"malformed TOML in {path}: {exc}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"malformed TOML in {path}: not UTF-8 text; save it as a UTF-8 text file") from None
     except OSError as exc:
         raise ConfigError(f"cannot read trajectory file {path}: {exc.strerror}") from None
 

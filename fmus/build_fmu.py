@@ -37,6 +37,11 @@ def build(model, out, package=DEFAULT_PACKAGE, build_root=os.path.join(HERE, "bu
         fail("rumoca is not installed in this Python; run 'make setup'")
     from fmpy.validation import validate_fmu
 
+    out_dir = os.path.dirname(os.path.abspath(out))
+    if os.path.isdir(out):
+        fail(f"--out {out} is a directory; pass the .fmu file to write, e.g. {os.path.join(out, 'Model.fmu')}")
+    if os.path.exists(out_dir) and not os.path.isdir(out_dir):
+        fail(f"cannot write {out}: {out_dir} is a file, not a directory")
     t0 = time.perf_counter()
     src_dir = os.path.join(build_root, model)
     shutil.rmtree(src_dir, ignore_errors=True)
@@ -65,11 +70,18 @@ def build(model, out, package=DEFAULT_PACKAGE, build_root=os.path.join(HERE, "bu
     if problems:
         fail(f"the FMU of {model} fails fmpy validation: {problems[0]} (+{len(problems) - 1} more)")
 
-    os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".partial-", suffix=".fmu", dir=os.path.dirname(os.path.abspath(out)))
-    os.close(fd)
-    shutil.copyfile(fmus[0], tmp)
-    os.replace(tmp, out)
+    tmp = None
+    try:
+        os.makedirs(out_dir, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=".partial-", suffix=".fmu", dir=out_dir)
+        os.close(fd)
+        shutil.copyfile(fmus[0], tmp)
+        os.replace(tmp, out)
+    except OSError as exc:
+        fail(f"cannot write {out}: {exc.strerror}; the previous FMU, if any, is unchanged")
+    finally:
+        if tmp is not None and os.path.exists(tmp):
+            os.remove(tmp)  # a failed or interrupted copy leaves no .partial file behind
     print(f"build_fmu: {model} -> {out} ({os.path.getsize(out) / 1024:.0f} KiB; "
           f"rumoca {t1 - t0:.2f} s, C build {t2 - t1:.2f} s; fmpy validation: 0 problems)")
 
@@ -80,7 +92,11 @@ def main():
     p.add_argument("--out", required=True, help="path of the .fmu to write")
     p.add_argument("--package", default=DEFAULT_PACKAGE, help="package.mo of the Modelica package")
     args = p.parse_args()
-    build(args.model, args.out, args.package)
+    try:
+        build(args.model, args.out, args.package)
+    except KeyboardInterrupt:
+        print("build_fmu: error: interrupted; the previous FMU, if any, is unchanged", file=sys.stderr)
+        sys.exit(130)
 
 
 if __name__ == "__main__":

@@ -159,3 +159,160 @@ def test_make_simulate_output_dir_is_reports_simulate():
 
     assert os.path.normpath(DEFAULT_OUT) == os.path.join("reports", "simulate")
     assert (ROOT / "Makefile").read_text().count("reports/simulate") >= 1
+
+
+# -- review of 14 Dec: bad input that used to end in a traceback or a misleading line --------------
+
+def assert_no_partial_files(*dirs):
+    for d in dirs:
+        assert not list(d.rglob(".partial-*")), list(d.rglob(".partial-*"))
+
+
+@pytest.mark.parametrize("command", [
+    ["simulate", "--quiet"],
+    ["design", "--no-plot"],
+    ["ssp", ROOT / "fmus" / "HexapodLegStroke.ssp"],
+    ["report"],
+])
+def test_out_that_is_a_file_is_one_line_before_any_work(tmp_path, command):
+    # Used to run the whole simulation (or design, or report) and then fail in os.makedirs with a traceback.
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    for out, fragment in ((afile, "is a file, not a directory"), (afile / "sub", "is a file")):
+        proc = run_cli(*command, "--out", out)
+        assert_one_line_error(proc, fragment, "--out")
+    assert afile.read_text() == ""
+    assert_no_partial_files(tmp_path)
+
+
+def test_interfaces_out_that_is_a_directory_or_under_a_file(leg_fmu, tmp_path):
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    assert_one_line_error(run_cli("interfaces", leg_fmu, "--out", tmp_path), "is a directory", "INTERFACES.md")
+    assert_one_line_error(run_cli("interfaces", leg_fmu, "--out", afile / "x.md"), "is a file")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
+@pytest.mark.parametrize("lengths", [("0", "0.1", "0.1"), ("-0.05", "0.1", "0.1")])
+def test_zero_or_negative_link_length_in_simulate(leg_fmu, tmp_path, lengths):
+    out = tmp_path / "out"
+    proc = run_cli("simulate", "--fmu", leg_fmu, "--lengths", *lengths, "--out", out, "--quiet")
+    assert_one_line_error(proc, "link lengths must be three positive")
+    assert_no_outputs(out)
+
+
+@pytest.mark.parametrize("args,fragment", [
+    (["--speed", "-3"], "--speed must be a positive number of mm/s, got -3"),  # was "got -0.003" (m/s)
+    (["--stroke", "-10"], "--stroke must be a positive number of mm, got -10"),  # was "length ... got -0.01"
+    (["--step", "1e-9"], "too long"),  # was numpy's MemoryError traceback (89 GiB)
+    (["--duration", "1e9"], "too long"),
+    (["--step", "0.1", "--duration", "2"], "unstable (K h = 2.5 >= 2)"),  # ran, silently 22 mm off the path
+])
+def test_bad_numbers_named_in_the_users_units(leg_fmu, tmp_path, args, fragment):
+    out = tmp_path / "out"
+    proc = run_cli("simulate", "--fmu", leg_fmu, "--out", out, "--quiet", *args)
+    assert_one_line_error(proc, fragment)
+    assert_no_outputs(out)
+
+
+def test_a_step_the_closed_gain_tolerates_still_runs_and_open_takes_any(leg_fmu, tmp_path):
+    # K h = 25 * 0.04 = 1 (deadbeat) is stable: the foot follows the stroke; the open controller has no K.
+    proc = run_cli("simulate", "--fmu", leg_fmu, "--out", tmp_path / "a", "--quiet", "--no-plot",
+                   "--step", "0.04", "--duration", "2")
+    assert proc.returncode == 0, proc.stderr
+    import json
+
+    s = json.loads((tmp_path / "a" / "summary.json").read_text())["summary"]
+    assert s["max_error_m"] < 1e-4
+    proc = run_cli("simulate", "--fmu", leg_fmu, "--out", tmp_path / "b", "--quiet", "--no-plot",
+                   "--step", "0.1", "--duration", "2", "--controller", "open")
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_trajectory_file_that_is_not_text(leg_fmu, tmp_path):
+    f = tmp_path / "bin.toml"
+    f.write_bytes(b"\xff\xfe\x00 garbage")
+    out = tmp_path / "out"
+    proc = run_cli("simulate", "--fmu", leg_fmu, "--trajectory", f, "--out", out)
+    assert_one_line_error(proc, "malformed TOML", "UTF-8")
+    assert_no_outputs(out)
+
+
+def test_trajectory_too_slow_for_memory(leg_fmu, tmp_path):
+    f = tmp_path / "slow.toml"
+    f.write_text(f'units = "mm"\nspeed = 1e-9\npoints = [[{P0_MM[0] + 1}, {P0_MM[1]}, {P0_MM[2]}]]\n')
+    proc = run_cli("simulate", "--fmu", leg_fmu, "--trajectory", f, "--out", tmp_path / "out")
+    assert_one_line_error(proc, "too long", "--step")
+
+
+def test_summary_counts_the_steps_of_the_run_not_its_points(tmp_path):
+    # 40 steps, each speed-limited: the summary said "speed 41 steps" (it counted the last point's
+    # command, which is never applied) and damped intervals ran one step past the end of the run.
+    import json
+
+    dyn = ROOT / "fmus" / "HexapodLegDynamic.fmu"
+    out = tmp_path / "out"
+    proc = run_cli("simulate", "--fmu", dyn, "--speed", 1000, "--out", out, "--quiet", "--no-plot")
+    assert proc.returncode == 0, proc.stderr
+    s = json.loads((out / "summary.json").read_text())["summary"]
+    scale = np.genfromtxt(out / "results.csv", delimiter=",", names=True)["ctrl_speed_scale"]
+    assert s["steps"] == 40 == len(scale) - 1
+    assert s["speed_limited_steps"] == int(np.sum(scale[:-1] < 1.0)) == 40
+    assert "speed 40 steps" in proc.stdout
+
+
+def test_damped_interval_ends_with_the_run(leg_fmu, tmp_path):
+    # Into the hip axis (det J_v = 0) with the closed controller: damped to the end.
+    import json
+
+    f = tmp_path / "axis.toml"
+    f.write_text(f'units = "mm"\nspeed = 20\npoints = [[0, 0, {P0_MM[2]}]]\n')
+    out = tmp_path / "out"
+    proc = run_cli("simulate", "--fmu", leg_fmu, "--trajectory", f, "--out", out, "--quiet", "--no-plot")
+    assert proc.returncode == 0, proc.stderr
+    s = json.loads((out / "summary.json").read_text())["summary"]
+    lam = np.genfromtxt(out / "results.csv", delimiter=",", names=True)["ctrl_damping"]
+    assert s["damped_steps"] == int(np.sum(lam[:-1] > 0)) > 0
+    assert s["damped_intervals_s"][-1][1] == pytest.approx(s["duration_s"], abs=1e-12)
+
+
+def test_ctrl_c_during_a_long_run_writes_nothing(leg_fmu, tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "out"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    # 1.2 million steps (about 20 s); interrupted after 4 s, in the loop or, on a slow machine, still starting.
+    proc = subprocess.Popen([sys.executable, "-m", "cosim", "simulate", "--fmu", leg_fmu, "--duration", "1200",
+                             "--out", str(out), "--quiet"], cwd=ROOT, env=env, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    time.sleep(4.0)
+    assert proc.poll() is None
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert stderr.strip().splitlines() == ["error: interrupted; no results were written"], stderr
+    assert_no_outputs(out)
+    assert_no_partial_files(tmp_path)
+
+
+def _build_fmu(*args):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, str(ROOT / "fmus" / "build_fmu.py"), *map(str, args)], cwd=ROOT,
+                          capture_output=True, text=True, timeout=600)
+
+
+def test_build_fmu_out_that_is_a_directory_or_under_a_file(tmp_path):
+    # Used to compile, then fail in os.replace with a traceback and leave a .partial-*.fmu beside --out.
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    for out, fragment in ((tmp_path, "is a directory"), (afile / "x.fmu", "is a file")):
+        proc = _build_fmu("--model", "HexapodLeg.Controller", "--out", out)
+        assert proc.returncode != 0 and "Traceback" not in proc.stderr
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 1 and "error: " in lines[0] and fragment in lines[0], proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]

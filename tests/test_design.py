@@ -189,6 +189,10 @@ def test_design_command_writes_figures_and_json(dynamic_fmu, tmp_path):
     (["--crossover", "600"], "Nyquist"),
     (["--fmu", "nope.fmu"], "FMU not found"),
     (["--phase-margin", "95"], "no crossover up to"),
+    (["--gain-margin", "100"], "does not reach 90 %"),  # was an IndexError traceback from step_info
+    (["--step", "1e-9"], "too long"),  # was a MemoryError traceback (33 GiB)
+    (["--gain-margin", "-1"], "--gain-margin must be >= 0 dB"),
+    (["--phase-margin", "180"], "--phase-margin must be between 0 and 180 deg"),
 ])
 def test_design_command_bad_input(tmp_path, args, fragment):
     out = tmp_path / "out"
@@ -209,3 +213,28 @@ def test_report_section_carries_the_designs_numbers(leg_fmu, dynamic_fmu):
     for i in range(3):
         assert f"<td class=\"\">{d.phase_margin_deg[i]:.1f}</td>" in html
     assert "<td class=\"l\">open</td>" in html and "<td class=\"l\">closed</td>" in html
+
+
+def test_design_at_lengths_whose_phase_crosses_at_the_nyquist_frequency(dynamic_fmu):
+    # L2 = 20 mm, L3 = 300 mm: the phase of every axis ends exactly on -180 deg at the Nyquist
+    # frequency, and re-evaluating it there flipped its last bit against the grid: brentq raised
+    # (make report L2=0.02 L3=0.3 ended in a traceback). The margins found are checked here against
+    # the loop evaluated independently (scipy's ZOH, numpy's solve).
+    from scipy.signal import cont2discrete
+
+    h = 1e-3
+    d = design.design_gain(dynamic_fmu, step=h, lengths=(0.05, 0.02, 0.3))
+    assert np.all(d.phase_margin_deg >= design.SPEC["phase_margin_deg"])
+    assert np.all(d.gain_margin_db >= design.SPEC["gain_margin_db"])
+    p = d.plant
+    Ad, Bd, Cd, Dd, _ = cont2discrete((p.A, p.B, p.C, p.D), h, method="zoh")
+    M = np.linalg.inv(kin.linear_jacobian(d.q0, d.lengths))
+    for i in range(3):
+        def loop(f_hz):
+            z = np.exp(2j * math.pi * f_hz * h)
+            return d.gain * ((Cd @ np.linalg.solve(z * np.eye(len(Ad)) - Ad, Bd) + Dd) @ M)[i, i]
+
+        assert abs(loop(d.crossover_hz[i])) == pytest.approx(1.0, abs=1e-6)
+        Lp = loop(d.phase_crossover_hz[i])
+        assert abs(math.degrees(np.angle(-Lp))) < 1e-3
+        assert -20 * math.log10(abs(Lp)) == pytest.approx(d.gain_margin_db[i], abs=1e-3)

@@ -48,8 +48,10 @@ LEG_OUTPUTS = ["q_1", "q_2", "q_3", "foot_x", "foot_y", "foot_z",
                "knee_x", "knee_y", "knee_z", "ankle_x", "ankle_y", "ankle_z"]
 #: Parameters with no effect on the motion: link 1 only turns about the fixed,
 #: vertical hip axis, so its inertia about other axes and its centre of mass
-#: height along that axis load the hip bearing, not the joints.
-INERT = {"I_1_xx", "I_1_yy", "I_1_xy", "I_1_xz", "I_1_yz", "rc_1_z", "link1.alpha", "link2.alpha", "link3.alpha"}
+#: height along that axis load the hip bearing, not the joints; the twist of
+#: link 3 only turns the foot frame about its own x axis (the foot is a point).
+#: link1.alpha and link2.alpha do move the leg and are tested like the rest.
+INERT = {"I_1_xx", "I_1_yy", "I_1_xy", "I_1_xz", "I_1_yz", "rc_1_z", "link3.alpha"}
 
 
 @pytest.fixture(scope="module")
@@ -171,7 +173,8 @@ def random_points(rng, n):
 
 
 def random_parameters(P, rng):
-    """Every mass property perturbed, centre-of-mass offsets and products of inertia non-zero, other servos."""
+    """Every mass property perturbed, centre-of-mass offsets and products of inertia non-zero, other servos
+    and other link twists."""
     Q = dict(P)
     for j in JOINTS:
         Q[f"m_{j}"] = P[f"m_{j}"] * rng.uniform(0.5, 2.0)
@@ -185,7 +188,8 @@ def random_parameters(P, rng):
                             ("b", 0.05, 0.3), ("J_rotor", 1e-8, 1e-7), ("N", 100, 300)):
             Q[f"{key}_{j}"] = rng.uniform(lo, hi)
     Q.update(L1=0.06, L2=0.09, L3=0.12, g=9.7)
-    return {k: v for k, v in Q.items() if not k.startswith("link")}
+    Q.update({"link1.alpha": P["link1.alpha"] + 0.25, "link2.alpha": P["link2.alpha"] - 0.2})
+    return Q
 
 
 def test_dynamic_fmu_validates_and_keeps_the_leg_interface(dyn_fmu, md):
@@ -215,7 +219,7 @@ def test_accelerations_equal_pinocchio_forward_dynamics(dyn_fmu, md, randomised)
         # The reference is built from what the running FMU holds, read back from it.
         P = dict(zip(parameter_names(md), me.get(parameter_names(md))))
         if randomised:
-            assert P["m_2"] != P0["m_2"] and P["I_3_xy"] != 0.0
+            assert P["m_2"] != P0["m_2"] and P["I_3_xy"] != 0.0 and P["link2.alpha"] != P0["link2.alpha"]
         model = reference_model(P)
         data = model.createData()
         b = servo(P, "b")
@@ -360,7 +364,7 @@ def test_inert_parameters_are_inert_in_the_reference_too(md):
     rng = np.random.default_rng(2)
     q, qd, tau = rng.uniform(-2, 2, 3), rng.uniform(-3, 3, 3), rng.uniform(-0.5, 0.5, 3)
     base = pin.aba(*(lambda m: (m, m.createData()))(reference_model(P)), q, qd, tau)
-    for name in INERT - {"link1.alpha", "link2.alpha", "link3.alpha"}:
+    for name in INERT:
         Q = dict(P, **{name: P[name] * 1.3 + 1e-5})
         model = reference_model(Q)
         np.testing.assert_allclose(pin.aba(model, model.createData(), q, qd, tau), base, rtol=1e-12, atol=1e-12)

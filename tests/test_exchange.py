@@ -25,24 +25,22 @@ from conftest import ROOT, run_cli
 
 FMUS = ROOT / "fmus"
 LEG = FMUS / "HexapodLeg.fmu"
-DYNAMIC = FMUS / "HexapodLegDynamic.fmu"  # issue 4; covered here whenever it has been built
+DYNAMIC = FMUS / "HexapodLegDynamic.fmu"
 CONTROLLER = FMUS / "HexapodLegController.fmu"
 TRAJECTORY = FMUS / "HexapodLegStrokeTrajectory.fmu"
 STROKE_SSP = FMUS / "HexapodLegStroke.ssp"
 INTERFACES_MD = FMUS / "INTERFACES.md"
 
-REQUIRED = [LEG, CONTROLLER, TRAJECTORY]
-ALL_FMUS = REQUIRED + [DYNAMIC]
+REQUIRED = [LEG, CONTROLLER, TRAJECTORY, DYNAMIC]  # every FMU `make fmu` builds
+ALL_FMUS = REQUIRED
 COMMANDS = list(master.COMMANDS)
 H = 1e-3
 
 
 def fmu_path(path):
-    """The FMU's path as a string; a required FMU missing fails, the dynamic leg not yet built skips (named in -ra)."""
+    """The FMU's path as a string; a missing FMU fails the test (never skips it)."""
     if path.is_file():
         return str(path)
-    if path == DYNAMIC:
-        pytest.skip(f"{path.name} is not built (issue 4); this test covers it once `make fmu` builds it")
     pytest.fail(f"{path} is missing: run 'make fmu' (make test does it)")
 
 
@@ -449,7 +447,7 @@ def test_reset_and_reinstantiation_repeat_the_run_bit_for_bit(path, tmp_path):
 def test_committed_interface_tables_match_the_built_fmus():
     text = INTERFACES_MD.read_text()
     listed = interfaces.listed_fmus(text)
-    expected = {f"fmus/{p.name}" for p in REQUIRED} | ({f"fmus/{DYNAMIC.name}"} if DYNAMIC.is_file() else set())
+    expected = {f"fmus/{p.name}" for p in REQUIRED}
     assert expected <= set(listed), f"fmus/INTERFACES.md lacks {sorted(expected - set(listed))}: run 'make interfaces'"
     generated = interfaces.document([str(ROOT / p) for p in listed], labels=listed)
     assert generated == text, "fmus/INTERFACES.md is stale: run 'make interfaces'"

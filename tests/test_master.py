@@ -54,7 +54,10 @@ def test_commands_solve_the_jacobian_system(stroke_run):
     v = np.diff(r.foot_des, axis=0) / 1e-3
     for k in range(0, 2000, 97):
         np.testing.assert_allclose(kin.linear_jacobian(r.q[k]) @ r.qdot_cmd[k], v[k], atol=1e-12)
-    np.testing.assert_allclose(r.det_Jv, [kin.det_linear_jacobian(q) for q in r.q], atol=1e-18)
+    # det J_v of the angles in the same row, by numpy's LU determinant (master.simulate uses the
+    # closed form kin.det_linear_jacobian: comparing with that call again could not fail).
+    assert np.abs(r.det_Jv).min() > 1e-4  # |det| ~ 3.8e-4 m3 here: the tolerance below is tight
+    np.testing.assert_allclose(r.det_Jv, [np.linalg.det(kin.linear_jacobian(q)) for q in r.q], rtol=1e-12, atol=0)
 
 
 def test_step_cycle_closes_and_lifts(leg_fmu):

@@ -128,7 +128,9 @@ def test_study_rank_claim_is_wrong_for_Jv_rank_one_exists():
 @pytest.mark.parametrize("lengths", [kin.STUDY_LENGTHS, (0.05, 0.12, 0.10), (0.02, 0.15, 0.08)])
 def test_hip_axis_curve_is_exact(lengths):
     A, B, C = lengths
-    for lo, hi in symbolic.hip_axis_theta2_intervals(lengths):
+    intervals = symbolic.hip_axis_theta2_intervals(lengths)
+    assert intervals  # L1 < L2 + L3 for each: the foot does reach the axis, so the loop below runs
+    for lo, hi in intervals:
         t = np.linspace(lo, hi, 201)
         for branch in symbolic.hip_axis_theta3(t, lengths):
             assert np.all(np.isfinite(branch))
@@ -137,6 +139,11 @@ def test_hip_axis_curve_is_exact(lengths):
     t = np.linspace(0, 2 * np.pi, 2001)
     inside = np.abs(A + B * np.cos(t)) <= C
     assert np.array_equal(np.isfinite(symbolic.hip_axis_theta3(t, lengths)[0]), inside)
+    # and the intervals are exactly that set (mod 2 pi), not just some part of it
+    in_intervals = np.zeros(t.shape, dtype=bool)
+    for lo, hi in intervals:
+        in_intervals |= np.mod(t - lo, 2 * np.pi) <= hi - lo
+    assert np.array_equal(in_intervals, inside)
 
 
 def test_studys_printed_table_two_entries_truncated():
@@ -150,7 +157,12 @@ def test_studys_printed_table_two_entries_truncated():
 
 def test_studys_statements_at_q0_and_the_forward_translation():
     J = kin.geometric_jacobian(kin.STUDY_Q0)
-    assert all(holds for _, _, holds, _ in analysis.claims_at_q0(J))
+    claims = analysis.claims_at_q0(J)
+    assert [letter for letter, _, _, _ in claims] == ["a", "b", "c", "d", "e"]  # all five, none dropped
+    assert all(holds for _, _, holds, _ in claims)
+    # The check can fail: at a generic configuration (a) (only J11 in row x-dot) and (b) do not hold.
+    generic = {letter: holds for letter, _, holds, _ in analysis.claims_at_q0(kin.geometric_jacobian((1.2, 0.6, 1.4)))}
+    assert not generic["a"] and not generic["b"]
     qdot, omega = analysis.forward_translation(J)
     np.testing.assert_allclose(J[:3] @ qdot, [1, 0, 0], atol=1e-12)
     # Only the hip moves at q0, and the foot yaws at the hip's rate.

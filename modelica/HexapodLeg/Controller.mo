@@ -19,8 +19,8 @@ block Controller "The study's open-loop inverse-Jacobian velocity controller: jo
 protected
   Types.Position reach "Horizontal distance of the foot from the hip axis, L1 + L2 cos theta_2 + L3 cos(theta_2 + theta_3)";
   Types.Position height "L2 sin theta_2 + L3 sin(theta_2 + theta_3): minus the foot's height below the hip";
-  Real v_radial(final unit = "m/s") "Desired foot velocity along the leg's horizontal direction (cos theta_1, sin theta_1, 0)";
-  Real v_tangential(final unit = "m/s") "Desired foot velocity across the leg's plane, along (-sin theta_1, cos theta_1, 0)";
+  Real v_radial(final unit = "m/s") "Desired foot velocity along the leg's horizontal direction, the unit vector (cos theta_1, sin theta_1, 0) of the base frame";
+  Real v_tangential(final unit = "m/s") "Desired foot velocity across the leg's plane, along the unit vector (-sin theta_1, cos theta_1, 0) of the base frame";
   Real det_plane(final unit = "m2") "Determinant of the knee-ankle 2x2 block in the leg's plane, -L2 L3 sin theta_3";
 equation
   reach = L1 + L2 * cos(q_2) + L3 * cos(q_2 + q_3);
@@ -38,7 +38,9 @@ equation
   qdot_cmd_2 = (-L3 * cos(q_2 + q_3) * v_radial + L3 * sin(q_2 + q_3) * foot_vz_des) / det_plane;
   qdot_cmd_3 = (-height * foot_vz_des + (L2 * cos(q_2) + L3 * cos(q_2 + q_3)) * v_radial) / det_plane;
   det_Jv = L2 * L3 * sin(q_3) * reach;
-  annotation (Documentation(info = "<html>
+  annotation (
+    experiment(StartTime = 0, StopTime = 2, Interval = 0.001),
+    Documentation(info = "<html>
 <p>The study's velocity controller: the joint speeds that move the foot at
 the desired velocity <code>xdot_d</code>, <code>qdot = J_v(q)^-1 xdot_d</code>,
 with <code>J_v</code> the linear part of the leg's Jacobian in the base frame

@@ -107,15 +107,15 @@ model LegDynamic "Dynamic hexapod leg: rigid bodies with mass and inertia under 
   Real e_1[3](each unit = "1") "Axis of joint 1 (z_0), resolved in the base frame";
   Real e_2[3](each unit = "1") "Axis of joint 2 (z_1), resolved in the base frame";
   Real e_3[3](each unit = "1") "Axis of joint 3 (z_2), resolved in the base frame";
-  Types.Position jv_1_1[3] "Velocity of body 1's centre of mass per unit speed of joint 1 (Jacobian column, m/rad)";
-  Types.Position jv_2_1[3] "Velocity of body 2's centre of mass per unit speed of joint 1 (Jacobian column, m/rad)";
-  Types.Position jv_2_2[3] "Velocity of body 2's centre of mass per unit speed of joint 2 (Jacobian column, m/rad)";
-  Types.Position jv_3_1[3] "Velocity of body 3's centre of mass per unit speed of joint 1 (Jacobian column, m/rad)";
-  Types.Position jv_3_2[3] "Velocity of body 3's centre of mass per unit speed of joint 2 (Jacobian column, m/rad)";
-  Types.Position jv_3_3[3] "Velocity of body 3's centre of mass per unit speed of joint 3 (Jacobian column, m/rad)";
-  Types.Inertia M[3, 3] "Joint-space mass matrix, reflected rotor inertias included";
-  Types.Torque h[3] "Bias torques: Coriolis, centrifugal and gravity, h(q, qd)";
-  Types.Torque tau_g[3] "Gravity torques g(q): the torques that hold the leg still";
+  Types.Position jv_1_1[3] "Velocity of body 1's centre of mass per unit speed of joint 1 (Jacobian column, m/rad), resolved in the base frame";
+  Types.Position jv_2_1[3] "Velocity of body 2's centre of mass per unit speed of joint 1 (Jacobian column, m/rad), resolved in the base frame";
+  Types.Position jv_2_2[3] "Velocity of body 2's centre of mass per unit speed of joint 2 (Jacobian column, m/rad), resolved in the base frame";
+  Types.Position jv_3_1[3] "Velocity of body 3's centre of mass per unit speed of joint 1 (Jacobian column, m/rad), resolved in the base frame";
+  Types.Position jv_3_2[3] "Velocity of body 3's centre of mass per unit speed of joint 2 (Jacobian column, m/rad), resolved in the base frame";
+  Types.Position jv_3_3[3] "Velocity of body 3's centre of mass per unit speed of joint 3 (Jacobian column, m/rad), resolved in the base frame";
+  Types.Inertia M[3, 3] "Joint-space mass matrix M(q), reflected rotor inertias included (joint coordinates)";
+  Types.Torque h[3] "Bias torques h(q, qd): Coriolis, centrifugal and gravity, one per joint";
+  Types.Torque tau_g[3] "Gravity torques g(q), one per joint: the torques that hold the leg still";
 equation
   // Kinematic chain, as in Leg.
   hip.frame_a.r_0 = base.frame_b.r_0;
