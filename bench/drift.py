@@ -17,19 +17,24 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from cosim import master, trajectory  # noqa: E402
+from cosim.errors import CosimError  # noqa: E402
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--cycles", type=int, default=100)
-    p.add_argument("--step", type=float, default=1e-3)
-    p.add_argument("--fmu", default="fmus/HexapodLeg.fmu")
+    p.add_argument("--cycles", type=int, default=100, help="step cycles of 3 s each (default 100)")
+    p.add_argument("--step", type=float, default=1e-3, help="communication step, s (default 0.001)")
+    p.add_argument("--fmu", default="fmus/HexapodLeg.fmu", help="the leg FMU (default fmus/HexapodLeg.fmu)")
     args = p.parse_args()
     rows = []
     for name in ("open", "closed"):
         t0 = time.perf_counter()
-        r = master.simulate(args.fmu, lambda p0: trajectory.step_cycle(p0, cycles=args.cycles), step=args.step,
-                            controller=name)
+        try:
+            r = master.simulate(args.fmu, lambda p0: trajectory.step_cycle(p0, cycles=args.cycles), step=args.step,
+                                controller=name)
+        except CosimError as exc:  # bad arguments or a broken FMU: one line, no traceback
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
         wall = time.perf_counter() - t0
         rows.append((name, np.linalg.norm(r.foot[-1] - r.foot[0]), r.error.max(), wall, len(r.time) - 1))
     print(f"{args.cycles} step cycles on {args.fmu}, h = {1e3 * args.step:g} ms")
@@ -39,4 +44,4 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -38,6 +38,18 @@ def _finite(kind):
     return parse
 
 
+#: Longest link length the command line takes, m: a larger number is almost surely in mm.
+MAX_LENGTH_M = 10.0
+
+
+def _length_m(text):
+    v = _finite("length")(text)
+    if v > MAX_LENGTH_M:
+        raise argparse.ArgumentTypeError(f"link length {text} m is over {MAX_LENGTH_M:g} m: lengths are in m "
+                                         "(the study's leg is 0.05 0.10 0.10)")
+    return v
+
+
 def build_parser():
     p = _Parser(prog="python -m cosim", description="Hexapod-leg FMU co-simulation workbench.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -58,7 +70,7 @@ def build_parser():
     s.add_argument("--cycles", type=int, default=1, help="number of step cycles for 'step' (default 1)")
     s.add_argument("--q0", type=_finite("q0"), nargs=3, metavar=("Q1", "Q2", "Q3"),
                    help="initial joint angles in degrees (default: the FMU's, 90 50 90)")
-    s.add_argument("--lengths", type=_finite("length"), nargs=3, metavar=("L1", "L2", "L3"),
+    s.add_argument("--lengths", type=_length_m, nargs=3, metavar=("L1", "L2", "L3"),
                    help="link lengths in m (default: the FMU's, 0.05 0.10 0.10)")
     s.add_argument("--controller", choices=("closed", "open"), default="closed",
                    help="closed (default): feedback on the measured foot, damped least squares near singular "
@@ -97,7 +109,7 @@ def build_parser():
     k.add_argument("--q", type=_finite("q"), nargs=3, required=True, metavar=("Q1", "Q2", "Q3"),
                    help="joint angles (rad, or degrees with --deg)")
     k.add_argument("--deg", action="store_true", help="--q is in degrees")
-    k.add_argument("--lengths", type=_finite("length"), nargs=3, metavar=("L1", "L2", "L3"),
+    k.add_argument("--lengths", type=_length_m, nargs=3, metavar=("L1", "L2", "L3"),
                    help="link lengths in m (default 0.05 0.10 0.10)")
     k.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
     k.set_defaults(run=_kinematics)
@@ -123,7 +135,7 @@ def build_parser():
     r.add_argument("--fmu", default=DEFAULT_FMU, help=f"the leg FMU to co-simulate (default {DEFAULT_FMU})")
     r.add_argument("--dynamic-fmu", default="fmus/HexapodLegDynamic.fmu",
                    help="the dynamic leg FMU of sections 9-10 (default fmus/HexapodLegDynamic.fmu)")
-    r.add_argument("--lengths", type=_finite("length"), nargs=3, metavar=("L1", "L2", "L3"),
+    r.add_argument("--lengths", type=_length_m, nargs=3, metavar=("L1", "L2", "L3"),
                    help="link lengths in m (default: the FMU's, 0.05 0.10 0.10)")
     r.add_argument("--out", default="reports", help="output directory (default reports)")
     r.set_defaults(run=_report)
@@ -197,7 +209,8 @@ def _interfaces(args):
     import os
 
     if os.path.isdir(args.out):
-        raise CosimError(f"--out {args.out} is a directory; pass the markdown file to write, e.g. {args.out}/INTERFACES.md")
+        raise CosimError(f"--out {args.out} is a directory; pass the markdown file to write, "
+                         f"e.g. {os.path.join(args.out, 'INTERFACES.md')}")
     out_dir = os.path.dirname(os.path.abspath(args.out))
     with atomic_outputs(out_dir) as target:
         with open(target(os.path.basename(args.out)), "w") as f:

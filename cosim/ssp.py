@@ -134,18 +134,23 @@ def write_ssp(path, structure, fmus):
     # One-line FMUError for a missing or broken FMU, SSPError for a connection it cannot take.
     check_connections(structure, {c.name: read_model_description(fmus[c.name]) for c in structure.components})
     out_dir = os.path.dirname(os.path.abspath(path))
-    os.makedirs(out_dir, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".partial-", suffix=".ssp", dir=out_dir)
-    os.close(fd)
+    if os.path.isdir(path):
+        raise SSPError(f"--out {path} is a directory; pass the .ssp file to write")
+    tmp = None
     try:
+        os.makedirs(out_dir, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=".partial-", suffix=".ssp", dir=out_dir)
+        os.close(fd)
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr(SSD_NAME, ssd_xml(structure))
             for c in structure.components:
                 z.write(fmus[c.name], c.source)
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
+    except OSError as exc:
+        raise SSPError(f"cannot write {path}: {exc.strerror} ({exc.filename}); pass another --out") from None
     finally:
-        if os.path.exists(tmp):
+        if tmp is not None and os.path.exists(tmp):
             os.remove(tmp)
 
 
@@ -262,9 +267,12 @@ def _parse_ssd(root, path):
         fixed = experiment.find(f".//{tag('osp', 'FixedStepAlgorithm')}")
         if fixed is not None:
             step = _float(fixed.get("baseStepSize"))
-    if step is None or not step > 0:
+    if step is None:
         raise SSPError(f"{path}: no communication step size: the DefaultExperiment needs "
                        '<osp:FixedStepAlgorithm baseStepSize="..."/> (rebuild it with \'make ssp\')')
+    if not (math.isfinite(step) and step > 0):
+        raise SSPError(f"{path}: the communication step size baseStepSize = {step:g} s must be a positive "
+                       "number (rebuild it with 'make ssp')")
     start = _float(experiment.get("startTime", "0"))
     stop = _float(experiment.get("stopTime"))
     if stop is None or start is None or not stop > start:

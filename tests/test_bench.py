@@ -3,6 +3,7 @@
 import json
 import math
 import subprocess
+import sys
 
 import pytest
 
@@ -79,3 +80,45 @@ def test_bench_prints_the_table_and_ratios(bench):
     _, stdout, _ = bench
     assert "ratio 1/2 (master / fmpy)" in stdout and "ratio 1/3 (master / C loop)" in stdout
     assert "(3) C loop via the FMI 3 C API" in stdout
+
+
+@pytest.mark.parametrize("args,fragment", [
+    (["--duration", "nan"], "--duration nan s must be at least two whole"),  # was a ValueError traceback
+    (["--duration", "inf"], "--duration inf s must be at least two whole"),  # was an OverflowError traceback
+    (["--repeats", "0"], "--repeats must be at least 1, got 0"),  # was silently the default
+    (["--duration", "0"], "--duration 0 s must be at least two whole"),  # was silently the default
+    (["--c-loop", "bench/run_bench.py"], "is not executable"),  # was a PermissionError traceback
+])
+def test_bench_bad_arguments_get_one_line(leg_fmu, tmp_path, args, fragment):
+    out = tmp_path / "out"
+    proc = subprocess.run([sys.executable, "bench/run_bench.py", "--quick",
+                           "--no-commands", "--fmu", leg_fmu, "--out", str(out), *args],
+                          cwd=ROOT, capture_output=True, text=True, timeout=300)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+    assert len(lines) == 1 and lines[0].startswith("error: ") and fragment in lines[0], proc.stderr
+    assert not out.exists()
+
+
+def test_bench_out_that_is_a_file_fails_before_timing(leg_fmu, tmp_path):
+    # Used to time everything (two minutes) and then fail in os.makedirs with a traceback.
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    proc = subprocess.run([sys.executable, "bench/run_bench.py", "--quick", "--no-commands",
+                           "--fmu", leg_fmu, "--out", str(afile)], cwd=ROOT, capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 2 and proc.stderr.strip().splitlines() == [
+        f"error: the output directory {afile} is a file, not a directory; pass another --out"], proc.stderr
+    assert afile.read_text() == ""
+
+
+@pytest.mark.parametrize("args,fragment", [
+    (["--cycles", "0"], "cycles must be a whole number >= 1"),  # were ConfigError tracebacks
+    (["--fmu", "README.md"], "not an FMU"),
+])
+def test_drift_bench_bad_arguments_get_one_line(args, fragment):
+    proc = subprocess.run([sys.executable, "bench/drift.py", *args], cwd=ROOT, capture_output=True, text=True,
+                          timeout=300)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+    assert len(lines) == 1 and lines[0].startswith("error: ") and fragment in lines[0], proc.stderr

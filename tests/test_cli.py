@@ -316,3 +316,59 @@ def test_build_fmu_out_that_is_a_directory_or_under_a_file(tmp_path):
         lines = proc.stderr.strip().splitlines()
         assert len(lines) == 1 and "error: " in lines[0] and fragment in lines[0], proc.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
+@pytest.mark.parametrize("stop,fragment", [
+    ("-1", "the stop time must be after the start time 0 s"),  # was "... is not a whole number of steps"
+    ("0", "the stop time must be after the start time 0 s"),
+    ("1e9", "too long"),  # was a MemoryError traceback (87 TiB)
+])
+def test_ssp_stop_time_out_of_range(tmp_path, stop, fragment):
+    out = tmp_path / "out"
+    proc = run_cli("ssp", ROOT / "fmus" / "HexapodLegStroke.ssp", "--stop", stop, "--out", out)
+    assert_one_line_error(proc, fragment)
+    assert_no_outputs(out)
+
+
+@pytest.mark.parametrize("command", [["simulate", "--quiet"], ["kinematics", "--q", 90, 50, 90, "--deg"], ["report"]])
+def test_link_lengths_given_in_mm_are_refused(tmp_path, command):
+    # "--lengths 50 100 100" (the README's mm) used to run a 50 m leg; 1e300 m ended in an OverflowError traceback.
+    for lengths in (("50", "100", "100"), ("1e300", "1e300", "1e300")):
+        out = tmp_path / "out"
+        extra = [] if command[0] == "kinematics" else ["--out", out]
+        proc = run_cli(*command, "--lengths", *lengths, *extra)
+        assert_one_line_error(proc, "is over 10 m: lengths are in m")
+        assert_no_outputs(out)
+
+
+def test_ssp_with_a_negative_step_size_says_so(tmp_path):
+    # Was "no communication step size", though the SSD has one: it is negative.
+    src = ROOT / "fmus" / "HexapodLegStroke.ssp"
+    bad = tmp_path / "negstep.ssp"
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(bad, "w") as zout:
+        for name in zin.namelist():
+            data = zin.read(name)
+            if name == "SystemStructure.ssd":
+                assert b'baseStepSize="0.001"' in data
+                data = data.replace(b'baseStepSize="0.001"', b'baseStepSize="-0.001"')
+            zout.writestr(name, data)
+    out = tmp_path / "out"
+    proc = run_cli("ssp", bad, "--out", out)
+    assert_one_line_error(proc, "baseStepSize = -0.001 s must be a positive number")
+    assert_no_outputs(out)
+
+
+def test_build_ssp_out_that_is_a_directory_or_under_a_file(tmp_path):
+    # Used to end in IsADirectoryError / FileExistsError tracebacks.
+    import subprocess
+    import sys
+
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    for out, fragment in ((tmp_path, "is a directory"), (afile / "x.ssp", "cannot write")):
+        proc = subprocess.run([sys.executable, str(ROOT / "fmus" / "build_ssp.py"), "--out", str(out)], cwd=ROOT,
+                              capture_output=True, text=True, timeout=300)
+        lines = proc.stderr.strip().splitlines()
+        assert proc.returncode != 0 and "Traceback" not in proc.stderr, proc.stderr
+        assert len(lines) == 1 and "error: " in lines[0] and fragment in lines[0], proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]

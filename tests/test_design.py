@@ -238,3 +238,16 @@ def test_design_at_lengths_whose_phase_crosses_at_the_nyquist_frequency(dynamic_
         Lp = loop(d.phase_crossover_hz[i])
         assert abs(math.degrees(np.angle(-Lp))) < 1e-3
         assert -20 * math.log10(abs(Lp)) == pytest.approx(d.gain_margin_db[i], abs=1e-3)
+
+
+def test_report_names_the_lengths_when_its_stretched_path_leaves_the_joint_limits(leg_fmu):
+    # make report L2=0.02 L3=0.3: the section's own path needs the knee at 132.7 deg (limit 120);
+    # the line used to end "move the waypoint or widen the limits", which a report user cannot do.
+    from cosim.errors import UnreachableError
+    from cosim.report import sections_controller
+
+    with pytest.raises(UnreachableError) as exc:
+        sections_controller.controller_runs(leg_fmu, cycles=1, lengths=(0.05, 0.02, 0.3))
+    msg = str(exc.value)
+    assert "L1, L2, L3 = 50, 20, 300 mm" in msg and "knee = 132.7 deg" in msg and "choose other link lengths" in msg
+    assert "waypoint" not in msg and "\n" not in msg

@@ -18,6 +18,7 @@ import numpy as np
 
 from cosim import design, master, trajectory
 from cosim.controller import DEFAULT_GAIN, DEFAULT_SPEED_LIMIT, InverseJacobianController
+from cosim.errors import UnreachableError
 from cosim.report.html import esc, figure, p, table
 from cosim.results import file_sha256
 
@@ -55,9 +56,15 @@ def controller_runs(ideal_fmu, step=1e-3, cycles=100, lengths=None):
     drift = {name: master.simulate(ideal_fmu, lambda p0: trajectory.step_cycle(p0, cycles=cycles), step=step,
                                    lengths=lengths, controller=name) for name in ("open", "closed")}
     path = lambda p0: stretched_path(p0, q0, lengths)  # noqa: E731
-    stretch = {"open": master.simulate(ideal_fmu, path, step=step, lengths=lengths,
-                                       controller=InverseJacobianController(lengths, singular_tol=0.0)),
-               "closed": master.simulate(ideal_fmu, path, step=step, lengths=lengths)}
+    try:
+        stretch = {"open": master.simulate(ideal_fmu, path, step=step, lengths=lengths,
+                                           controller=InverseJacobianController(lengths, singular_tol=0.0)),
+                   "closed": master.simulate(ideal_fmu, path, step=step, lengths=lengths)}
+    except UnreachableError as exc:
+        # The path is the report's, not the user's: say which lengths to change, not which waypoint.
+        mm = ", ".join(f"{1e3 * x:g}" for x in lengths)
+        raise UnreachableError(f"the report's path into the stretched leg cannot run at L1, L2, L3 = {mm} mm: "
+                               f"{str(exc).split(';')[0]}; choose other link lengths") from None
     return {"drift": drift, "stretch": stretch, "cycles": cycles}
 
 
