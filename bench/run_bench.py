@@ -41,6 +41,7 @@ import anatomy  # noqa: E402
 import commands  # noqa: E402
 import loops  # noqa: E402
 from cosim import master  # noqa: E402
+from cosim.cli import guarded  # noqa: E402
 from cosim.controller import InverseJacobianController  # noqa: E402
 from cosim.errors import CosimError  # noqa: E402
 from cosim.results import atomic_outputs, check_out_dir, file_sha256  # noqa: E402
@@ -226,14 +227,7 @@ def report_text(data):
 
 def main(argv=None):
     """Run the bench; a bad argument, a broken FMU or Ctrl-C gives one line and writes nothing."""
-    try:
-        return _run(argv)
-    except CosimError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("error: interrupted; nothing was written", file=sys.stderr)
-        return 130
+    return guarded(_run, argv, outputs="nothing was written")
 
 
 def _run(argv=None):

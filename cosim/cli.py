@@ -221,17 +221,26 @@ def _interfaces(args):
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
+    return guarded(args.run, args)
+
+
+def guarded(run, *args, outputs="no results were written"):
+    """``run(*args)`` with every error a user can cause turned into one line on stderr and an exit status.
+
+    Returns the exit status: ``run``'s (0 if it returns None), 2 for a
+    :class:`CosimError` or memory exhaustion, 130 for Ctrl-C. ``outputs``
+    says, in the message, what was not left behind.
+    """
     try:
-        return args.run(args) or 0
+        return run(*args) or 0
     except CosimError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("error: interrupted; no results were written", file=sys.stderr)
+        print(f"error: interrupted; {outputs}", file=sys.stderr)
         return 130
     except MemoryError:
-        print("error: out of memory; no results were written: use a larger --step or a shorter --duration",
-              file=sys.stderr)
+        print(f"error: out of memory; {outputs}: use a larger --step or a shorter --duration", file=sys.stderr)
         return 2
 
 

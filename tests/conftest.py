@@ -11,12 +11,26 @@ ROOT = pathlib.Path(__file__).resolve().parents[1]
 LEG_FMU = ROOT / "fmus" / "HexapodLeg.fmu"
 
 
+DYN_FMU = ROOT / "fmus" / "HexapodLegDynamic.fmu"
+
+
+def built(path):
+    """``str(path)`` of an FMU that `make fmu` builds; the suite fails (not skips) without it."""
+    if not path.is_file():
+        pytest.fail(f"{path} is missing: run 'make fmu' (make test does it)")
+    return str(path)
+
+
 @pytest.fixture(scope="session")
 def leg_fmu():
-    """Path of fmus/HexapodLeg.fmu; the suite fails (not skips) without it."""
-    if not LEG_FMU.is_file():
-        pytest.fail(f"{LEG_FMU} is missing: run 'make fmu' (make test does it)")
-    return str(LEG_FMU)
+    """Path of fmus/HexapodLeg.fmu, the kinematic leg."""
+    return built(LEG_FMU)
+
+
+@pytest.fixture(scope="session")
+def dyn_fmu():
+    """Path of fmus/HexapodLegDynamic.fmu, the dynamic leg (issue #4)."""
+    return built(DYN_FMU)
 
 
 def run_cli(*args, cwd=None):

@@ -13,18 +13,7 @@ from cosim import design, master, trajectory
 from cosim import kinematics as kin
 from cosim.controller import DEFAULT_GAIN
 from cosim.linearise import linearise
-from conftest import ROOT, run_cli
-
-DYNAMIC_FMU = ROOT / "fmus" / "HexapodLegDynamic.fmu"
-
-
-@pytest.fixture(scope="session")
-def dynamic_fmu():
-    """fmus/HexapodLegDynamic.fmu (issue #4); the suite fails, not skips, without it."""
-    if not DYNAMIC_FMU.is_file():
-        pytest.fail(f"{DYNAMIC_FMU} is missing: run 'make fmu'")
-    return str(DYNAMIC_FMU)
-
+from conftest import run_cli
 
 @pytest.fixture(scope="module")
 def kinematic_design(leg_fmu):
@@ -32,8 +21,8 @@ def kinematic_design(leg_fmu):
 
 
 @pytest.fixture(scope="module")
-def dynamic_design(dynamic_fmu):
-    return design.design_gain(dynamic_fmu, step=1e-3)
+def dynamic_design(dyn_fmu):
+    return design.design_gain(dyn_fmu, step=1e-3)
 
 
 def test_linearised_kinematic_leg_is_integrators_through_the_jacobian(leg_fmu):
@@ -48,15 +37,15 @@ def test_linearised_kinematic_leg_is_integrators_through_the_jacobian(leg_fmu):
     np.testing.assert_allclose(lin.D, 0.0, atol=1e-12)
 
 
-def test_trimmed_dynamic_leg_holds_still_in_the_cosimulation(dynamic_fmu):
-    plant, q0, lengths, trimmed = design.linear_plant(dynamic_fmu)
+def test_trimmed_dynamic_leg_holds_still_in_the_cosimulation(dyn_fmu):
+    plant, q0, lengths, trimmed = design.linear_plant(dyn_fmu)
     assert set(trimmed) == set(design.TRIM[0])
     assert np.max(np.abs(plant.xdot0)) < 1e-9
     def hold(p):
         return trajectory.Trajectory([trajectory.Line(p, p, 0.0, 0.3, "hold")], "hold")
 
-    still = master.simulate(dynamic_fmu, hold, controller="open", start_values=trimmed)
-    sagging = master.simulate(dynamic_fmu, hold, controller="open")
+    still = master.simulate(dyn_fmu, hold, controller="open", start_values=trimmed)
+    sagging = master.simulate(dyn_fmu, hold, controller="open")
     # trimmed on the FMU's own derivatives, the co-simulated leg does not move; untrimmed it sags
     assert np.max(np.abs(still.q - still.q[0])) < 1e-9
     assert np.max(np.abs(sagging.q - sagging.q[0])) > 1e-4
@@ -150,21 +139,21 @@ def test_predicted_step_matches_the_cosimulated_one(which, kinematic_design, dyn
     assert np.max(np.abs(c["y_cosimulated"] - y_wrong)) > 20 * c["max_difference_m"]
 
 
-def test_one_step_delay_of_a_jacobi_engine_is_modelled(dynamic_fmu):
+def test_one_step_delay_of_a_jacobi_engine_is_modelled(dyn_fmu):
     # The loop as Ecos or the SSP run closes it: the command of t_k-1 applied over [t_k, t_k+1]
     # (cosim.ecos.OneStepDelay in our master). A 20 Hz crossover makes the delay show; a 0.05 mm
     # step keeps the joints below their speed limit (linear). Such an engine applies u_0 over the
     # first two steps where the z^-1 model applies 0 over the first, so the curves differ early
     # (by ~9 % of the step); rise time and overshoot agree.
     kw = dict(step=1e-3, crossover_hz=20.0, phase_margin_deg=30.0)
-    d1 = design.design_gain(dynamic_fmu, delay_steps=1, **kw)
+    d1 = design.design_gain(dyn_fmu, delay_steps=1, **kw)
     c1 = design.compare_step(d1, amplitude=5e-5, duration=0.2)
     p1, s1 = c1["predicted"], c1["cosimulated"]
     assert s1["overshoot_percent"] > 10.0  # the delay shows
     assert abs(c1["rise_time_ratio"] - 1) <= 0.2
     assert abs(s1["overshoot_percent"] - p1["overshoot_percent"]) <= 0.2 * p1["overshoot_percent"]
     # the undelayed model of the same gain misses that overshoot by more than 20 %
-    d0 = design.design_gain(dynamic_fmu, **kw)
+    d0 = design.design_gain(dyn_fmu, **kw)
     assert d0.gain == pytest.approx(d1.gain, rel=1e-9)  # same crossover: the delay only adds phase
     _, y0 = d0.predicted_step(0, 5e-5, 0.2)
     p0 = design.step_figures(y0, c1["t"], 5e-5)
@@ -174,9 +163,9 @@ def test_one_step_delay_of_a_jacobi_engine_is_modelled(dynamic_fmu):
     assert c0["max_difference_m"] < 1e-5 * c0["amplitude_m"]
 
 
-def test_design_command_writes_figures_and_json(dynamic_fmu, tmp_path):
+def test_design_command_writes_figures_and_json(dyn_fmu, tmp_path):
     out = tmp_path / "design"
-    proc = run_cli("design", "--fmu", dynamic_fmu, "--out", out)
+    proc = run_cli("design", "--fmu", dyn_fmu, "--out", out)
     assert proc.returncode == 0, proc.stderr
     assert "K = " in proc.stdout and "rise time" in proc.stdout
     assert sorted(p.name for p in out.iterdir()) == ["bode.png", "bode.svg", "design.json", "step.png", "step.svg"]
@@ -203,11 +192,11 @@ def test_design_command_bad_input(tmp_path, args, fragment):
     assert not out.exists() or list(pathlib.Path(out).iterdir()) == []
 
 
-def test_report_section_carries_the_designs_numbers(leg_fmu, dynamic_fmu):
+def test_report_section_carries_the_designs_numbers(leg_fmu, dyn_fmu):
     from cosim.report import sections_controller
 
-    html = sections_controller.controller_section(leg_fmu, dynamic_fmu, step=2e-3, cycles=3)
-    d = design.design_gain(dynamic_fmu, step=2e-3)
+    html = sections_controller.controller_section(leg_fmu, dyn_fmu, step=2e-3, cycles=3)
+    d = design.design_gain(dyn_fmu, step=2e-3)
     assert f"K = {d.gain:.2f} s<sup>−1</sup>" in html
     assert html.count("<figure") == 2 and "data:image/png;base64," in html
     for i in range(3):
@@ -215,7 +204,7 @@ def test_report_section_carries_the_designs_numbers(leg_fmu, dynamic_fmu):
     assert "<td class=\"l\">open</td>" in html and "<td class=\"l\">closed</td>" in html
 
 
-def test_design_at_lengths_whose_phase_crosses_at_the_nyquist_frequency(dynamic_fmu):
+def test_design_at_lengths_whose_phase_crosses_at_the_nyquist_frequency(dyn_fmu):
     # L2 = 20 mm, L3 = 300 mm: the phase of every axis ends exactly on -180 deg at the Nyquist
     # frequency, and re-evaluating it there flipped its last bit against the grid: brentq raised
     # (make report L2=0.02 L3=0.3 ended in a traceback). The margins found are checked here against
@@ -223,7 +212,7 @@ def test_design_at_lengths_whose_phase_crosses_at_the_nyquist_frequency(dynamic_
     from scipy.signal import cont2discrete
 
     h = 1e-3
-    d = design.design_gain(dynamic_fmu, step=h, lengths=(0.05, 0.02, 0.3))
+    d = design.design_gain(dyn_fmu, step=h, lengths=(0.05, 0.02, 0.3))
     assert np.all(d.phase_margin_deg >= design.SPEC["phase_margin_deg"])
     assert np.all(d.gain_margin_db >= design.SPEC["gain_margin_db"])
     p = d.plant

@@ -18,7 +18,6 @@ values read back from a running instance), never retyped. The checks:
 """
 
 import ctypes
-import pathlib
 import shutil
 
 import fmpy
@@ -32,9 +31,7 @@ from scipy.integrate import solve_ivp
 
 from cosim import kinematics as kin
 from cosim import master, trajectory
-
-ROOT = pathlib.Path(__file__).resolve().parents[1]
-DYN_FMU = ROOT / "fmus" / "HexapodLegDynamic.fmu"
+from conftest import DYN_FMU, LEG_FMU  # test_draw and test_report_dynamics import DYN_FMU from here
 
 JOINTS = (1, 2, 3)
 ANGLES = ["hip.phi", "knee.phi", "ankle.phi"]
@@ -52,13 +49,6 @@ LEG_OUTPUTS = ["q_1", "q_2", "q_3", "foot_x", "foot_y", "foot_z",
 #: link 3 only turns the foot frame about its own x axis (the foot is a point).
 #: link1.alpha and link2.alpha do move the leg and are tested like the rest.
 INERT = {"I_1_xx", "I_1_yy", "I_1_xy", "I_1_xz", "I_1_yz", "rc_1_z", "link3.alpha"}
-
-
-@pytest.fixture(scope="module")
-def dyn_fmu():
-    if not DYN_FMU.is_file():
-        pytest.fail(f"{DYN_FMU} is missing: run 'make fmu' (make test does it)")
-    return str(DYN_FMU)
 
 
 @pytest.fixture(scope="module")
@@ -399,7 +389,7 @@ def test_a_command_beyond_the_servo_saturates_and_reports_the_tracking_error(dyn
     assert s["max_joint_speed_error_rad_s"] > 1.0
     assert "saturated" in r.summary_text()  # ... and the summary says so instead of failing
     # The ideal leg follows the same command exactly: the error is the servo's.
-    ideal = master.simulate(str(ROOT / "fmus" / "HexapodLeg.fmu"), fast, step=1e-3, duration=0.1, controller="open")
+    ideal = master.simulate(str(LEG_FMU), fast, step=1e-3, duration=0.1, controller="open")
     assert ideal.error.max() < 0.2 * s["max_error_m"]
     assert "peak torque" not in ideal.summary_text()
 

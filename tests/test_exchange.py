@@ -400,13 +400,17 @@ def run_instance(inst, series, starts, outputs, n):
     return np.array([inst.step(k, {name: s[k] for name, s in series.items()}, outputs) for k in range(n)])
 
 
-@pytest.mark.parametrize("path", ALL_FMUS, ids=lambda p: p.stem)
-def test_two_instances_in_one_process_stay_independent(path, tmp_path):
+def unpacked(path, tmp_path):
+    """The FMU's model description, scalar outputs and one unpacked copy (instances share its binary)."""
     path = fmu_path(path)
     md = fmpy.read_model_description(path)
-    outputs = scalar_outputs(md)
+    return md, scalar_outputs(md), fmpy.extract(path, unzipdir=str(tmp_path / "unzipped"))
+
+
+@pytest.mark.parametrize("path", ALL_FMUS, ids=lambda p: p.stem)
+def test_two_instances_in_one_process_stay_independent(path, tmp_path):
+    md, outputs, unzipdir = unpacked(path, tmp_path)
     n = 300
-    unzipdir = fmpy.extract(path, unzipdir=str(tmp_path / "unzipped"))
     (sa, pa), (sb, pb) = profiles(md, 1, n), profiles(md, 2, n)
     alone_a = run_instance(Instance(md, unzipdir, "alone_a"), sa, pa, outputs, n)
     alone_b = run_instance(Instance(md, unzipdir, "alone_b"), sb, pb, outputs, n)
@@ -424,11 +428,8 @@ def test_two_instances_in_one_process_stay_independent(path, tmp_path):
 
 @pytest.mark.parametrize("path", ALL_FMUS, ids=lambda p: p.stem)
 def test_reset_and_reinstantiation_repeat_the_run_bit_for_bit(path, tmp_path):
-    path = fmu_path(path)
-    md = fmpy.read_model_description(path)
-    outputs = scalar_outputs(md)
+    md, outputs, unzipdir = unpacked(path, tmp_path)
     n = 300
-    unzipdir = fmpy.extract(path, unzipdir=str(tmp_path / "unzipped"))
     series, starts = profiles(md, 3, n)
     inst = Instance(md, unzipdir, "x")
     first = run_instance(inst, series, starts, outputs, n)

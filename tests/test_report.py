@@ -14,13 +14,12 @@ from cosim import design
 from cosim import kinematics as kin
 from cosim.report import SECTIONS, sections_dynamics
 from cosim.results import file_sha256
-from conftest import ROOT, run_cli
+from conftest import DYN_FMU, ROOT, run_cli
 
 FIGURES = ("fig-singularity-map", "fig-leg-initial", "fig-loop", "fig-foot-path-stroke", "fig-time-stroke",
            "fig-foot-path-step", "fig-time-step", "fig-dynamic-1", "fig-dynamic-2", "fig-10-bode", "fig-10-step")
 #: The section (1-based) each of FIGURES is in.
 FIGURE_SECTIONS = [4, 6, 7, 8, 8, 8, 8, 9, 9, 10, 10]
-DYN_FMU = ROOT / "fmus" / "HexapodLegDynamic.fmu"
 
 
 @pytest.fixture(scope="module")

@@ -25,7 +25,8 @@ from cosim.plots import equal_axes_3d  # noqa: E402
 DPI = 130
 
 
-def _png(fig):
+def png_bytes(fig):
+    """The figure as PNG bytes at the report's resolution; the figure is closed."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=DPI)
     plt.close(fig)
@@ -105,7 +106,7 @@ def singularity_map(lengths, q0=None, joint_path=None):
     ax.grid(True, alpha=0.3)
     ax.set_title(f"Singular configurations of J_v (any θ1), L1, L2, L3 = {_mm(lengths)} mm", fontsize=10)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), fontsize=8, ncol=1, framealpha=0.95)
-    return _png(fig)
+    return png_bytes(fig)
 
 
 def leg_drawing(q, lengths, triad=None):
@@ -170,7 +171,7 @@ def leg_drawing(q, lengths, triad=None):
     deg = ", ".join(f"{x:.0f}" for x in np.rad2deg(q))
     fig.suptitle(f"Leg at q = ({deg})°, L1, L2, L3 = {_mm(lengths)} mm; DH frames: x red, y green, z blue",
                  fontsize=10)
-    return _png(fig)
+    return png_bytes(fig)
 
 
 def loop_diagram(step, fmu_name):
@@ -206,7 +207,7 @@ def loop_diagram(step, fmu_name):
     arrow((86, 29), (70.6, 12), "foot x, knee, ankle [m]", offset=(9, -1), rad=-0.2)
     arrow((50, 17.6), (50, 29.2), "t_k, step h", offset=(6, 0))
     ax.set_title("One communication step of the co-simulation", fontsize=11)
-    return _png(fig)
+    return png_bytes(fig)
 
 
 def foot_path(results):
@@ -253,7 +254,7 @@ def time_histories(results):
     fig.suptitle(f"Run: scenario '{meta.get('scenario')}', step {1e3 * meta.get('step'):g} ms, "
                  f"FMU {os.path.basename(str(meta.get('fmu')))} sha256 {str(meta.get('fmu_sha256'))[:12]}",
                  fontsize=9)
-    return _png(fig)
+    return png_bytes(fig)
 
 
 def _mm(lengths):

@@ -12,7 +12,6 @@ The report (``cosim.report.render``) has it as section 9: it runs
 
 from __future__ import annotations
 
-import io
 
 import matplotlib
 
@@ -21,6 +20,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from cosim import master, trajectory  # noqa: E402
+from cosim.report.figures import png_bytes  # noqa: E402
 from cosim.report.html import esc, figure, p, table  # noqa: E402
 from cosim.torque_plot import stall_torques  # noqa: E402
 
@@ -107,13 +107,6 @@ def saturation_intervals(res, j):
     return [(float(t[a]), float(t[min(b, len(t) - 1)])) for a, b in zip(edges[::2], edges[1::2])]
 
 
-def _png(fig):
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=130)
-    plt.close(fig)
-    return buf.getvalue()
-
-
 def comparison_figure(name, ideal, dyn, stall):
     """Foot error of both legs over time, and the dynamic leg's torques against the stall torque (PNG bytes)."""
     fig, axes = plt.subplots(1, 2, figsize=(9.5, 3.8), constrained_layout=True)  # ~0.75 scale on A4: 7 pt labels
@@ -139,7 +132,7 @@ def comparison_figure(name, ideal, dyn, stall):
     ax.set_title(f"{name}: dynamic leg, servo torques", fontsize=9)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, ncol=2, loc="upper center")
-    return _png(fig)
+    return png_bytes(fig)
 
 
 def ideal_vs_dynamic(pairs, figure_number="9"):
