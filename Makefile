@@ -8,6 +8,9 @@
 #   make design     gain design of the closed-loop controller: reports/design/
 #   make bench      benchmarks: reports/bench/ (print only; never fail)
 #   make interfaces regenerate fmus/INTERFACES.md from the built FMUs
+#   make walk       the hexapod walking (six leg FMU instances): reports/walk/
+#   make urdf       the hexapod as URDF: reports/hexapod.urdf
+#   make lint       ruff check (pyproject.toml)
 
 PY      := .venv/bin/python
 STAMP   := .venv/.setup-done
@@ -35,7 +38,12 @@ BENCH_C    := reports/bench/c_loop
 BENCH_OUT  ?= reports/bench
 BENCH_ARGS ?=
 
-.PHONY: all setup fmu ssp simulate test report design bench interfaces clean distclean
+# make walk [GAIT=wave] [WALK_FMU=fmus/HexapodLegDynamic.fmu] [WALK_ARGS="--speed 40 --yaw-rate 5"]
+GAIT     ?= tripod
+WALK_FMU ?= $(LEG_FMU)
+WALK_ARGS ?=
+
+.PHONY: all setup fmu ssp simulate test report design bench interfaces walk urdf lint clean distclean
 
 all: simulate
 
@@ -67,6 +75,15 @@ simulate: $(STAMP) $(SIM_FMU)
 
 test: $(STAMP) $(FMUS) $(STROKE_SSP)
 	$(PY) -m pytest -q tests
+
+walk: $(STAMP) $(WALK_FMU)
+	$(PY) -m cosim walk --fmu $(WALK_FMU) --gait $(GAIT) --out reports/walk $(WALK_ARGS)
+
+urdf: $(STAMP) $(DYN_FMU)
+	$(PY) -m cosim urdf --dynamic-fmu $(DYN_FMU) --out reports/hexapod.urdf
+
+lint: $(STAMP)
+	$(PY) -m ruff check cosim tests bench fmus
 
 # Sections 9-10 of the report run the dynamic leg too.
 report: $(STAMP) $(LEG_FMU) $(DYN_FMU)

@@ -23,7 +23,7 @@ import time
 import numpy as np
 
 from cosim import controller as controller_module
-from cosim import kinematics, master
+from cosim import kinematics, leg_fmu, master
 from cosim.fmu import CoSimulationFMU, value_references
 
 import loops
@@ -72,7 +72,7 @@ def call_costs(fmu_path, step, n_calls, start_values, lengths, controllers):
         md = fmu.model_description
         names = loops.output_names(md)
         read = fmu.reader(names)
-        write = fmu.writer(master.COMMANDS)
+        write = fmu.writer(leg_fmu.COMMANDS)
         do_step = fmu.stepper()
         u = np.zeros(3)
         costs["FMI: fmi3GetFloat64 via reader()"] = _per_call_us(read, n_calls)

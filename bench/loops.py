@@ -25,7 +25,7 @@ import zipfile
 
 import numpy as np
 
-from cosim import master, trajectory
+from cosim import leg_fmu, master, trajectory
 from cosim.fmu import read_model_description, value_references
 
 #: The benchmark scenario: the study's step cycle (40 mm stance stroke at
@@ -46,7 +46,7 @@ def make_scenario(duration):
 
 def output_names(md):
     """The Float64 outputs the master reads, in its order (angles, foot, joints, every other output)."""
-    fixed = master.JOINT_ANGLES + master.FOOT + master.JOINTS_DRAWN
+    fixed = leg_fmu.JOINT_ANGLES + leg_fmu.FOOT + leg_fmu.JOINTS_DRAWN
     extra = tuple(v.name for v in md.modelVariables
                   if v.causality == "output" and v.type == "Float64" and not v.dimensions and v.name not in fixed)
     return fixed + extra
@@ -110,7 +110,7 @@ def time_fmpy(fmu_path, step, duration, start_values, u_const):
 
     md = read_model_description(fmu_path)
     signals = np.array([(0.0, *u_const), (duration, *u_const)],
-                       dtype=[("time", np.float64)] + [(c, np.float64) for c in master.COMMANDS])
+                       dtype=[("time", np.float64)] + [(c, np.float64) for c in leg_fmu.COMMANDS])
     stamps = {"first": None, "last": None, "calls": 0}
 
     def step_finished(t, recorder):
@@ -179,7 +179,7 @@ def time_c_loop(c_loop, unpacked, step, n, start_values, lengths, path_file, rep
     """
     md = unpacked.md
     out_vr = value_references(md, output_names(md))
-    in_vr = value_references(md, master.COMMANDS)
+    in_vr = value_references(md, leg_fmu.COMMANDS)
     start_vr = value_references(md, list(start_values))
     args = [c_loop, unpacked.binary, md.guid, unpacked.resources, str(n), repr(float(step)), path_file,
             _ints(out_vr), _ints(in_vr), _ints(start_vr), _floats(start_values.values()),

@@ -24,7 +24,7 @@ sys.path.insert(0, ROOT)
 import numpy as np  # noqa: E402
 
 import loops  # noqa: E402
-from cosim import master  # noqa: E402
+from cosim import leg_fmu, master  # noqa: E402
 
 
 def _proc_status_kib(field):
@@ -46,13 +46,13 @@ def main():
     args = p.parse_args()
 
     # Load everything the run needs once, so the baseline holds the libraries.
-    master.fmu_defaults(args.fmu)
+    leg_fmu.fmu_defaults(args.fmu)
     import fmpy.fmi3  # noqa: F401
 
     rss_before = _proc_status_kib("VmRSS")
     peak_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     # The master's default controller, built here so its own per-step state can be inspected.
-    lengths, _ = master.fmu_defaults(args.fmu)
+    lengths, _ = leg_fmu.fmu_defaults(args.fmu)
     controller = master.make_controller(None, lengths, args.step) if hasattr(master, "make_controller") else None
     res = master.simulate(args.fmu, loops.make_scenario(args.duration), step=args.step, duration=args.duration,
                           controller=controller)

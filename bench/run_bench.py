@@ -40,7 +40,7 @@ import numpy as np  # noqa: E402
 import anatomy  # noqa: E402
 import commands  # noqa: E402
 import loops  # noqa: E402
-from cosim import master  # noqa: E402
+from cosim import leg_fmu, master  # noqa: E402
 from cosim.cli import guarded  # noqa: E402
 from cosim.controller import InverseJacobianController  # noqa: E402
 from cosim.errors import CosimError  # noqa: E402
@@ -61,8 +61,8 @@ def stats(samples):
 
 def start_values(fmu_path):
     """Link lengths (m), initial angles (rad) and the start values the master sets, by name."""
-    lengths, q0 = master.fmu_defaults(fmu_path)
-    start = {**dict(zip(master.LENGTHS, lengths)), **dict(zip(master.INITIAL_ANGLES, q0))}
+    lengths, q0 = leg_fmu.fmu_defaults(fmu_path)
+    start = {**dict(zip(leg_fmu.LENGTHS, lengths)), **dict(zip(leg_fmu.INITIAL_ANGLES, q0))}
     return lengths, q0, start
 
 
@@ -108,7 +108,7 @@ def measure_loops(fmu_path, c_loop, step, duration, repeats, log):
     checks["c_loop_vs_master_open_final_outputs_max_abs_diff"] = float(np.max(np.abs(c["final"] - open_final)))
     checks["c_loop_vs_master_open_last_command_max_abs_diff"] = float(np.max(np.abs(c["u_last"] - open_res.qdot_cmd[-1])))
     # With the commands held constant the kinematic leg's angles are q0 + u t: fmpy ran what we think.
-    q_fmpy = np.array([fres[name][-1] for name in master.JOINT_ANGLES])
+    q_fmpy = np.array([fres[name][-1] for name in leg_fmu.JOINT_ANGLES])
     checks["fmpy_final_angles_vs_q0_plus_u_T_max_abs_diff"] = float(np.max(np.abs(q_fmpy - (np.asarray(q0) + u_const * n * step))))
     return {
         "n_steps": n,

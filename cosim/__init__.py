@@ -8,7 +8,7 @@ Modules, one job each:
 * :mod:`cosim.trajectory` -- desired foot paths: scenarios and waypoint files;
 * :mod:`cosim.master` -- the fixed-step co-simulation loop;
 * :mod:`cosim.results` -- results arrays, CSV output and the run summary;
-* :mod:`cosim.plots` -- figures of the foot path;
+* :mod:`cosim.figures` -- every figure (foot path, torques, the leg drawn, gain design, report), on matplotlib Figure;
 * :mod:`cosim.cli` -- the ``python -m cosim`` command line.
 
 SI units throughout (m, rad, s); mm and degrees only where a person reads.

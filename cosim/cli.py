@@ -14,6 +14,7 @@ import sys
 import numpy as np
 
 from cosim.errors import CosimError
+from cosim.leg import link_lengths
 
 DEFAULT_FMU = "fmus/HexapodLeg.fmu"
 DEFAULT_OUT = "reports/simulate"
@@ -129,6 +130,51 @@ def build_parser():
     i.add_argument("--check", action="store_true", help="only compare with --out; exit 1 if it differs")
     i.set_defaults(run=_interfaces)
 
+    w = sub.add_parser("walk", help="co-simulate the hexapod walking: six instances of the leg FMU, one gait",
+                       description="Walk the hexapod of a robot file in a standard gait: six instances of the leg "
+                                   "FMU, each with its own closed-loop controller, stepped in lockstep; write "
+                                   "results.csv, summary.json and the figures to --out.")
+    w.add_argument("--robot", metavar="FILE", help="robot file (TOML; default: the shipped cosim/robots/default.toml)")
+    w.add_argument("--fmu", default=DEFAULT_FMU, help=f"the leg FMU, one instance per leg (default {DEFAULT_FMU})")
+    w.add_argument("--gait", default="tripod", help="tripod (default), ripple, amble, wave, or a gait of the robot file")
+    w.add_argument("--body-mass", type=_finite("body mass"),
+                   help="body mass in kg, without the legs (default: the robot file's)")
+    w.add_argument("--speed", type=_finite("speed"), default=30.0, help="body speed, mm/s (default 30)")
+    w.add_argument("--heading", type=_finite("heading"), default=0.0,
+                   help="direction of travel in the body frame, deg (0 forward, 90 left; default 0)")
+    w.add_argument("--yaw-rate", type=_finite("yaw rate"), default=0.0, help="turning rate, deg/s (default 0)")
+    w.add_argument("--step-height", type=_finite("step height"), default=30.0, help="swing foot lift, mm (default 30)")
+    w.add_argument("--stride", type=_finite("stride"),
+                   help="foot travel relative to the body per stance, mm (default 40; sets the cycle time)")
+    w.add_argument("--cycle-time", type=_finite("cycle time"), help="gait cycle, s (instead of --stride)")
+    w.add_argument("--body-height", type=_finite("body height"),
+                   help="body above the ground, mm (default: the robot's standing height)")
+    w.add_argument("--roll", type=_finite("roll"), default=0.0, help="body roll held during the walk, deg")
+    w.add_argument("--pitch", type=_finite("pitch"), default=0.0, help="body pitch held during the walk, deg")
+    w.add_argument("--yaw", type=_finite("yaw"), default=0.0, help="body yaw offset held during the walk, deg")
+    w.add_argument("--shift", type=_finite("shift"), nargs=3, default=(0.0, 0.0, 0.0), metavar=("X", "Y", "Z"),
+                   help="body shift held during the walk, mm (walking frame: x forward, y left, z up)")
+    w.add_argument("--cycles", type=_finite("cycles"), help="gait cycles to walk (default 3)")
+    w.add_argument("--distance", type=_finite("distance"), help="distance to walk, mm (instead of --cycles)")
+    w.add_argument("--step", type=_finite("step"), default=1e-3, help="communication step in s (default 0.001)")
+    w.add_argument("--controller", choices=("closed", "open"), default="closed",
+                   help="each leg's controller (default closed)")
+    w.add_argument("--out", default="reports/walk", help="output directory (default reports/walk)")
+    w.add_argument("--no-plot", action="store_true", help="write the CSV and summary only")
+    w.add_argument("--quiet", action="store_true", help="no progress bar")
+    w.set_defaults(run=_walk)
+
+    u = sub.add_parser("urdf", help="write the robot as a URDF file (ROS, MuJoCo, Pinocchio, ...)",
+                       description="Write the hexapod of a robot file as URDF: links body, leg{i}_coxa, femur, "
+                                   "tibia, foot; revolute joints leg{i}_hip/knee/ankle whose angles are the "
+                                   "study's theta_1..theta_3, with limits; masses and inertias from the dynamic leg.")
+    u.add_argument("--robot", metavar="FILE", help="robot file (TOML; default: the shipped one)")
+    u.add_argument("--dynamic-fmu", default="fmus/HexapodLegDynamic.fmu",
+                   help="the dynamic leg FMU whose body parameters give the links' masses and inertias "
+                        "(default fmus/HexapodLegDynamic.fmu)")
+    u.add_argument("--out", default="reports/hexapod.urdf", help="the URDF file to write (default reports/hexapod.urdf)")
+    u.set_defaults(run=_urdf)
+
     r = sub.add_parser("report", help="regenerate the study: reports/report.html and report.pdf",
                        description="Derive, simulate and write the study as one self-contained HTML file "
                                    "and its PDF (printed by headless Chromium).")
@@ -148,7 +194,7 @@ def _report(args):
 
     if args.lengths is not None:
         try:
-            kin._lengths(args.lengths)
+            link_lengths(args.lengths)
         except ValueError as exc:
             raise CosimError(str(exc)) from None
     import os
@@ -239,6 +285,10 @@ def guarded(run, *args, outputs="no results were written"):
     except KeyboardInterrupt:
         print(f"error: interrupted; {outputs}", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader of our output went away (e.g. `| head`): nothing left to say to it.
+        sys.stdout = None
+        return 0
     except MemoryError:
         print(f"error: out of memory; {outputs}: use a larger --step or a shorter --duration", file=sys.stderr)
         return 2
@@ -268,11 +318,52 @@ def _simulate(args):
     res = master.simulate(args.fmu, make, step=args.step, duration=args.duration, q0=q0,
                           lengths=args.lengths, controller=args.controller,
                           progress=None if args.quiet else _progress_bar)
-    written = results.write_results(res, args.out, plot=not args.no_plot,
-                                    draw_leg=args.draw_leg and not args.no_plot)
+    from cosim import figures
+
+    written = results.write_results(res, args.out, writers=figures.run_writers(
+        plot=not args.no_plot, draw_leg=args.draw_leg and not args.no_plot))
     print(res.summary_text())
     for path in written:
         print(f"  wrote {path}")
+    return 0
+
+
+def _walk(args):
+    from cosim import results, runs
+
+    results.check_out_dir(args.out)  # before the run, not after it
+    res = runs.walk_run(args, progress=None if args.quiet else _progress_bar)
+    written = results.write_results(res, args.out, writers=_walk_writers(args))
+    print(res.summary_text())
+    for path in written:
+        print(f"  wrote {path}")
+    return 0
+
+
+def _walk_writers(args):
+    """The figure writers of a walk (none with --no-plot)."""
+    if args.no_plot:
+        return ()
+    from cosim.figures import hexapod
+
+    return (hexapod.walk_writer,)
+
+
+def _urdf(args):
+    import os
+
+    from cosim import robot, urdf
+    from cosim.results import atomic_outputs
+
+    r = robot.load_robot(args.robot)
+    text = urdf.urdf_text(r, urdf.link_inertials(args.dynamic_fmu, r))
+    if os.path.isdir(args.out):
+        raise CosimError(f"--out {args.out} is a directory; pass the URDF file to write, "
+                         f"e.g. {os.path.join(args.out, 'hexapod.urdf')}")
+    with atomic_outputs(os.path.dirname(os.path.abspath(args.out))) as target:
+        with open(target(os.path.basename(args.out)), "w") as f:
+            f.write(text)
+    print(f"wrote {args.out} ({len(r.legs)} legs, {3 * len(r.legs)} revolute joints)")
     return 0
 
 
@@ -323,7 +414,7 @@ def _kinematics(args):
     q = np.deg2rad(args.q) if args.deg else np.asarray(args.q, dtype=float)
     lengths = kin.STUDY_LENGTHS if args.lengths is None else args.lengths
     try:
-        kin._lengths(lengths)
+        link_lengths(lengths)
     except ValueError as exc:
         raise CosimError(str(exc)) from None
     J = kin.geometric_jacobian(q, lengths)
@@ -348,11 +439,13 @@ def _kinematics(args):
     np.set_printoptions(precision=4, suppress=True)
     deg = ", ".join(f"{x:.3f}" for x in np.rad2deg(q))
     print(f"q = ({deg}) deg, L1, L2, L3 = {', '.join(f'{1e3 * x:g}' for x in lengths)} mm")
+    from cosim.units import mm_T
+
     names = ["T_1^0", "T_2^1", "T_3^2"]
     for name, A in zip(names, out["T_links"]):
-        print(f"{name} (translation in mm):\n{_mm_T(A)}")
-    print(f"T_2^0 (mm):\n{_mm_T(out['T_frames'][2])}")
-    print(f"T_3^0 (mm):\n{_mm_T(out['T'])}")
+        print(f"{name} (translation in mm):\n{mm_T(A)}")
+    print(f"T_2^0 (mm):\n{mm_T(out['T_frames'][2])}")
+    print(f"T_3^0 (mm):\n{mm_T(out['T'])}")
     Jmm = np.array(J)
     Jmm[:3] *= 1e3
     print(f"J (6x3; linear rows in mm/rad, angular rows dimensionless):\n{Jmm}")
@@ -362,8 +455,3 @@ def _kinematics(args):
           f"{1e3 * out['sigma_min_Jv']:.4f} mm/rad")
     return 0
 
-
-def _mm_T(T):
-    T = np.array(T)
-    T[:3, 3] *= 1e3
-    return T

@@ -48,6 +48,7 @@ import numpy as np
 from cosim import kinematics
 from cosim.errors import ConfigError
 from cosim.results import jsonable
+from cosim.leg import link_lengths
 
 #: The default design specification: loop crossover (Hz), least phase margin (deg), least gain margin (dB).
 SPEC = {"crossover_hz": 4.0, "phase_margin_deg": 60.0, "gain_margin_db": 10.0}
@@ -144,19 +145,19 @@ def linear_plant(fmu_path, q0=None, lengths=None):
     start_values : dict of str to float
         The trimmed states (servo integrators, N m) by name, {} for the kinematic leg.
     """
-    from cosim import master
+    from cosim import leg_fmu, master
     from cosim.linearise import linearise
 
-    default_lengths, default_q0 = master.fmu_defaults(fmu_path)
-    lengths = kinematics._lengths(default_lengths if lengths is None else lengths)
+    default_lengths, default_q0 = leg_fmu.fmu_defaults(fmu_path)
+    lengths = link_lengths(default_lengths if lengths is None else lengths)
     q0 = tuple(float(a) for a in (default_q0 if q0 is None else q0))
-    start = {**dict(zip(master.LENGTHS, lengths)), **dict(zip(master.INITIAL_ANGLES, q0))}
+    start = {**dict(zip(leg_fmu.LENGTHS, lengths)), **dict(zip(leg_fmu.INITIAL_ANGLES, q0))}
     from cosim.fmu import read_model_description
 
     md = read_model_description(fmu_path)
     states = [d.variable.derivative.name for d in md.derivatives]
     trim = TRIM if all(s in states for s in TRIM[0] + TRIM[1]) else None
-    plant = linearise(fmu_path, master.COMMANDS, master.FOOT, start_values=start, trim=trim)
+    plant = linearise(fmu_path, leg_fmu.COMMANDS, leg_fmu.FOOT, start_values=start, trim=trim)
     trimmed = {} if trim is None else {s: float(plant.x0[plant.states.index(s)]) for s in TRIM[0]}
     return plant, q0, lengths, trimmed
 
@@ -447,74 +448,6 @@ def compare_step(design, axis=0, amplitude=1e-3, duration=0.5, fmu_path=None):
     }
 
 
-def bode_figure(design, path):
-    """Bode plot of the designed loop K L_ii(e^{j w h}) per foot axis, with its margins."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    h = design.step
-    f = np.logspace(-2, math.log10(0.5 / h), 600)
-    H = np.asarray(design.loop_unit(np.exp(2j * math.pi * f * h))) * design.gain
-    fig, (am, ap) = plt.subplots(2, 1, figsize=(8, 7), sharex=True, constrained_layout=True)
-    # Line styles as well as colours: the axes' loops nearly coincide, and the page may be printed in grey.
-    for i, color, ls in zip(range(3), ("tab:blue", "tab:orange", "tab:green"), ("-", "--", ":")):
-        Hi = H[i, i]
-        am.semilogx(f, 20 * np.log10(np.abs(Hi)), color=color, ls=ls, lw=1.6, label=f"{'xyz'[i]} axis")
-        ap.semilogx(f, np.rad2deg(np.unwrap(np.angle(Hi))), color=color, ls=ls, lw=1.6, label=f"{'xyz'[i]} axis")
-    am.axhline(0, color="k", lw=0.8)
-    ap.axhline(-180, color="k", lw=0.8)
-    for i in range(3):
-        am.axvline(design.crossover_hz[i], color="grey", ls=":", lw=0.8)
-    i = int(np.argmin(design.phase_margin_deg))
-    ap.annotate(f"phase margin {design.phase_margin_deg[i]:.1f} deg\nat {design.crossover_hz[i]:.2f} Hz",
-                xy=(design.crossover_hz[i], design.phase_margin_deg[i] - 180), xytext=(0.05, 0.2),
-                textcoords="axes fraction", arrowprops={"arrowstyle": "->"}, fontsize=9)
-    gm = design.gain_margin_db
-    am.set_ylabel(r"$|K\,L(e^{j\omega h})|$ [dB]")
-    ap.set_ylabel("phase [deg]")
-    ap.set_xlabel("frequency [Hz] (up to the Nyquist frequency 1/(2h))")
-    am.set_title("loop gain, broken at the foot-position error")
-    am.grid(True, which="both", alpha=0.3)
-    ap.grid(True, which="both", alpha=0.3)
-    am.legend(fontsize=8)
-    ap.legend(fontsize=8)
-    fig.suptitle(f"Bode plot of the sampled loop: {os.path.basename(design.fmu)} linearised at q0, "
-                 f"ZOH at h = {1e3 * h:g} ms, K = {design.gain:.2f} 1/s\n"
-                 f"crossover {design.crossover_hz.max():.2f} Hz, phase margin >= {design.phase_margin_deg.min():.1f} deg, "
-                 f"gain margin >= {np.min(gm):.1f} dB", fontsize=10)
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
-
-
-def step_figure(design, comparison, path):
-    """Predicted vs co-simulated foot response to a step of its target."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    c = comparison
-    fig, ax = plt.subplots(figsize=(8, 4.8), constrained_layout=True)
-    amp = 1e3 * c["amplitude_m"]
-    ax.plot(c["t"], np.full_like(c["t"], amp), "k:", lw=1, label="target")
-    ax.plot(c["t"], 1e3 * c["y_predicted"], "-", color="tab:blue", lw=2.5, alpha=0.6, label="predicted (linear sampled loop)")
-    ax.plot(c["t"], 1e3 * c["y_cosimulated"], "--", color="tab:red", lw=1.2, label="co-simulated (FMU)")
-    p, s = c["predicted"], c["cosimulated"]
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel(f"foot displacement along {c['axis']} [mm]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="lower right", fontsize=8)
-    ax.set_title(f"Step of the foot target by {amp:g} mm along {c['axis']}: rise time (10-90 %) "
-                 f"{1e3 * p['rise_time_s']:.1f} ms predicted, {1e3 * s['rise_time_s']:.1f} ms co-simulated;\n"
-                 f"overshoot {p['overshoot_percent']:.2f} % predicted, {s['overshoot_percent']:.2f} % co-simulated "
-                 f"({os.path.basename(design.fmu)}, h = {1e3 * design.step:g} ms, K = {design.gain:.2f} 1/s)",
-                 fontsize=9)
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
-
-
 def run_design(fmu_path=DEFAULT_DYNAMIC_FMU, out_dir="reports/design", step=1e-3, spec=None, axis=0,
                amplitude=1e-3, duration=0.5, plot=True, delay_steps=0):
     """Design K, check it on a co-simulated step, and write figures and design.json to ``out_dir``.
@@ -543,6 +476,8 @@ def run_design(fmu_path=DEFAULT_DYNAMIC_FMU, out_dir="reports/design", step=1e-3
             fh.write("\n")
         names.append("design.json")
         if plot:
+            from cosim.figures.gain import bode_figure, step_figure
+
             for ext in ("png", "svg"):
                 bode_figure(d, target(f"bode.{ext}"))
                 step_figure(d, c, target(f"step.{ext}"))

@@ -31,6 +31,8 @@ import tempfile
 
 import numpy as np
 
+from cosim.controller import Controller
+
 from cosim.errors import CosimError, FMUError
 
 
@@ -82,7 +84,7 @@ def quiet_stdio():
                 os.close(fd)
 
 
-class OneStepDelay:
+class OneStepDelay(Controller):
     """Wrap a master controller so it applies the command of the previous communication point.
 
     Our master applies, over ``[t_k, t_k+1]``, the command computed from the
@@ -94,14 +96,30 @@ class OneStepDelay:
 
     Parameters
     ----------
-    controller : callable (t, q, x, x_d, xdot_d) -> qdot
-        Any master controller (see :class:`cosim.controller.InverseJacobianController`).
+    controller : Controller
+        Any master controller; its hooks (reset, report, signals, step,
+        joint limits) are the wrapper's.
     """
 
     def __init__(self, controller):
         self.controller = controller
-        self.name = f"{getattr(controller, 'name', type(controller).__name__)}, one-step delay"
+        self.name = f"{controller.name}, one-step delay"
+        self.step = controller.step
+        self.joint_limits = controller.joint_limits
         self._previous = None
+
+    def reset(self, n_calls=None):
+        """Reset the wrapped controller and forget the held command."""
+        self.controller.reset(n_calls)
+        self._previous = None
+
+    def report(self, error=None, applied=None):
+        """The wrapped controller's report."""
+        return self.controller.report(error, applied)
+
+    def signals(self):
+        """The wrapped controller's signals."""
+        return self.controller.signals()
 
     def __call__(self, t, q, x, x_d, xdot_d):
         current = np.array(self.controller(t, q, x, x_d, xdot_d), dtype=float)

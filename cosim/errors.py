@@ -2,7 +2,11 @@
 
 Every error a user can cause derives from :class:`CosimError`; its message is
 one line naming the problem and what to do about it, so the command line can
-print it as it is and exit non-zero without a traceback.
+print it as it is and exit non-zero without a traceback. Each is also the
+built-in exception a caller would expect (as python-control's
+``ControlDimension`` is a ``ValueError``): a malformed value is a
+:class:`ValueError`, a broken FMU a :class:`RuntimeError`, so code that does
+not know this package can still catch them.
 """
 
 
@@ -10,21 +14,43 @@ class CosimError(Exception):
     """Base class: a problem the user can fix (bad input, bad FMU, bad path)."""
 
 
-class FMUError(CosimError):
+class FMUError(CosimError, RuntimeError):
     """The FMU file is missing, unreadable, not FMI 3 Co-Simulation, or lacks variables."""
 
 
 class FMICallError(FMUError):
-    """An FMI function returned an error status while the FMU was running."""
+    """An FMI function returned an error status, or asked to terminate, while the FMU was running.
+
+    Parameters
+    ----------
+    message : str
+        The one-line message.
+    function : str, optional
+        The FMI C function that failed, e.g. ``"fmi3DoStep"``.
+    status : int or str, optional
+        Its ``fmi3Status`` (2 warning, 3 discard, 4 error, 5 fatal), or a
+        word such as ``"terminate"``.
+
+    Attributes
+    ----------
+    function, status
+        As given, so a caller can tell a discarded step from a fatal error
+        (fmpy's ``FMICallException`` keeps the same two).
+    """
+
+    def __init__(self, message, function=None, status=None):
+        super().__init__(message)
+        self.function = function
+        self.status = status
 
 
-class ConfigError(CosimError):
-    """A scenario, trajectory file or command-line value is malformed."""
+class ConfigError(CosimError, ValueError):
+    """A scenario, robot or trajectory file, or a command-line value, is malformed."""
 
 
-class UnreachableError(CosimError):
-    """A waypoint or trajectory point lies outside the leg's workspace."""
+class UnreachableError(CosimError, ValueError):
+    """A waypoint or trajectory point lies outside the leg's workspace or joint limits."""
 
 
-class SingularityError(CosimError):
+class SingularityError(CosimError, ArithmeticError):
     """The leg reached a configuration where the Jacobian cannot be solved."""

@@ -42,8 +42,8 @@ def read_model_description(path):
     try:
         md = fmpy.read_model_description(path, validate=False)
     except Exception as exc:  # fmpy raises a variety of types on a broken archive
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise FMUError(f"cannot read the model description of {path}: {first} (rebuild it with 'make fmu')") from None
+        raise FMUError(f"cannot read the model description of {path}: {first_line(exc)} "
+                       "(rebuild it with 'make fmu')") from exc
     if not str(md.fmiVersion).startswith("3."):
         raise FMUError(f"{path} is an FMI {md.fmiVersion} FMU; this master needs FMI 3.0 Co-Simulation")
     if md.coSimulation is None:
@@ -142,7 +142,8 @@ class CoSimulationFMU:
             )
         except Exception as exc:
             self.close()
-            raise FMUError(f"cannot load the binary of {self.path}: {_first_line(exc)} (rebuild it with 'make fmu')") from None
+            raise FMUError(f"cannot load the binary of {self.path}: {first_line(exc)} "
+                           "(rebuild it with 'make fmu')") from exc
         with _fmi_errors(self.path):
             self._slave.instantiate()
             if self._start_refs:
@@ -150,6 +151,41 @@ class CoSimulationFMU:
             self._slave.enterInitializationMode(startTime=self._start_time)
             self._slave.exitInitializationMode()
         self._initialised = True
+
+    def restart(self, start_values=None):
+        """Reset the running instance (``fmi3Reset``), set new start values and initialise it again.
+
+        The instance, its loaded binary and its unpacked files are reused: a
+        reset repeats a fresh instance's run bit for bit (tested), at a
+        fraction of the cost of unpacking and loading the FMU again.
+
+        Parameters
+        ----------
+        start_values : dict of str to float, optional
+            As for the constructor; replaces the previous ones.
+        """
+        if self._slave is None:
+            raise FMUError(f"the FMU {self.path} is not open; open it before restarting it")
+        values = dict(start_values or {})
+        refs = value_references(self.model_description, list(values), "start values")
+        with _fmi_errors(self.path):
+            self._slave.reset()
+            if refs:
+                self._slave.setFloat64(refs, [float(v) for v in values.values()])
+            self._slave.enterInitializationMode(startTime=self._start_time)
+            self._slave.exitInitializationMode()
+        self._start_values, self._start_refs = values, refs
+        self._initialised = True
+
+    @property
+    def slave(self):
+        """The fmpy ``FMU3Slave`` of the running instance (its ``dll`` and ``component``), or None."""
+        return self._slave
+
+    @property
+    def instance_name(self):
+        """The FMI instance name."""
+        return self._instance_name
 
     def close(self):
         """Terminate and free the instance; remove the unpacked files."""
@@ -211,12 +247,6 @@ class CoSimulationFMU:
         """Current values of the named Float64 variables, shape (len(names),)."""
         return self.reader(names)()
 
-    def do_step(self, t, h):
-        """Advance from communication point ``t`` by ``h`` (both in s)."""
-        _, terminate, early, last = self._slave.doStep(t, h)
-        if terminate:
-            raise FMICallError(f"the FMU {self.path} asked to terminate at t = {last:.6g} s")
-
     def stepper(self):
         """A function (t, h) -> None that calls fmi3DoStep, with its status checked by fmpy."""
         do_step = self._slave.fmi3DoStep
@@ -229,7 +259,8 @@ class CoSimulationFMU:
         def step(t, h):
             do_step(component, t, h, True, *refs)
             if terminate.value:
-                raise FMICallError(f"the FMU {self.path} asked to terminate at t = {last.value:.6g} s")
+                raise FMICallError(f"the FMU {self.path} asked to terminate at t = {last.value:.6g} s",
+                                   function="fmi3DoStep", status="terminate")
 
         return step
 
@@ -265,11 +296,59 @@ class _fmi_errors:
         if exc is not None and isinstance(exc, FMICallException):
             raise FMICallError(
                 f"FMI call {exc.function} of {self.path} failed with status {exc.status}; "
-                "the FMU may be broken or given values it rejects"
-            ) from None
+                "the FMU may be broken or given values it rejects",
+                function=exc.function, status=exc.status,
+            ) from exc
         return False
 
 
-def _first_line(exc):
+def first_line(exc):
+    """The first line of an exception's message, or its type's name if it has none."""
     text = str(exc).strip()
     return text.splitlines()[0] if text else type(exc).__name__
+
+
+class FMUPool:
+    """Open FMU instances kept across runs and reused with ``fmi3Reset``.
+
+    A design sweep runs thousands of short co-simulations of the same FMUs;
+    unpacking and loading an FMU for each costs more than a short run. The
+    master asks the pool for an instance by FMU file and instance name: the
+    first request opens it, later ones restart it (:meth:`CoSimulationFMU.restart`).
+
+    Use as a context manager, or call :meth:`close`.
+    """
+
+    def __init__(self):
+        self._open = {}
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
+
+    def acquire(self, path, start_values=None, instance_name="leg"):
+        """An initialised instance of the FMU at ``path`` with ``start_values`` set.
+
+        Returns
+        -------
+        CoSimulationFMU
+            Owned by the pool: do not close it.
+        """
+        key = (os.path.abspath(os.fspath(path)), instance_name)
+        fmu = self._open.get(key)
+        if fmu is None:
+            fmu = CoSimulationFMU(path, start_values=start_values, instance_name=instance_name)
+            fmu.open()
+            self._open[key] = fmu
+        else:
+            fmu.restart(start_values)
+        return fmu
+
+    def close(self):
+        """Close every instance the pool holds."""
+        fmus, self._open = list(self._open.values()), {}
+        for fmu in fmus:
+            fmu.close()

@@ -5,6 +5,8 @@ Conventions used throughout (SI, as inside every module of this package):
 * lengths in metres, angles in radians;
 * ``q`` is a 1D array of shape (3,): (theta_1, theta_2, theta_3) for hip,
   knee and ankle;
+* ``lengths`` is a :class:`cosim.leg.Leg` or the three link lengths
+  (L1, L2, L3) in m, checked by :func:`cosim.leg.link_lengths`;
 * frames 0..3 are the DH frames of the study: frame 0 is the base frame fixed
   on the robot body, frame i is attached to link i, frame 3 is the foot.
 
@@ -20,11 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Link lengths of the study, in metres (L1 = 50, L2 = 100, L3 = 100 mm).
-STUDY_LENGTHS = (0.05, 0.10, 0.10)
-
-#: Initial joint angles of the study, in radians (90 deg, 50 deg, 90 deg).
-STUDY_Q0 = tuple(np.deg2rad([90.0, 50.0, 90.0]))
+# The study's leg is defined in cosim.leg; its constants are re-exported here.
+from cosim.leg import STUDY_LENGTHS, STUDY_Q0, link_lengths  # noqa: F401
 
 
 @dataclass(frozen=True)
@@ -268,17 +267,8 @@ def reachable(p, lengths=STUDY_LENGTHS) -> bool:
 
 
 def _lengths(lengths):
-    # Fast path, taken by every per-step call (controllers keep the tuple this
-    # returns): the same checks without building an array.
-    if type(lengths) is tuple and len(lengths) == 3:
-        L1, L2, L3 = lengths
-        if (type(L1) is float and type(L2) is float and type(L3) is float
-                and 0.0 < L1 < math.inf and 0.0 < L2 < math.inf and 0.0 < L3 < math.inf):
-            return lengths
-    L = np.asarray(lengths, dtype=float).reshape(-1)
-    if L.shape != (3,) or not np.all(np.isfinite(L)) or np.any(L <= 0):
-        raise ValueError(f"link lengths must be three positive finite numbers in m, got {lengths!r}")
-    return float(L[0]), float(L[1]), float(L[2])
+    # A Leg, or three numbers (m), checked by cosim.leg (a tuple of floats passes at once).
+    return link_lengths(lengths)
 
 
 def _angles(q):

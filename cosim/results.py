@@ -243,19 +243,24 @@ def check_out_dir(out_dir):
                          "pass a writable directory with --out")
 
 
-def write_results(results, out_dir, plot=True, draw_leg=False):
-    """Write results.csv, summary.json and (with ``plot``) the foot-path figures, atomically.
+def write_results(results, out_dir, writers=()):
+    """Write results.csv, summary.json and whatever ``writers`` add, atomically: all of it or nothing.
 
-    With ``plot``, a run of a dynamic leg (torque outputs) also gets
-    torques.png; with ``draw_leg``, the leg itself is drawn from the FMU's
-    outputs: leg_stills.png and the animation leg.gif (:mod:`cosim.draw`).
+    Parameters
+    ----------
+    results : Results
+    out_dir : str or path-like
+        The output directory (made if missing).
+    writers : iterable of callables
+        Each ``writer(results, target) -> list of file names`` writes its
+        files through ``target(name) -> path`` (e.g. the figures of
+        :func:`cosim.figures.run_writers`); if one raises, nothing is written.
 
     Returns
     -------
     list of str
         The paths written.
     """
-    written = []
     with atomic_outputs(out_dir) as target:
         with open(target("results.csv"), "w") as f:
             f.write(csv_text(results))
@@ -263,23 +268,14 @@ def write_results(results, out_dir, plot=True, draw_leg=False):
             json.dump({"summary": results.summary(), "meta": results.meta}, f, indent=2, default=jsonable)
             f.write("\n")
         names = ["results.csv", "summary.json"]
-        if plot:
-            from cosim import plots
+        for writer in writers:
+            names += writer(results, target)
+    return [os.path.join(out_dir, n) for n in names]
 
-            for ext in ("png", "svg"):
-                plots.foot_path_figure(results, target(f"foot_path.{ext}"))
-                names.append(f"foot_path.{ext}")
-            from cosim import torque_plot
 
-            if torque_plot.has_torques(results):
-                torque_plot.torque_figure(results, target("torques.png"))
-                names.append("torques.png")
-        if draw_leg:
-            from cosim import draw
-
-            names += draw.write_leg_figures(results, target)
-        written = [os.path.join(out_dir, n) for n in names]
-    return written
+def has_torques(results):
+    """Whether the run comes from an FMU with actuator torque outputs tau_1..tau_3 (a dynamic leg)."""
+    return all(f"tau_{j}" in results.outputs for j in (1, 2, 3))
 
 
 def jsonable(x):

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 from xml.etree import ElementTree as ET
 
 from cosim.errors import CosimError, FMUError
+from cosim.leg import link_lengths
 
 SSD_NAME = "SystemStructure.ssd"
 NS = {
@@ -314,13 +315,13 @@ def closed_loop(step=1e-3, duration=2.0, q0=None, lengths=None, speed=0.02, stro
     """
     import numpy as np
 
-    from cosim import kinematics, master
+    from cosim import kinematics, leg_fmu
 
     q0 = np.asarray(kinematics.STUDY_Q0 if q0 is None else q0, dtype=float)
-    lengths = kinematics._lengths(kinematics.STUDY_LENGTHS if lengths is None else lengths)
+    lengths = link_lengths(kinematics.STUDY_LENGTHS if lengths is None else lengths)
     p0 = kinematics.foot_position(q0, lengths)
     sources = {**DEFAULT_SOURCES, **(sources or {})}
-    L = dict(zip(master.LENGTHS, map(float, lengths)))
+    L = dict(zip(leg_fmu.LENGTHS, map(float, lengths)))
     trajectory = Component("trajectory", sources["trajectory"],
                            {f"foot_v{a}_des": "output" for a in "xyz"},
                            {"speed": speed, "stroke": stroke,
@@ -333,8 +334,8 @@ def closed_loop(step=1e-3, duration=2.0, q0=None, lengths=None, speed=0.02, stro
                            dict(L))
     leg = Component("leg", sources["leg"],
                     {**{f"qdot_cmd_{i}": "input" for i in (1, 2, 3)},
-                     **{n: "output" for n in master.JOINT_ANGLES + master.FOOT}},
-                    {**L, **dict(zip(master.INITIAL_ANGLES, map(float, q0)))})
+                     **{n: "output" for n in leg_fmu.JOINT_ANGLES + leg_fmu.FOOT}},
+                    {**L, **dict(zip(leg_fmu.INITIAL_ANGLES, map(float, q0)))})
     return SystemStructure(
         "HexapodLegStroke", [trajectory, controller, leg], CLOSED_LOOP_CONNECTIONS, float(step), 0.0, float(duration),
         "stroke", "Hexapod leg, the study's forward stroke: trajectory -> inverse-Jacobian controller -> leg -> controller")

@@ -19,6 +19,7 @@ import numpy as np
 import sympy as sp
 
 from cosim import kinematics
+from cosim.leg import link_lengths
 
 #: Joint angles theta_1, theta_2, theta_3 (rad).
 THETA = sp.symbols("theta_1:4", real=True)
@@ -284,7 +285,7 @@ def singular_families(lengths=kinematics.STUDY_LENGTHS):
         theta_3 = 0 (stretched), theta_3 = pi (folded), foot on the hip axis
         (rank 2), and the rank-1 intersections that exist for these lengths.
     """
-    L1, L2, L3 = kinematics._lengths(lengths)
+    L1, L2, L3 = link_lengths(lengths)
     fams = [
         SingularFamily("leg stretched (knee-ankle-foot aligned)", "θ3 = 0 (mod 2π)", 2, (0.0, 0.3, 0.0)),
         SingularFamily("leg folded back on itself", "θ3 = π (mod 2π)", 2, (0.0, 0.3, np.pi)),
@@ -324,7 +325,7 @@ def hip_axis_theta3(theta2, lengths=kinematics.STUDY_LENGTHS):
     -------
     (plus, minus) : two 1D arrays like ``theta2``, rad
     """
-    L1, L2, L3 = kinematics._lengths(lengths)
+    L1, L2, L3 = link_lengths(lengths)
     theta2 = np.asarray(theta2, dtype=float)
     u = -(L1 + L2 * np.cos(theta2)) / L3
     with np.errstate(invalid="ignore"):
@@ -342,7 +343,7 @@ def hip_axis_theta2_intervals(lengths=kinematics.STUDY_LENGTHS):
     -------
     list of (lo, hi) pairs, rad; empty if the foot can never reach the axis
     """
-    L1, L2, L3 = kinematics._lengths(lengths)
+    L1, L2, L3 = link_lengths(lengths)
     lo_c, hi_c = max((-L3 - L1) / L2, -1.0), min((L3 - L1) / L2, 1.0)
     if lo_c > hi_c:
         return []

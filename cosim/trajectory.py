@@ -257,6 +257,33 @@ def step_cycle(p0, length=0.04, speed=0.02, lift=0.02, swing_time=1.0, cycles=1)
     return Trajectory(segments, "step", [("end of stance", p1), ("top of swing", apex)])
 
 
+def stretched_path(p0, q0, lengths=kinematics.STUDY_LENGTHS):
+    """Straight down from ``p0`` until the leg is stretched (theta_3 = 0), then back up: 2 s each way.
+
+    The path the open controller cannot follow: at its low point the foot
+    is L2 + L3 from the knee, a singular configuration of J_v.
+
+    Parameters
+    ----------
+    p0 : 1D array, shape (3,), m
+        Start (and end) of the path, the foot at ``q0``.
+    q0 : sequence of 3 floats, rad
+        The leg's initial angles; the knee stays where they put it.
+    lengths : sequence of 3 floats, m
+
+    Returns
+    -------
+    Trajectory
+        Lines "down" (0-2 s) and "up" (2-4 s); waypoint "stretched" at the low point.
+    """
+    L1, L2, L3 = lengths
+    knee = kinematics.frame_origins(q0, lengths)[1]
+    dz = np.sqrt((L2 + L3) ** 2 - (p0[1] - knee[1]) ** 2 - (p0[0] - knee[0]) ** 2) + p0[2] - knee[2]
+    low = p0 - np.array([0.0, 0.0, dz])
+    return Trajectory([Line(p0, low, 0.0, 2.0, "down"), Line(low, p0, 2.0, 4.0, "up")], "stretch",
+                      [("stretched", low)])
+
+
 def from_toml(path, p0):
     """A polyline through the waypoints of a TOML file, starting at the foot's position ``p0`` (m).
 

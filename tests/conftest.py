@@ -1,4 +1,11 @@
-"""Shared fixtures: the real FMU built by `make fmu`, never a stand-in."""
+"""Shared fixtures: the real FMU built by `make fmu`, never a stand-in.
+
+Markers (registered in pyproject.toml, ``--strict-markers``): every test that
+uses an FMU fixture (directly or through another fixture) is marked ``fmu``
+here, so ``pytest -m "not fmu"`` runs the pure-Python tests on a machine
+without rumoca; modules that run FMUs otherwise (through the command line)
+set ``pytestmark`` themselves. ``ecos`` and ``slow`` are set where they apply.
+"""
 
 import os
 import pathlib
@@ -12,6 +19,17 @@ LEG_FMU = ROOT / "fmus" / "HexapodLeg.fmu"
 
 
 DYN_FMU = ROOT / "fmus" / "HexapodLegDynamic.fmu"
+
+
+#: Fixtures that hand out a built FMU.
+FMU_FIXTURES = {"leg_fmu", "dyn_fmu"}
+
+
+def pytest_collection_modifyitems(items):
+    """Mark every test that needs an FMU fixture ``fmu`` (see the module docstring)."""
+    for item in items:
+        if FMU_FIXTURES & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.fmu)
 
 
 def built(path):

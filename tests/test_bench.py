@@ -9,6 +9,8 @@ import pytest
 
 from conftest import ROOT
 
+pytestmark = pytest.mark.fmu  # runs the built FMUs (through the command line or by path)
+
 REQUIRED = ("master_us_per_step", "fmpy_us_per_step", "c_limit_us_per_step", "ratio_master_fmpy",
             "ratio_master_c", "make_fmu_s", "make_simulate_s", "make_report_s", "peak_rss_mib")
 

@@ -10,6 +10,8 @@ import pytest
 from cosim import kinematics as kin
 from conftest import ROOT, run_cli
 
+pytestmark = pytest.mark.fmu  # runs the built FMUs (through the command line or by path)
+
 P0_MM = 1e3 * kin.foot_position(kin.STUDY_Q0)
 
 

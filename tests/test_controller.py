@@ -19,11 +19,7 @@ P0 = kin.foot_position(kin.STUDY_Q0)
 
 def stretched_path(p0):
     """Straight down from p0 until the leg is stretched (theta_3 = 0), then back up: 2 s each way."""
-    knee = kin.frame_origins(kin.STUDY_Q0)[1]
-    dz = np.sqrt(0.2**2 - (p0[1] - knee[1]) ** 2) + p0[2] - knee[2]
-    low = p0 - np.array([0.0, 0.0, dz])
-    return trajectory.Trajectory([trajectory.Line(p0, low, 0.0, 2.0, "down"), trajectory.Line(low, p0, 2.0, 4.0, "up")],
-                                 "stretch", [("stretched", low)])
+    return trajectory.stretched_path(p0, kin.STUDY_Q0)
 
 
 # -- the algebra, against second formulations -------------------------------------------

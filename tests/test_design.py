@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from cosim import design, master, trajectory
+from cosim import leg_fmu as leg_names
 from cosim import kinematics as kin
 from cosim.controller import DEFAULT_GAIN
 from cosim.linearise import linearise
@@ -28,8 +29,8 @@ def dynamic_design(dyn_fmu):
 def test_linearised_kinematic_leg_is_integrators_through_the_jacobian(leg_fmu):
     q0 = np.deg2rad([70.0, 30.0, 100.0])
     L = (0.05, 0.12, 0.09)
-    start = {**dict(zip(master.LENGTHS, L)), **dict(zip(master.INITIAL_ANGLES, q0))}
-    lin = linearise(leg_fmu, master.COMMANDS, master.FOOT, start_values=start)
+    start = {**dict(zip(leg_names.LENGTHS, L)), **dict(zip(leg_names.INITIAL_ANGLES, q0))}
+    lin = linearise(leg_fmu, leg_names.COMMANDS, leg_names.FOOT, start_values=start)
     np.testing.assert_allclose(lin.x0, q0, atol=1e-15)
     np.testing.assert_allclose(lin.A, 0.0, atol=1e-12)
     np.testing.assert_allclose(lin.B, np.eye(3), atol=1e-9)
@@ -139,6 +140,7 @@ def test_predicted_step_matches_the_cosimulated_one(which, kinematic_design, dyn
     assert np.max(np.abs(c["y_cosimulated"] - y_wrong)) > 20 * c["max_difference_m"]
 
 
+@pytest.mark.ecos
 def test_one_step_delay_of_a_jacobi_engine_is_modelled(dyn_fmu):
     # The loop as Ecos or the SSP run closes it: the command of t_k-1 applied over [t_k, t_k+1]
     # (cosim.ecos.OneStepDelay in our master). A 20 Hz crossover makes the delay show; a 0.05 mm

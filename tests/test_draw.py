@@ -1,15 +1,16 @@
-"""Drawing the leg (cosim.draw) and the servo torques (cosim.torque_plot) from real FMU runs."""
+"""Drawing the leg (cosim.figures.leg) and the servo torques (cosim.figures.torques) from real FMU runs."""
 
 import pathlib
 
 import numpy as np
 import pinocchio as pin
 import pytest
-from PIL import Image
-
-from cosim import draw, master, results, torque_plot, trajectory
 from conftest import run_cli
+from PIL import Image
 from test_dynamics import DYN_FMU, default_parameters, reference_model
+
+from cosim import figures, fmu_params, master, results, trajectory
+from cosim.figures import leg as draw
 
 
 @pytest.fixture(scope="module")
@@ -24,7 +25,7 @@ def test_centres_of_mass_drawn_where_pinocchio_puts_them(dyn_run):
 
     md = read_model_description(str(DYN_FMU))
     P = default_parameters(md)
-    coms = draw.body_coms(str(DYN_FMU))
+    coms = fmu_params.body_coms(str(DYN_FMU))
     np.testing.assert_array_equal(coms[1], [P["rc_2_x"], P["rc_2_y"], P["rc_2_z"]])
     model = reference_model(dict(P, rc_1_y=0.01, rc_2_z=-0.008, rc_3_y=0.005))
     coms = np.array([[model.inertias[j].lever[k] for k in range(3)] for j in (1, 2, 3)])
@@ -32,15 +33,15 @@ def test_centres_of_mass_drawn_where_pinocchio_puts_them(dyn_run):
     for q in np.random.default_rng(4).uniform(-np.pi, np.pi, (20, 3)):
         pin.forwardKinematics(model, data, q)
         ref = np.array([data.oMi[j].act(model.inertias[j].lever) for j in (1, 2, 3)])
-        np.testing.assert_allclose(draw.com_positions(q, (P["L1"], P["L2"], P["L3"]), coms), ref, atol=1e-15)
+        np.testing.assert_allclose(fmu_params.com_positions(q, (P["L1"], P["L2"], P["L3"]), coms), ref, atol=1e-15)
 
 
 def test_body_coms_is_none_for_the_kinematic_leg(leg_fmu):
-    assert draw.body_coms(leg_fmu) is None
+    assert fmu_params.body_coms(leg_fmu) is None
 
 
 def test_leg_figures_and_animation_are_written_from_the_run(dyn_run, tmp_path):
-    written = results.write_results(dyn_run, tmp_path, plot=True, draw_leg=True)
+    written = results.write_results(dyn_run, tmp_path, writers=figures.run_writers(plot=True, draw_leg=True))
     names = sorted(pathlib.Path(p).name for p in written)
     assert names == ["foot_path.png", "foot_path.svg", "leg.gif", "leg_stills.png", "results.csv",
                      "summary.json", "torques.png"]
@@ -78,10 +79,10 @@ def test_draw_leg_puts_the_links_between_the_fmu_joint_origins(dyn_run):
 
 def test_torque_figure_only_for_a_dynamic_run(leg_fmu, tmp_path):
     ideal = master.simulate(leg_fmu, lambda p0: trajectory.stroke(p0, 0.01, 0.02), step=1e-3)
-    assert not torque_plot.has_torques(ideal)
-    written = results.write_results(ideal, tmp_path, plot=True)
+    assert not results.has_torques(ideal)
+    written = results.write_results(ideal, tmp_path, writers=figures.run_writers(plot=True))
     assert "torques.png" not in [pathlib.Path(p).name for p in written]
-    np.testing.assert_allclose(torque_plot.stall_torques(str(DYN_FMU)), [1.08, 1.08, 1.08])
+    np.testing.assert_allclose(fmu_params.stall_torques(str(DYN_FMU)), [1.08, 1.08, 1.08])
 
 
 def test_cli_draws_the_leg_of_the_dynamic_fmu(tmp_path):

@@ -14,7 +14,13 @@ values read back from a running instance), never retyped. The checks:
   whose servos hold exactly those torques stays at rest;
 * a 2 s Co-Simulation run under a fixed command profile (partly saturating)
   equals scipy's integration of Pinocchio's dynamics with the same servo law;
-* every parameter and start value a user may set changes the run.
+* every parameter and start value a user may set changes the run;
+* the ground's force on the foot (inputs ``f_foot_x/y/z``, base frame):
+  accelerations equal Pinocchio's with that force applied at the foot point,
+  and the torques that hold the leg at rest are ``g(q) - J_v(q)^T f``;
+* the link bodies, computed in the FMU from a tube that scales with the link
+  length and a fixed end body, equal Pinocchio's composition of the same two
+  parts (parallel axis theorem), at the default and at other lengths.
 """
 
 import ctypes
@@ -41,6 +47,15 @@ COMMANDS = ["qdot_cmd_1", "qdot_cmd_2", "qdot_cmd_3"]
 TORQUES = ["tau_1", "tau_2", "tau_3"]
 SAT = ["sat_1", "sat_2", "sat_3"]
 GRAVITY = ["tau_grav_1", "tau_grav_2", "tau_grav_3"]
+FORCES = ["f_foot_x", "f_foot_y", "f_foot_z"]
+INERTIA = ("xx", "yy", "zz", "xy", "xz", "yz")
+#: The link bodies the FMU computes from their constituents (locals, read after initialisation).
+BODY = [f"{key}_{j}{ax}" for j in JOINTS for key, axes in (("m", [""]), ("rc", [f"_{a}" for a in "xyz"]),
+                                                           ("I", [f"_{c}" for c in INERTIA])) for ax in axes]
+#: The bodies of the previous release (fixed parameters, the same shapes rounded to three digits).
+PREVIOUS_BODIES = {"m_1": 0.075, "rc_1_x": 0.036, "I_1_xx": 1.02e-5, "I_1_yy": 1.68e-5, "I_1_zz": 2.35e-5,
+                   "m_2": 0.085, "rc_2_x": 0.0759, "I_2_xx": 1.02e-5, "I_2_yy": 7.21e-5, "I_2_zz": 6.54e-5,
+                   "m_3": 0.035, "rc_3_x": 0.0571, "I_3_xx": 1.0e-6, "I_3_yy": 3.57e-5, "I_3_zz": 3.57e-5}
 LEG_OUTPUTS = ["q_1", "q_2", "q_3", "foot_x", "foot_y", "foot_z",
                "knee_x", "knee_y", "knee_z", "ankle_x", "ankle_y", "ankle_z"]
 #: Parameters with no effect on the motion: link 1 only turns about the fixed,
@@ -48,7 +63,10 @@ LEG_OUTPUTS = ["q_1", "q_2", "q_3", "foot_x", "foot_y", "foot_z",
 #: height along that axis load the hip bearing, not the joints; the twist of
 #: link 3 only turns the foot frame about its own x axis (the foot is a point).
 #: link1.alpha and link2.alpha do move the leg and are tested like the rest.
-INERT = {"I_1_xx", "I_1_yy", "I_1_xy", "I_1_xz", "I_1_yz", "rc_1_z", "link3.alpha"}
+#: The constituents of link 1 that only reach those inert body properties: the tube's axial
+#: inertia (I_1_xx), the end body's inertia but zz, and its height along the hip axis.
+INERT = {"I_end_1_xx", "I_end_1_yy", "I_end_1_xy", "I_end_1_xz", "I_end_1_yz", "rc_end_1_z", "j_tube_1",
+         "link3.alpha"}
 
 
 @pytest.fixture(scope="module")
@@ -60,9 +78,51 @@ def parameter_names(md):
     return [v.name for v in md.modelVariables if v.causality == "parameter"]
 
 
-def default_parameters(md):
-    """Every parameter's start value, from the modelDescription (SI units)."""
-    return {v.name: float(v.start) for v in md.modelVariables if v.causality == "parameter"}
+def default_parameters(md, fmu=DYN_FMU):
+    """Every parameter's start value, from the modelDescription (SI units), and the link bodies.
+
+    The bodies (``m_i``, ``rc_i_*``, ``I_i_*``) are computed by the FMU from its
+    parameters, so they are read from an initialised instance of ``fmu`` (the
+    FMU ``md`` describes).
+    """
+    from cosim.fmu import CoSimulationFMU
+
+    P = {v.name: float(v.start) for v in md.modelVariables if v.causality == "parameter"}
+    with CoSimulationFMU(fmu) as instance:
+        P.update(zip(BODY, instance.get(BODY)))
+    return P
+
+
+def read_parameters(md, get):
+    """Parameters and computed link bodies of a running instance, ``get(names) -> values``."""
+    names = parameter_names(md) + BODY
+    return dict(zip(names, get(names)))
+
+
+def link_bodies(P):
+    """The link bodies by the documented rule, composed by Pinocchio from the constituents in ``P``.
+
+    Link i is a uniform slender tube from x = 0 to x = L_i (mass rho_i L_i, inertia about its centre
+    diag(j_tube_i L_i, m L_i^2/12, m L_i^2/12)) plus an end body of mass m_end_i at
+    (L_i, 0, 0) + rc_end_i with inertia I_end_i about its own centre; ``pin.Inertia.__add__`` sums
+    them about the common frame. Returns the ``BODY`` names with their values.
+    """
+    out = {}
+    for j in JOINTS:
+        L, rho = P[f"L{j}"], P[f"rho_{j}"]
+        tube = pin.Inertia(rho * L, np.array([L / 2, 0.0, 0.0]),
+                           np.diag([P[f"j_tube_{j}"] * L, rho * L ** 3 / 12, rho * L ** 3 / 12]))
+        e = {c: P[f"I_end_{j}_{c}"] for c in INERTIA}
+        end = pin.Inertia(P[f"m_end_{j}"], np.array([L + P[f"rc_end_{j}_{a}"] if a == "x" else P[f"rc_end_{j}_{a}"]
+                                                     for a in "xyz"]),
+                          np.array([[e["xx"], e["xy"], e["xz"]], [e["xy"], e["yy"], e["yz"]],
+                                    [e["xz"], e["yz"], e["zz"]]]))
+        body = tube + end
+        out[f"m_{j}"] = body.mass
+        out.update({f"rc_{j}_{a}": body.lever[k] for k, a in enumerate("xyz")})
+        out.update({f"I_{j}_{c}": body.inertia[k, m] for c, (k, m) in zip(INERTIA, ((0, 0), (1, 1), (2, 2),
+                                                                                  (0, 1), (0, 2), (1, 2)))})
+    return out
 
 
 def reference_model(P):
@@ -88,6 +148,9 @@ def reference_model(P):
         ca, sa = np.cos(alpha), np.sin(alpha)
         placement = pin.SE3(np.array([[1, 0, 0], [0, ca, -sa], [0, sa, ca]]), np.array([a, 0.0, 0.0]))
         parent = jid
+    # The foot point (DH frame 3 origin): Trans_x(L3) in joint 3's frame.
+    model.addFrame(pin.Frame("foot", jid, 0, pin.SE3(np.eye(3), np.array([P["L3"], 0.0, 0.0])),
+                             pin.FrameType.OP_FRAME))
     model.gravity = pin.Motion(np.array([0.0, 0.0, -P["g"]]), np.zeros(3))
     model.armature = np.array([P[f"J_rotor_{j}"] * P[f"N_{j}"] ** 2 for j in JOINTS])
     return model
@@ -132,9 +195,9 @@ class ModelExchange:
     def get(self, names):
         return np.array(self.fmu.getFloat64([self.vr[n] for n in names]))
 
-    def evaluate(self, q, qd, tau_i, cmd):
-        """Derivatives of (q, qd, tau_i) and the instance's outputs at one state."""
-        self.set(dict(zip(COMMANDS, cmd)))
+    def evaluate(self, q, qd, tau_i, cmd, f=(0.0, 0.0, 0.0)):
+        """Derivatives of (q, qd, tau_i) and the instance's outputs at one state, foot force ``f`` (N, base frame)."""
+        self.set({**dict(zip(COMMANDS, cmd)), **dict(zip(FORCES, f))})
         state = {**dict(zip(ANGLES, q)), **dict(zip(SPEEDS, qd)), **dict(zip(INTEGRATORS, tau_i))}
         for i, name in enumerate(self.states):
             self._x[i] = state[name]
@@ -163,17 +226,19 @@ def random_points(rng, n):
 
 
 def random_parameters(P, rng):
-    """Every mass property perturbed, centre-of-mass offsets and products of inertia non-zero, other servos
-    and other link twists."""
-    Q = dict(P)
+    """Every constituent of the link bodies perturbed (end-body offsets and products of inertia non-zero),
+    other servos, other lengths and other link twists. Only settable parameters: the bodies follow."""
+    Q = {k: v for k, v in P.items() if k not in BODY}
     for j in JOINTS:
-        Q[f"m_{j}"] = P[f"m_{j}"] * rng.uniform(0.5, 2.0)
+        Q[f"m_end_{j}"] = P[f"m_end_{j}"] * rng.uniform(0.5, 2.0) + 0.005
+        Q[f"rho_{j}"] = P[f"rho_{j}"] * rng.uniform(0.5, 2.0)
+        Q[f"j_tube_{j}"] = rng.uniform(0.0, 2e-5)
         for ax in "xyz":
-            Q[f"rc_{j}_{ax}"] = P[f"rc_{j}_{ax}"] + rng.uniform(-0.02, 0.02)
+            Q[f"rc_end_{j}_{ax}"] = P[f"rc_end_{j}_{ax}"] + rng.uniform(-0.02, 0.02)
         d = rng.uniform(1e-5, 8e-5, 3)
         off = rng.uniform(-0.3, 0.3, 3) * d.min()  # keeps the tensor positive definite
-        Q.update({f"I_{j}_xx": d[0], f"I_{j}_yy": d[1], f"I_{j}_zz": d[2],
-                  f"I_{j}_xy": off[0], f"I_{j}_xz": off[1], f"I_{j}_yz": off[2]})
+        Q.update({f"I_end_{j}_xx": d[0], f"I_end_{j}_yy": d[1], f"I_end_{j}_zz": d[2],
+                  f"I_end_{j}_xy": off[0], f"I_end_{j}_xz": off[1], f"I_end_{j}_yz": off[2]})
         for key, lo, hi in (("tau_stall", 0.3, 2.0), ("Kp", 0.2, 1.0), ("Ki", 10, 60), ("Taw", 0.01, 0.05),
                             ("b", 0.05, 0.3), ("J_rotor", 1e-8, 1e-7), ("N", 100, 300)):
             Q[f"{key}_{j}"] = rng.uniform(lo, hi)
@@ -191,6 +256,12 @@ def test_dynamic_fmu_validates_and_keeps_the_leg_interface(dyn_fmu, md):
         assert v.causality == "output" and v.type == "Float64" and not v.dimensions
     for name in COMMANDS:
         assert by_name[name].causality == "input"
+    for name in FORCES:  # scalar, in N, 0 unless set: every run without a foot force is the free leg
+        v = by_name[name]
+        assert v.causality == "input" and not v.dimensions and float(v.start) == 0.0
+        assert (v.unit or v.declaredType.unit) == "N" and "base frame" in v.description
+    for name in BODY:  # computed from the constituents: no frozen start value to read by mistake
+        assert by_name[name].causality == "local" and by_name[name].start is None, name
     for name in ANGLES + SPEEDS + INTEGRATORS:
         assert by_name[name].initial == "exact"
     # Every interface variable carries a unit and a description.
@@ -203,11 +274,11 @@ def test_dynamic_fmu_validates_and_keeps_the_leg_interface(dyn_fmu, md):
 @pytest.mark.parametrize("randomised", [False, True], ids=["default-parameters", "random-parameters"])
 def test_accelerations_equal_pinocchio_forward_dynamics(dyn_fmu, md, randomised):
     rng = np.random.default_rng(11 if randomised else 5)
-    P0 = default_parameters(md)
+    P0 = default_parameters(md, dyn_fmu)
     me = ModelExchange(dyn_fmu, md, random_parameters(P0, rng) if randomised else None)
     try:
         # The reference is built from what the running FMU holds, read back from it.
-        P = dict(zip(parameter_names(md), me.get(parameter_names(md))))
+        P = read_parameters(md, me.get)
         if randomised:
             assert P["m_2"] != P0["m_2"] and P["I_3_xy"] != 0.0 and P["link2.alpha"] != P0["link2.alpha"]
         model = reference_model(P)
@@ -235,7 +306,7 @@ def test_gravity_torques_equal_pinocchio_and_hold_the_leg_still(dyn_fmu, md):
     rng = np.random.default_rng(3)
     me = ModelExchange(dyn_fmu, md)
     try:
-        P = dict(zip(parameter_names(md), me.get(parameter_names(md))))
+        P = read_parameters(md, me.get)
         model = reference_model(P)
         data = model.createData()
         largest = 0.0
@@ -250,6 +321,143 @@ def test_gravity_torques_equal_pinocchio_and_hold_the_leg_still(dyn_fmu, md):
             np.testing.assert_allclose(held["tau"], g_ref, rtol=1e-12)
             assert np.abs(held["qdd"]).max() < 1e-9
         assert largest > 0.1  # the knee carries about 0.13 N.m with the leg stretched out
+    finally:
+        me.close()
+
+
+def foot_jacobian(model, data, q):
+    """Pinocchio's J_v(q) of the foot point, base-frame axes, shape (3, 3)."""
+    return pin.computeFrameJacobian(model, data, q, model.getFrameId("foot"), pin.LOCAL_WORLD_ALIGNED)[:3]
+
+
+def aba_with_foot_force(model, data, q, qd, tau, f):
+    """Pinocchio's forward dynamics with the force ``f`` (N, base frame) acting at the foot point.
+
+    The force is an external force on joint 3's body (``fext``, in that joint's local frame): the
+    foot point sits at ``r`` in that frame, so the force ``R^T f`` brings the moment ``r x R^T f``.
+    """
+    pin.forwardKinematics(model, data, q)
+    f_local = data.oMi[3].rotation.T @ f
+    r = model.frames[model.getFrameId("foot")].placement.translation
+    fext = pin.StdVec_Force()
+    for _ in range(model.njoints):
+        fext.append(pin.Force.Zero())
+    fext[3] = pin.Force(f_local, np.cross(r, f_local))
+    return pin.aba(model, data, q, qd, tau, fext)
+
+
+def case_parameters(case, P0, rng):
+    """Parameters set before initialisation for a named case (None: the defaults)."""
+    return {"default-parameters": None, "L2-120mm": {"L2": 0.12},
+            "random-parameters": random_parameters(P0, rng) if case == "random-parameters" else None}[case]
+
+
+CASES = ["default-parameters", "L2-120mm", "random-parameters"]
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_accelerations_under_a_foot_force_equal_pinocchio_with_the_force_at_the_foot(dyn_fmu, md, case):
+    rng = np.random.default_rng(17)
+    me = ModelExchange(dyn_fmu, md, case_parameters(case, default_parameters(md, dyn_fmu), rng))
+    try:
+        P = read_parameters(md, me.get)
+        model = reference_model(P)
+        data = model.createData()
+        b = servo(P, "b")
+        effect = []
+        for q, qd, tau_i, cmd in random_points(rng, 60):
+            f = rng.uniform(-10, 10, 3)  # a few times the share of a 2 kg robot's weight on one foot
+            out = me.evaluate(q, qd, tau_i, cmd, f)
+            qdd = aba_with_foot_force(model, data, q, qd, out["tau"] - b * qd, f)
+            assert np.linalg.norm(out["qdd"] - qdd) <= 1e-9 * np.linalg.norm(qdd)
+            # The same as generalised forces J_v^T f added to the joint torques.
+            via_jacobian = pin.aba(model, data, q, qd, out["tau"] - b * qd + foot_jacobian(model, data, q).T @ f)
+            assert np.linalg.norm(via_jacobian - qdd) <= 1e-9 * np.linalg.norm(qdd)
+            free = pin.aba(model, data, q, qd, out["tau"] - b * qd)
+            effect.append(np.linalg.norm(qdd - free) / np.linalg.norm(qdd))
+        assert np.median(effect) > 0.1  # the force is not lost in the rest of the dynamics
+    finally:
+        me.close()
+
+
+@pytest.mark.parametrize("case", CASES[:2])
+def test_holding_torques_at_rest_are_gravity_less_the_foot_force(dyn_fmu, md, case):
+    """Servos holding g(q) - J_v^T f keep the leg at rest under the foot force f (to 1e-9 N.m)."""
+    rng = np.random.default_rng(23)
+    params = dict(case_parameters(case, None, rng) or {}, **{f"tau_stall_{j}": 50.0 for j in JOINTS})
+    me = ModelExchange(dyn_fmu, md, params)  # stall torques raised: the limit is not what is tested here
+    try:
+        P = read_parameters(md, me.get)
+        model = reference_model(P)
+        data = model.createData()
+        largest = 0.0
+        for _ in range(50):
+            q, f = rng.uniform(-np.pi, np.pi, 3), rng.uniform(-10, 10, 3)
+            g_ref = pin.computeGeneralizedGravity(model, data, q)
+            jtf = foot_jacobian(model, data, q).T @ f
+            M = pin.crba(model, data, q)
+            M = np.triu(M) + np.triu(M, 1).T  # rotor inertias (armature) included by crba
+            held = me.evaluate(q, np.zeros(3), g_ref - jtf, np.zeros(3), f)
+            np.testing.assert_allclose(held["tau"], g_ref - jtf, rtol=1e-12, atol=1e-15)
+            # The torque still unbalanced, M qdd, is the FMU's holding torque less g - J^T f.
+            assert np.abs(M @ held["qdd"]).max() <= 1e-9
+            np.testing.assert_allclose(held["tau_grav"], g_ref, rtol=1e-9, atol=1e-12)  # gravity alone
+            # Holding gravity alone leaves exactly the foot force's generalised forces unbalanced (its sign).
+            sagging = me.evaluate(q, np.zeros(3), g_ref, np.zeros(3), f)
+            np.testing.assert_allclose(M @ sagging["qdd"], jtf, rtol=0, atol=1e-9)
+            largest = max(largest, np.abs(jtf).max())
+        assert largest > 1.0  # up to 10 N at up to 0.25 m from the axes
+    finally:
+        me.close()
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_link_bodies_follow_the_link_lengths_by_the_documented_rule(dyn_fmu, md, case):
+    rng = np.random.default_rng(29)
+    P0 = default_parameters(md, dyn_fmu)
+    me = ModelExchange(dyn_fmu, md, case_parameters(case, P0, rng))
+    try:
+        P = read_parameters(md, me.get)
+    finally:
+        me.close()
+    ref = link_bodies(P)
+    for name in BODY:
+        assert P[name] == pytest.approx(ref[name], rel=1e-12, abs=1e-19), name
+    if case == "default-parameters":
+        # The previous release's fixed bodies were these shapes rounded to three digits.
+        for name, old in PREVIOUS_BODIES.items():
+            assert abs(P[name] - old) <= 2.3e-3 * abs(old), (name, P[name], old)
+        for name in BODY:
+            if name not in PREVIOUS_BODIES:
+                assert P[name] == 0.0, name  # offsets across the link and products of inertia
+    if case == "L2-120mm":
+        # 20 mm more femur tube; the ankle servo moves out with the ankle.
+        assert P["m_2"] == pytest.approx(P0["m_2"] + P["rho_2"] * 0.02, rel=1e-14)
+        assert P["rc_2_x"] > P0["rc_2_x"] + 0.01 and P["I_2_yy"] > 1.3 * P0["I_2_yy"]
+        assert all(P[n] == P0[n] for n in BODY if n.split("_")[1] in ("1", "3"))  # links 1 and 3 as they were
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf], ids=["nan", "inf"])
+def test_a_non_finite_foot_force_fails_the_step_instead_of_returning_numbers(dyn_fmu, md, bad):
+    """rumoca's FMU flags a non-finite equation value: fmi3DoStep (Co-Simulation) and the derivatives
+    (Model Exchange) return fmi3Error, which cosim.fmu turns into an FMICallError naming the call.
+    Saying which foot force was bad is the job of the master that sets it."""
+    from cosim.errors import FMICallError
+    from cosim.fmu import CoSimulationFMU, fmi_errors
+    from fmpy.fmi1 import FMICallException
+
+    with CoSimulationFMU(dyn_fmu) as fmu:
+        write, step = fmu.writer(FORCES), fmu.stepper()
+        write([0.0, 1.0, 2.0])
+        step(0.0, 0.01)  # a finite force steps
+        write([0.0, 0.0, bad])
+        with pytest.raises(FMICallError, match="fmi3DoStep") as err, fmi_errors(dyn_fmu):
+            step(0.01, 0.01)
+        assert err.value.status == 3  # fmi3Error
+    me = ModelExchange(dyn_fmu, md)
+    try:
+        with pytest.raises(FMICallException, match="fmi3GetContinuousStateDerivatives"):
+            me.evaluate(np.ones(3), np.zeros(3), np.zeros(3), np.zeros(3), (bad, 0.0, 0.0))
     finally:
         me.close()
 
@@ -275,8 +483,7 @@ def test_two_second_cosimulation_matches_integrated_pinocchio_dynamics(dyn_fmu, 
         # The FMU's own RK45 at a tight tolerance (its default, 1e-5, gives about 2e-6 rad here).
         slave.enterInitializationMode(tolerance=1e-8)
         slave.exitInitializationMode()
-        names = parameter_names(md)
-        P = dict(zip(names, slave.getFloat64([vr[k] for k in names])))
+        P = read_parameters(md, lambda names: slave.getFloat64([vr[k] for k in names]))
         x0 = np.concatenate([slave.getFloat64([vr[k] for k in ANGLES]), np.zeros(6)])
         Q, S = [slave.getFloat64([vr[k] for k in LEG_OUTPUTS[:3]])], []
         for k in range(n):
@@ -330,7 +537,7 @@ def baseline(dyn_fmu):
 
 
 def test_every_parameter_and_start_value_changes_the_run(dyn_fmu, md, baseline):
-    P = default_parameters(md)
+    P = default_parameters(md, dyn_fmu)
     names = [n for n in parameter_names(md) if n not in INERT] + ANGLES + SPEEDS + INTEGRATORS
     unchanged = []
     for name in names:
@@ -348,15 +555,15 @@ def test_every_parameter_and_start_value_changes_the_run(dyn_fmu, md, baseline):
     assert unchanged == []
 
 
-def test_inert_parameters_are_inert_in_the_reference_too(md):
+def test_inert_parameters_are_inert_in_the_reference_too(md, dyn_fmu):
     """The parameters skipped above change nothing in Pinocchio either (so skipping them hides nothing)."""
-    P = default_parameters(md)
+    P = default_parameters(md, dyn_fmu)
     rng = np.random.default_rng(2)
     q, qd, tau = rng.uniform(-2, 2, 3), rng.uniform(-3, 3, 3), rng.uniform(-0.5, 0.5, 3)
-    base = pin.aba(*(lambda m: (m, m.createData()))(reference_model(P)), q, qd, tau)
+    base = pin.aba(*(lambda m: (m, m.createData()))(reference_model({**P, **link_bodies(P)})), q, qd, tau)
     for name in INERT:
         Q = dict(P, **{name: P[name] * 1.3 + 1e-5})
-        model = reference_model(Q)
+        model = reference_model({**Q, **link_bodies(Q)})
         np.testing.assert_allclose(pin.aba(model, model.createData(), q, qd, tau), base, rtol=1e-12, atol=1e-12)
 
 

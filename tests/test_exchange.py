@@ -19,9 +19,12 @@ from fmpy.validation import validate_fmu
 from lxml import etree
 
 from cosim import ecos, interfaces, kinematics as kin, master, ssp, trajectory
+from cosim import leg_fmu as leg_names
 from cosim.controller import InverseJacobianController
 from cosim.fmu import CoSimulationFMU
 from conftest import ROOT, run_cli
+
+pytestmark = pytest.mark.fmu  # runs the built FMUs (through the command line or by path)
 
 FMUS = ROOT / "fmus"
 LEG = FMUS / "HexapodLeg.fmu"
@@ -33,7 +36,7 @@ INTERFACES_MD = FMUS / "INTERFACES.md"
 
 REQUIRED = [LEG, CONTROLLER, TRAJECTORY, DYNAMIC]  # every FMU `make fmu` builds
 ALL_FMUS = REQUIRED
-COMMANDS = list(master.COMMANDS)
+COMMANDS = list(leg_names.COMMANDS)
 H = 1e-3
 
 
@@ -90,6 +93,7 @@ def run_fmpy_simulate(path, U, outputs):
 
 
 @pytest.mark.parametrize("path", [LEG, DYNAMIC], ids=lambda p: p.stem)
+@pytest.mark.ecos
 def test_ecos_and_fmpy_give_the_same_outputs_on_the_same_grid(path):
     path = fmu_path(path)
     md = fmpy.read_model_description(path)
@@ -111,6 +115,7 @@ def test_ecos_and_fmpy_give_the_same_outputs_on_the_same_grid(path):
     assert np.ptp(ours[:, q]) > 0.05
 
 
+@pytest.mark.ecos
 def test_all_three_hold_the_input_over_the_step_that_follows_it():
     """Kinematic leg: q(t_n) = q0 + h sum_k u_k exactly if u_k acts on [t_k, t_k+1]; any shift would show
     as h |u_k - u_k-1| ~ 1e-4 rad (the profile changes every step)."""
@@ -118,7 +123,7 @@ def test_all_three_hold_the_input_over_the_step_that_follows_it():
     n = 400
     U = command_profile(n, seed=5)
     exact = np.vstack([kin.STUDY_Q0, kin.STUDY_Q0 + H * np.cumsum(U, axis=0)])
-    names = list(master.JOINT_ANGLES)
+    names = list(leg_names.JOINT_ANGLES)
     shifted = np.vstack([kin.STUDY_Q0, kin.STUDY_Q0 + H * np.cumsum(np.vstack([np.zeros(3), U[:-1]]), axis=0)])
     assert np.abs(shifted - exact).max() > 1e-5
     for got in (run_our_driver(path, U, names),
@@ -127,11 +132,12 @@ def test_all_three_hold_the_input_over_the_step_that_follows_it():
         np.testing.assert_allclose(got, exact, rtol=0, atol=1e-12)
 
 
+@pytest.mark.ecos
 def test_ecos_applies_state_start_values_in_initialization_mode():
     path = fmu_path(LEG)
     q0 = np.array([1.0, 0.4, 2.0])
     run = ecos.run_fmu(path, {}, ["q_1", "q_2", "q_3", "foot_x", "foot_y", "foot_z"], H, 1,
-                       start_values=dict(zip(master.INITIAL_ANGLES, q0)))
+                       start_values=dict(zip(leg_names.INITIAL_ANGLES, q0)))
     np.testing.assert_allclose(run.stack(["q_1", "q_2", "q_3"])[0], q0, atol=1e-15)
     np.testing.assert_allclose(run.stack(["foot_x", "foot_y", "foot_z"])[0], kin.foot_position(q0), atol=1e-12)
 
@@ -149,7 +155,7 @@ def test_controller_fmu_is_the_inverse_jacobian_solve():
         if abs(kin.det_linear_jacobian(q, L)) < 1e-2 * L[1] * L[2] * L.sum():
             continue  # near a singular configuration the solve itself is ill-conditioned
         v = rng.uniform(-0.05, 0.05, size=3)
-        with CoSimulationFMU(path, start_values=dict(zip(master.LENGTHS, L))) as fmu:
+        with CoSimulationFMU(path, start_values=dict(zip(leg_names.LENGTHS, L))) as fmu:
             fmu.writer(names_in)(np.r_[q, v])
             qdot = fmu.get(COMMANDS)
             det = fmu.get(["det_Jv"])[0]
@@ -167,7 +173,7 @@ def test_each_controller_length_changes_its_commands(index):
     q, v = np.array([0.3, 0.6, 1.8]), np.array([0.01, -0.02, 0.015])
     L = np.array(kin.STUDY_LENGTHS)
     L[index] += 0.03
-    with CoSimulationFMU(path, start_values={**dict(zip(master.LENGTHS, L)), **dict(zip(["q_1", "q_2", "q_3"], q)),
+    with CoSimulationFMU(path, start_values={**dict(zip(leg_names.LENGTHS, L)), **dict(zip(["q_1", "q_2", "q_3"], q)),
                                              "foot_vx_des": v[0], "foot_vy_des": v[1], "foot_vz_des": v[2]}) as fmu:
         qdot = fmu.get(COMMANDS)
     np.testing.assert_allclose(qdot, np.linalg.solve(kin.linear_jacobian(q, L), v), rtol=1e-9)
@@ -182,6 +188,7 @@ TRAJ_OUT = ["foot_x_des", "foot_y_des", "foot_z_des", "foot_vx_des", "foot_vy_de
     {"speed": 0.03, "stroke": 0.025, "x_start": 0.01, "y_start": 0.05, "z_start": -0.12,
      "dir_x": 1.0, "dir_y": -2.0, "dir_z": 0.5},
 ], ids=["study", "every-parameter-changed"])
+@pytest.mark.ecos
 def test_trajectory_fmu_is_the_python_stroke(params):
     path = fmu_path(TRAJECTORY)
     defaults = {"speed": 0.02, "stroke": 0.04, "dir_x": 1.0, "dir_y": 0.0, "dir_z": 0.0,
@@ -248,6 +255,7 @@ def test_ssp_says_step_size_stop_time_and_parameters():
     assert s.component("controller").parameters["L2"] == kin.STUDY_LENGTHS[1]
 
 
+@pytest.mark.ecos
 def test_ecos_runs_the_ssp_alone_and_draws_the_masters_foot_path():
     """Ecos from the .ssp alone equals our master run with Ecos's one-step delay (OneStepDelay), on the
     whole 2000-step stroke; the plain master (no delay) differs by the delay's effect, a few 10 um."""
@@ -263,6 +271,7 @@ def test_ecos_runs_the_ssp_alone_and_draws_the_masters_foot_path():
     assert np.linalg.norm(run.stack(FOOT)[-1] - run.stack(FOOT)[0]) == pytest.approx(0.04, abs=1e-4)
 
 
+@pytest.mark.ecos
 def test_the_gap_to_the_undelayed_master_is_the_delay_first_order_in_the_step(tmp_path):
     gaps = []
     for h in (2e-3, 4e-3):
@@ -275,6 +284,7 @@ def test_the_gap_to_the_undelayed_master_is_the_delay_first_order_in_the_step(tm
     assert gaps[1] / gaps[0] == pytest.approx(2.0, rel=0.1), gaps
 
 
+@pytest.mark.ecos
 def test_ssp_parameters_take_effect_in_ecos(tmp_path):
     """Initial angles, speed, stroke and direction written into the SSD change the Ecos run as they change the master's."""
     q0 = np.deg2rad([80.0, 40.0, 100.0])
@@ -289,6 +299,7 @@ def test_ssp_parameters_take_effect_in_ecos(tmp_path):
     assert np.abs(run.stack(FOOT)[-1] - master_run(True).foot[1000]).max() > 1e-3
 
 
+@pytest.mark.ecos
 def test_ssp_link_lengths_take_effect_in_ecos(tmp_path):
     """Lengths in the SSD reach both the leg and the controller (Ecos sets them in Initialization Mode)."""
     L = (0.06, 0.12, 0.09)
@@ -300,6 +311,7 @@ def test_ssp_link_lengths_take_effect_in_ecos(tmp_path):
     np.testing.assert_allclose(run.stack(FOOT), master_run(True, lengths=L).foot[:501], rtol=0, atol=1e-9)
 
 
+@pytest.mark.ecos
 def test_ecos_reset_repeats_the_ssp_run_bit_for_bit():
     """Ecos's own reset path (fmi3Reset of all three FMUs, then init again) gives the same run twice."""
     mod = ecos.ecospy()

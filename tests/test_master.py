@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
+from cosim import figures, master, results, trajectory
 from cosim import kinematics as kin
-from cosim import master, results, trajectory
 from cosim.controller import InverseJacobianController
 from cosim.errors import SingularityError, UnreachableError
 
@@ -110,7 +110,7 @@ def test_path_across_the_hip_axis_raises_singularity(leg_fmu):
 
 
 def test_results_csv_round_trips_the_fmu_outputs(stroke_run, tmp_path):
-    written = results.write_results(stroke_run, tmp_path, plot=True)
+    written = results.write_results(stroke_run, tmp_path, writers=figures.run_writers(plot=True))
     assert sorted(p.split("/")[-1] for p in written) == ["foot_path.png", "foot_path.svg", "results.csv", "summary.json"]
     data = results.read_csv(tmp_path / "results.csv")
     assert tuple(data) == results.CSV_COLUMNS + ("knee_x", "knee_y", "knee_z", "ankle_x", "ankle_y", "ankle_z")

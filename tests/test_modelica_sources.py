@@ -47,7 +47,7 @@ def test_one_class_per_file_with_description_and_documentation(name):
     assert "Documentation(info = \"<html>" in text, f"{name}.mo: no Documentation annotation"
 
 
-@pytest.mark.parametrize("name", [c for c in CLASSES if c != "Types"])
+@pytest.mark.parametrize("name", [c for c in CLASSES if c not in ("Types", "UsersGuide")])
 def test_every_declaration_has_a_unit_and_a_description(name):
     lines = declarations((PACKAGE / f"{name}.mo").read_text())
     assert lines, name
@@ -75,3 +75,52 @@ def test_simulated_models_have_an_experiment(name):
     text = (PACKAGE / f"{name}.mo").read_text()
     assert re.search(r"experiment\(StartTime = 0, StopTime = [\d.]+, Interval = [\d.e-]+\)", text), name
     assert f"HexapodLeg.{name}" in (ROOT / "Makefile").read_text()
+
+
+def guide():
+    return (PACKAGE / "UsersGuide.mo").read_text()
+
+
+def test_users_guide_is_documentation_only_and_listed_first():
+    text = guide()
+    assert classes_in_order()[0] == "UsersGuide"
+    body = text.split("\n", 2)[2]
+    assert body.startswith('  annotation (Documentation(info = "<html>'), "UsersGuide holds nothing but its Documentation"
+    # The html is one Modelica string: every quote inside it is escaped.
+    html = body[body.index('"<html>') + 1:body.rindex('</html>"')]
+    assert '"' not in html.replace('\\"', "")
+
+
+def test_users_guide_names_every_class_with_a_rumoca_workaround():
+    """A class whose source says it works around rumoca (comment or Documentation) is in the guide's table."""
+    text = guide()
+    flagged = [c for c in CLASSES if c != "UsersGuide" and "rumoca" in (PACKAGE / f"{c}.mo").read_text()]
+    assert len(flagged) >= 8, flagged  # the grep finds the workarounds at all
+    missing = [c for c in flagged if f"<code>{c}</code>" not in text]
+    assert missing == [], f"these classes work around rumoca but UsersGuide does not name them: {missing}"
+    # The package's own note (frames not connected) is the connect() row.
+    assert "rumoca" in (PACKAGE / "package.mo").read_text() and "connect(base.frame_b, hip.frame_a)" in text
+
+
+def test_users_guide_names_only_existing_classes_and_every_workaround():
+    text = guide()
+    named = set(re.findall(r"<code>([A-Z][A-Za-z0-9]*[a-z][A-Za-z0-9]*)</code>", text))
+    assert named <= set(CLASSES) | {"HexapodLeg"}, named - set(CLASSES)
+    # Every class with a workaround is in the table (the parametrised test above), and at least these
+    # (the ones that use one without saying "rumoca" are named explicitly).
+    assert {"Leg", "LegDynamic", "Base", "Revolute", "DHLink", "Body", "ServoJoint", "LinearSolve3",
+            "Controller", "StrokeTrajectory"} <= named
+    # The problem and the standard construct of each workaround (notes/rumoca-0.9.20.md).
+    for construct in ("connect(", "M * der(w)", "initial equation", "fixed = true", "DHLink link1(a = L1)",
+                      "final parameter", "noEvent(", "if abs(tau_demand) &gt; tau_stall", r'causality=\"local\"',
+                      "identity(3)", "output Real R[3, 3]", "(a, b) = f(x)", "f_foot[3]"):
+        assert construct in text, construct
+    assert text.count("<tr><td>") == 10  # one row per workaround
+
+
+def test_package_has_a_version_annotation_equal_to_the_project_version():
+    text = (PACKAGE / "package.mo").read_text()
+    m = re.search(r'annotation \(version = "(\d+\.\d+\.\d+)"', text)
+    assert m, "package.mo: no version annotation"
+    project = re.search(r'^version = "([^"]+)"', (ROOT / "pyproject.toml").read_text(), re.M).group(1)
+    assert m.group(1) == project

@@ -16,6 +16,8 @@ from cosim.report import SECTIONS, sections_dynamics
 from cosim.results import file_sha256
 from conftest import DYN_FMU, ROOT, run_cli
 
+pytestmark = pytest.mark.fmu  # runs the built FMUs (through the command line or by path)
+
 FIGURES = ("fig-singularity-map", "fig-leg-initial", "fig-loop", "fig-foot-path-stroke", "fig-time-stroke",
            "fig-foot-path-step", "fig-time-step", "fig-dynamic-1", "fig-dynamic-2", "fig-10-bode", "fig-10-step")
 #: The section (1-based) each of FIGURES is in.

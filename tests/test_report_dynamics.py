@@ -7,6 +7,8 @@ from cosim.report import sections_dynamics as sd
 from cosim.results import Results
 from test_dynamics import DYN_FMU
 
+pytestmark = pytest.mark.fmu  # runs the built FMUs (through the command line or by path)
+
 
 def synthetic(delay_steps, h=1e-3, n=2000):
     """A Results whose sensed speeds are the commands delayed by ``delay_steps`` (+1: held over a step)."""

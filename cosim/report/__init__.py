@@ -13,10 +13,11 @@ import datetime
 import os
 import time
 
-from cosim import kinematics, master, trajectory
+from cosim import kinematics, leg_fmu, master, trajectory
 from cosim.report import (analysis, html, pdf, sections_controller, sections_dynamics, sections_kinematics,
                           sections_simulation)
 from cosim.results import atomic_outputs, file_sha256
+from cosim.leg import link_lengths
 
 #: Section titles, in the study's order.
 SECTIONS = (
@@ -69,8 +70,8 @@ def render(fmu, lengths=None, step=1e-3, dynamic_fmu=DYNAMIC_FMU):
     dynamic_fmu : str
         The dynamic leg FMU (``make fmu``) of sections 9 and 10.
     """
-    default_lengths, q0 = master.fmu_defaults(fmu)
-    lengths = kinematics._lengths(default_lengths if lengths is None else lengths)
+    default_lengths, q0 = leg_fmu.fmu_defaults(fmu)
+    lengths = link_lengths(default_lengths if lengths is None else lengths)
     runs = simulate_runs(fmu, lengths, step)
     a = analysis.analyse(lengths, q0)
     stroke = runs[0]

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim import kinematics, study, symbolic
+from cosim.leg import link_lengths
 
 
 @dataclass
@@ -87,7 +88,7 @@ def analyse(lengths=kinematics.STUDY_LENGTHS, q0=kinematics.STUDY_Q0):
     -------
     Analysis
     """
-    lengths = kinematics._lengths(lengths)
+    lengths = link_lengths(lengths)
     q0 = np.asarray(q0, dtype=float)
     d = symbolic.derive()
     sing = symbolic.singularity_analysis()

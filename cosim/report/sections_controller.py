@@ -12,33 +12,15 @@ lengths=lengths)``.
 
 from __future__ import annotations
 
-import io
-
 import numpy as np
 
-from cosim import design, master, trajectory
+from cosim import design, leg_fmu, master, trajectory
 from cosim.controller import DEFAULT_GAIN, DEFAULT_SPEED_LIMIT, InverseJacobianController
 from cosim.errors import UnreachableError
+from cosim.figures import gain
+from cosim.figures.common import drawn_png
 from cosim.report.html import esc, figure, p, table
 from cosim.results import file_sha256
-
-
-def _png(draw, *args):
-    buf = io.BytesIO()
-    draw(*args, buf)
-    return buf.getvalue()
-
-
-def stretched_path(p0, q0, lengths):
-    """Straight down from ``p0`` until the leg is stretched (theta_3 = 0), then back: 2 s each way."""
-    from cosim import kinematics as kin
-
-    L1, L2, L3 = lengths
-    knee = kin.frame_origins(q0, lengths)[1]
-    dz = np.sqrt((L2 + L3) ** 2 - (p0[1] - knee[1]) ** 2 - (p0[0] - knee[0]) ** 2) + p0[2] - knee[2]
-    low = p0 - np.array([0.0, 0.0, dz])
-    return trajectory.Trajectory([trajectory.Line(p0, low, 0.0, 2.0, "down"), trajectory.Line(low, p0, 2.0, 4.0, "up")],
-                                 "stretch", [("stretched", low)])
 
 
 def controller_runs(ideal_fmu, step=1e-3, cycles=100, lengths=None):
@@ -51,11 +33,11 @@ def controller_runs(ideal_fmu, step=1e-3, cycles=100, lengths=None):
     dict
         ``drift``: name -> Results of the step cycles; ``stretch``: name -> Results.
     """
-    default_lengths, q0 = master.fmu_defaults(ideal_fmu)
+    default_lengths, q0 = leg_fmu.fmu_defaults(ideal_fmu)
     lengths = tuple(default_lengths if lengths is None else (float(x) for x in lengths))
     drift = {name: master.simulate(ideal_fmu, lambda p0: trajectory.step_cycle(p0, cycles=cycles), step=step,
                                    lengths=lengths, controller=name) for name in ("open", "closed")}
-    path = lambda p0: stretched_path(p0, q0, lengths)  # noqa: E731
+    path = lambda p0: trajectory.stretched_path(p0, q0, lengths)  # noqa: E731
     try:
         stretch = {"open": master.simulate(ideal_fmu, path, step=step, lengths=lengths,
                                            controller=InverseJacobianController(lengths, singular_tol=0.0)),
@@ -105,7 +87,7 @@ def controller_section(ideal_fmu, dynamic_fmu, step=1e-3, cycles=100, figure_num
         "least squares near singular configurations (damping scheduled on the smallest singular value of "
         "J<sub>v</sub>: exact away from them, bounded near them), the servos' speed limit enforced by scaling the "
         "whole command, and joint angle limits that are never crossed.")]
-    default_lengths, _ = master.fmu_defaults(d.fmu)
+    default_lengths, _ = leg_fmu.fmu_defaults(d.fmu)
     if not np.allclose(d.lengths, default_lengths, rtol=0, atol=1e-12):
         # The dynamic FMU takes any link lengths, but its bodies are parameters of their own: say what was kept.
         out.append(p(
@@ -133,12 +115,12 @@ def controller_section(ideal_fmu, dynamic_fmu, step=1e-3, cycles=100, figure_num
         out.append(table(["joint servo", "speed-loop crossover [Hz]", "phase margin [°]", "bandwidth [Hz]"],
                          [[s["joint"], f"{s['crossover_hz']:.1f}", f"{s['phase_margin_deg']:.1f}",
                            f"{s['bandwidth_hz']:.1f}"] for s in d.servo]))
-    out.append(figure(_png(design.bode_figure, d), f"<b>Figure {figure_number}.1</b>: Bode plot of the sampled "
+    out.append(figure(drawn_png(gain.bode_figure, d), f"<b>Figure {figure_number}.1</b>: Bode plot of the sampled "
                       f"loop K L(e<sup>jωh</sup>), K = {d.gain:.2f} s<sup>−1</sup>, broken at the foot-position "
                       "error, per foot axis (x solid, y dashed, z dotted, in the base frame; x and y nearly coincide); "
                       "the 0 dB and −180° lines are black, the crossovers grey dotted. Computed from the " + made_by,
                       f"fig-{figure_number}-bode"))
-    out.append(figure(_png(design.step_figure, d, c),
+    out.append(figure(drawn_png(gain.step_figure, d, c),
                       f"<b>Figure {figure_number}.2</b>: step of the foot target by {1e3 * c['amplitude_m']:g} mm "
                       "along x: the linear sampled loop's "
                       f"prediction against the co-simulated FMU. Rise time (10–90 %) {1e3 * pred['rise_time_s']:.1f} "

@@ -12,17 +12,12 @@ The report (``cosim.report.render``) has it as section 9: it runs
 
 from __future__ import annotations
 
+import numpy as np
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from cosim import master, trajectory  # noqa: E402
-from cosim.report.figures import png_bytes  # noqa: E402
-from cosim.report.html import esc, figure, p, table  # noqa: E402
-from cosim.torque_plot import stall_torques  # noqa: E402
+from cosim import leg_fmu, master, trajectory
+from cosim.figures.report import comparison_figure
+from cosim.fmu_params import stall_torques
+from cosim.report.html import esc, figure, p, table
 
 JOINTS = ("hip", "knee", "ankle")
 
@@ -48,7 +43,7 @@ def holding_start_values(dynamic_fmu, lengths=None):
     """
     from cosim.fmu import CoSimulationFMU
 
-    start = {} if lengths is None else dict(zip(master.LENGTHS, lengths))
+    start = {} if lengths is None else dict(zip(leg_fmu.LENGTHS, lengths))
     with CoSimulationFMU(dynamic_fmu, start_values=start) as fmu:
         g = fmu.get(["tau_grav_1", "tau_grav_2", "tau_grav_3"])
     return {f"{name}_servo.tau_i": float(x) for name, x in zip(JOINTS, g)}
@@ -107,34 +102,6 @@ def saturation_intervals(res, j):
     return [(float(t[a]), float(t[min(b, len(t) - 1)])) for a, b in zip(edges[::2], edges[1::2])]
 
 
-def comparison_figure(name, ideal, dyn, stall):
-    """Foot error of both legs over time, and the dynamic leg's torques against the stall torque (PNG bytes)."""
-    fig, axes = plt.subplots(1, 2, figsize=(9.5, 3.8), constrained_layout=True)  # ~0.75 scale on A4: 7 pt labels
-    ax = axes[0]
-    ax.plot(ideal.time, 1e3 * ideal.error, color="tab:blue", lw=1.2, label="ideal leg (HexapodLeg)")
-    ax.plot(dyn.time, 1e3 * dyn.error, color="tab:red", lw=1.2, label="dynamic leg (HexapodLegDynamic)")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("foot tracking error [mm]")
-    ax.set_title(f"{name}: foot tracking error", fontsize=9)
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    ax = axes[1]
-    colours = ("tab:green", "tab:orange", "tab:purple")
-    for j in range(3):
-        ax.plot(dyn.time, dyn.outputs[f"tau_{j + 1}"], color=colours[j], lw=1.2, label=f"{JOINTS[j]} torque")
-    if stall is not None:
-        ax.axhline(stall.max(), color="k", ls="--", lw=1.0, label=f"± stall torque {stall.max():.2f} N·m")
-        ax.axhline(-stall.max(), color="k", ls="--", lw=1.0)
-        # Headroom above the stall line: the torques never go there, so the legend hides no data.
-        ax.set_ylim(-1.15 * stall.max(), 1.75 * stall.max())
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("actuator torque [N·m]")
-    ax.set_title(f"{name}: dynamic leg, servo torques", fontsize=9)
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, ncol=2, loc="upper center")
-    return png_bytes(fig)
-
-
 def ideal_vs_dynamic(pairs, figure_number="9"):
     """The section's HTML: a table per scenario and leg, and one figure per scenario.
 
@@ -163,7 +130,7 @@ def ideal_vs_dynamic(pairs, figure_number="9"):
         "angle: its integral gain K<sub>i</sub> acts as a position stiffness, so a joint carrying a torque τ "
         "(friction, gravity, inertia) trails its commanded angle by about τ / K<sub>i</sub>.")]
     lengths = dyn0.meta.get("lengths_m")
-    default_lengths, _ = master.fmu_defaults(dyn0.meta["fmu"])
+    default_lengths, _ = leg_fmu.fmu_defaults(dyn0.meta["fmu"])
     if lengths is not None and not np.allclose(lengths, default_lengths, rtol=0, atol=1e-12):
         # Both FMUs take any link lengths; the dynamic leg's bodies are parameters of their own.
         out.append(p(

@@ -10,30 +10,21 @@ from __future__ import annotations
 import numpy as np
 
 from cosim import kinematics, study, symbolic
+from cosim.figures import report as figures
 from cosim.report import analysis as an
-from cosim.report import figures
 from cosim.report import mathml as mm
 from cosim.report.html import esc, figure, note, p, table
+from cosim.units import mm_list, mm_T
 
 
 def _deg(q):
     return ", ".join(f"{x:.0f}" if abs(x - round(x)) < 1e-9 else f"{x:.3f}" for x in np.rad2deg(q))
 
 
-def _mm_T(T):
-    T = np.array(T, dtype=float)
-    T[:3, 3] *= 1e3
-    return T
-
-
 def _mm_J(J):
     J = np.array(J, dtype=float)
     J[:3] *= 1e3
     return J
-
-
-def _lengths_mm(lengths):
-    return ", ".join(f"{1e3 * x:g}" for x in lengths)
 
 
 def dof_and_dh(a):
@@ -62,7 +53,7 @@ def dof_and_dh(a):
             "the one place that defines the geometry; the symbolic column is read from it by "
             "<code>cosim.symbolic.symbolic_dh_table</code>.")
         + table(["link i", "a_i", "α_i", "d_i", "θ_i"], rows, left_columns=range(5))
-        + p(f"Link lengths of this report: L1, L2, L3 = {_lengths_mm(a.lengths)} mm"
+        + p(f"Link lengths of this report: L1, L2, L3 = {mm_list(a.lengths)} mm"
             + ("" if a.same_lengths_as_study else
                f" (the study's are {', '.join(map(str, study.LENGTHS_MM))} mm)") + ".")
     )
@@ -86,14 +77,14 @@ def transforms(a):
         prod = '<mspace width="0.35em"/>'.join(mm.matrix(F) for F in d.factors[i])
         out.append(f"<h3>T<sub>{i + 1}</sub><sup>{i}</sup></h3>")
         out.append(mm.equation(lhs, "=", factors, "=", prod, small=True))
-        out.append(mm.equation("=", mm.matrix(d.links[i]), "=", mm.number_matrix(_mm_T(a.links_q0[i]))))
+        out.append(mm.equation("=", mm.matrix(d.links[i]), "=", mm.number_matrix(mm_T(a.links_q0[i]))))
     for i, label in ((2, "T<sub>2</sub><sup>0</sup> = T<sub>1</sub><sup>0</sup> T<sub>2</sub><sup>1</sup>"),
                      (3, "T<sub>3</sub><sup>0</sup> = T<sub>2</sub><sup>0</sup> T<sub>3</sub><sup>2</sup> "
                          "(foot: the direct kinematics)")):
         out.append(f"<h3>{label}</h3>")
         out.append(mm.equation(mm.sub_sup("T", str(i), "0"), "=", mm.matrix(d.frames[i])))
         out.append(mm.equation(mm.sub_sup("T", str(i), "0"), "(", "q0", ")", "=",
-                               mm.number_matrix(_mm_T(a.frames_q0[i]))))
+                               mm.number_matrix(mm_T(a.frames_q0[i]))))
     out.append(_study_check_table(a, ("T_2^0", "T_3^0")))
     return "".join(out)
 
@@ -213,7 +204,7 @@ def singularities(a, joint_path=None):
     png = figures.singularity_map(a.lengths, a.q0, joint_path)
     out.append(figure(png, (
         "<b>Figure 2</b> (study's Figure 2, redone): singular configurations of J<sub>v</sub> over θ2, θ3 ∈ "
-        f"[−360°, 360°], for L1, L2, L3 = {_lengths_mm(a.lengths)} mm (any θ1). Curves solved analytically "
+        f"[−360°, 360°], for L1, L2, L3 = {mm_list(a.lengths)} mm (any θ1). Curves solved analytically "
         "(<code>cosim.symbolic.hip_axis_theta3</code>), not a scatter of near-zero grid points; the "
         "background is det J<sub>v</sub>/(L2 L3 (L1+L2+L3)) on a 361×361 grid, for orientation only"
         + ("; the green line is the simulated stroke of section 8 in joint space." if joint_path is not None

@@ -7,7 +7,7 @@ import os
 import numpy as np
 
 from cosim import kinematics
-from cosim.report import figures
+from cosim.figures import report as figures
 from cosim.report import mathml as mm
 from cosim.report import modelica_structure
 from cosim.report.html import esc, figure, p, table

@@ -29,6 +29,8 @@ model Leg "Kinematic hexapod leg: three velocity-driven revolute joints in the s
   Revolute ankle(phi(start = 1.5707963267948966)) "Joint 3 (ankle), about z_2; starts at 90 deg";
   DHLink link3(alpha = 0) "Link 3: a_3 = L3, alpha_3 = 0; frame_b is the foot frame 3";
 equation
+  // Frames joined by written-out equalities, not connect(): rumoca 0.9.20 drops the
+  // array members of connected connectors (see UsersGuide).
   hip.frame_a.r_0 = base.frame_b.r_0;
   hip.frame_a.R = base.frame_b.R;
   link1.frame_a.r_0 = hip.frame_b.r_0;

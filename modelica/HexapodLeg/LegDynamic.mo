@@ -5,38 +5,44 @@ model LegDynamic "Dynamic hexapod leg: rigid bodies with mass and inertia under 
   parameter Types.Length L3 = 0.10 "Length of link 3 (ankle axis to foot tip), DH a_3";
   parameter Types.Acceleration g = 9.80665 "Gravitational acceleration, along -z of the base frame 0";
 
-  parameter Types.Mass m_1 = 0.075 "Mass of link 1 (coxa bracket 20 g + knee servo 55 g)";
-  parameter Types.Position rc_1_x = 0.036 "Centre of mass of link 1, x in its joint frame (along the link)";
-  parameter Types.Position rc_1_y = 0 "Centre of mass of link 1, y in its joint frame";
-  parameter Types.Position rc_1_z = 0 "Centre of mass of link 1, z in its joint frame (along the hip axis)";
-  parameter Types.Inertia I_1_xx = 1.02e-5 "Inertia of link 1 about its centre of mass, xx, joint-frame axes";
-  parameter Types.Inertia I_1_yy = 1.68e-5 "Inertia of link 1 about its centre of mass, yy, joint-frame axes";
-  parameter Types.Inertia I_1_zz = 2.35e-5 "Inertia of link 1 about its centre of mass, zz, joint-frame axes";
-  parameter Types.Inertia I_1_xy = 0 "Inertia of link 1 about its centre of mass, product xy (tensor element)";
-  parameter Types.Inertia I_1_xz = 0 "Inertia of link 1 about its centre of mass, product xz (tensor element)";
-  parameter Types.Inertia I_1_yz = 0 "Inertia of link 1 about its centre of mass, product yz (tensor element)";
+  parameter Types.LinearDensity rho_1 = 0.4 "Mass per length of link 1's coxa bracket (20 g over L1 = 50 mm): a uniform slender rod from the joint axis (x = 0) to the far end (x = L1)";
+  parameter Types.InertiaPerLength j_tube_1 = 0 "Moment of inertia of link 1's tube about its own axis (x), per metre of its length";
+  parameter Types.Mass m_end_1 = 0.055 "Mass of the end body of link 1: the knee servo, which drives the knee at the link's far end (fixed, does not scale)";
+  parameter Types.Position rc_end_1_x = -0.01 "Centre of mass of link 1's end body relative to the far end (DH frame 1 origin), x, link 1's joint-frame axes";
+  parameter Types.Position rc_end_1_y = 0 "Centre of mass of link 1's end body relative to the far end (DH frame 1 origin), y, link 1's joint-frame axes";
+  parameter Types.Position rc_end_1_z = 0 "Centre of mass of link 1's end body relative to the far end (DH frame 1 origin), z, link 1's joint-frame axes";
+  parameter Types.Inertia I_end_1_xx = 1.0214e-5 "Inertia of link 1's end body about its own centre of mass, xx, joint-frame axes";
+  parameter Types.Inertia I_end_1_yy = 9.371e-6 "Inertia of link 1's end body about its own centre of mass, yy, joint-frame axes";
+  parameter Types.Inertia I_end_1_zz = 1.6027e-5 "Inertia of link 1's end body about its own centre of mass, zz, joint-frame axes";
+  parameter Types.Inertia I_end_1_xy = 0 "Inertia of link 1's end body about its own centre of mass, product xy (tensor element), joint-frame axes";
+  parameter Types.Inertia I_end_1_xz = 0 "Inertia of link 1's end body about its own centre of mass, product xz (tensor element), joint-frame axes";
+  parameter Types.Inertia I_end_1_yz = 0 "Inertia of link 1's end body about its own centre of mass, product yz (tensor element), joint-frame axes";
 
-  parameter Types.Mass m_2 = 0.085 "Mass of link 2 (femur brackets 30 g + ankle servo 55 g)";
-  parameter Types.Position rc_2_x = 0.0759 "Centre of mass of link 2, x in its joint frame (along the link)";
-  parameter Types.Position rc_2_y = 0 "Centre of mass of link 2, y in its joint frame";
-  parameter Types.Position rc_2_z = 0 "Centre of mass of link 2, z in its joint frame (along the knee axis)";
-  parameter Types.Inertia I_2_xx = 1.02e-5 "Inertia of link 2 about its centre of mass, xx, joint-frame axes";
-  parameter Types.Inertia I_2_yy = 7.21e-5 "Inertia of link 2 about its centre of mass, yy, joint-frame axes";
-  parameter Types.Inertia I_2_zz = 6.54e-5 "Inertia of link 2 about its centre of mass, zz, joint-frame axes";
-  parameter Types.Inertia I_2_xy = 0 "Inertia of link 2 about its centre of mass, product xy (tensor element)";
-  parameter Types.Inertia I_2_xz = 0 "Inertia of link 2 about its centre of mass, product xz (tensor element)";
-  parameter Types.Inertia I_2_yz = 0 "Inertia of link 2 about its centre of mass, product yz (tensor element)";
+  parameter Types.LinearDensity rho_2 = 0.3 "Mass per length of link 2's femur brackets (30 g over L2 = 100 mm): a uniform slender rod from the joint axis (x = 0) to the far end (x = L2)";
+  parameter Types.InertiaPerLength j_tube_2 = 0 "Moment of inertia of link 2's tube about its own axis (x), per metre of its length";
+  parameter Types.Mass m_end_2 = 0.055 "Mass of the end body of link 2: the ankle servo, which drives the ankle at the link's far end (fixed, does not scale)";
+  parameter Types.Position rc_end_2_x = -0.01 "Centre of mass of link 2's end body relative to the far end (DH frame 2 origin), x, link 2's joint-frame axes";
+  parameter Types.Position rc_end_2_y = 0 "Centre of mass of link 2's end body relative to the far end (DH frame 2 origin), y, link 2's joint-frame axes";
+  parameter Types.Position rc_end_2_z = 0 "Centre of mass of link 2's end body relative to the far end (DH frame 2 origin), z, link 2's joint-frame axes";
+  parameter Types.Inertia I_end_2_xx = 1.0214e-5 "Inertia of link 2's end body about its own centre of mass, xx, joint-frame axes";
+  parameter Types.Inertia I_end_2_yy = 1.6027e-5 "Inertia of link 2's end body about its own centre of mass, yy, joint-frame axes";
+  parameter Types.Inertia I_end_2_zz = 9.371e-6 "Inertia of link 2's end body about its own centre of mass, zz, joint-frame axes";
+  parameter Types.Inertia I_end_2_xy = 0 "Inertia of link 2's end body about its own centre of mass, product xy (tensor element), joint-frame axes";
+  parameter Types.Inertia I_end_2_xz = 0 "Inertia of link 2's end body about its own centre of mass, product xz (tensor element), joint-frame axes";
+  parameter Types.Inertia I_end_2_yz = 0 "Inertia of link 2's end body about its own centre of mass, product yz (tensor element), joint-frame axes";
 
-  parameter Types.Mass m_3 = 0.035 "Mass of link 3 (tibia 30 g + rubber foot 5 g)";
-  parameter Types.Position rc_3_x = 0.0571 "Centre of mass of link 3, x in its joint frame (along the link)";
-  parameter Types.Position rc_3_y = 0 "Centre of mass of link 3, y in its joint frame";
-  parameter Types.Position rc_3_z = 0 "Centre of mass of link 3, z in its joint frame (along the ankle axis)";
-  parameter Types.Inertia I_3_xx = 1.0e-6 "Inertia of link 3 about its centre of mass, xx, joint-frame axes";
-  parameter Types.Inertia I_3_yy = 3.57e-5 "Inertia of link 3 about its centre of mass, yy, joint-frame axes";
-  parameter Types.Inertia I_3_zz = 3.57e-5 "Inertia of link 3 about its centre of mass, zz, joint-frame axes";
-  parameter Types.Inertia I_3_xy = 0 "Inertia of link 3 about its centre of mass, product xy (tensor element)";
-  parameter Types.Inertia I_3_xz = 0 "Inertia of link 3 about its centre of mass, product xz (tensor element)";
-  parameter Types.Inertia I_3_yz = 0 "Inertia of link 3 about its centre of mass, product yz (tensor element)";
+  parameter Types.LinearDensity rho_3 = 0.3 "Mass per length of link 3's tibia (30 g over L3 = 100 mm): a uniform slender rod from the joint axis (x = 0) to the far end (x = L3)";
+  parameter Types.InertiaPerLength j_tube_3 = 1e-5 "Moment of inertia of link 3's tube about its own axis (x), per metre of its length";
+  parameter Types.Mass m_end_3 = 0.005 "Mass of the end body of link 3: the rubber foot at the tip (fixed, does not scale)";
+  parameter Types.Position rc_end_3_x = 0 "Centre of mass of link 3's end body relative to the far end (DH frame 3 origin), x, link 3's joint-frame axes";
+  parameter Types.Position rc_end_3_y = 0 "Centre of mass of link 3's end body relative to the far end (DH frame 3 origin), y, link 3's joint-frame axes";
+  parameter Types.Position rc_end_3_z = 0 "Centre of mass of link 3's end body relative to the far end (DH frame 3 origin), z, link 3's joint-frame axes";
+  parameter Types.Inertia I_end_3_xx = 0 "Inertia of link 3's end body about its own centre of mass, xx, joint-frame axes";
+  parameter Types.Inertia I_end_3_yy = 0 "Inertia of link 3's end body about its own centre of mass, yy, joint-frame axes";
+  parameter Types.Inertia I_end_3_zz = 0 "Inertia of link 3's end body about its own centre of mass, zz, joint-frame axes";
+  parameter Types.Inertia I_end_3_xy = 0 "Inertia of link 3's end body about its own centre of mass, product xy (tensor element), joint-frame axes";
+  parameter Types.Inertia I_end_3_xz = 0 "Inertia of link 3's end body about its own centre of mass, product xz (tensor element), joint-frame axes";
+  parameter Types.Inertia I_end_3_yz = 0 "Inertia of link 3's end body about its own centre of mass, product yz (tensor element), joint-frame axes";
 
   parameter Types.Torque tau_stall_1 = 1.08 "Stall torque of the hip servo (11 kgf.cm at 6 V)";
   parameter Types.Torque tau_stall_2 = 1.08 "Stall torque of the knee servo (11 kgf.cm at 6 V)";
@@ -63,6 +69,9 @@ model LegDynamic "Dynamic hexapod leg: rigid bodies with mass and inertia under 
   input Types.AngularVelocity qdot_cmd_1(start = 0) "Hip joint speed command d(theta_1)/dt, to the hip servo";
   input Types.AngularVelocity qdot_cmd_2(start = 0) "Knee joint speed command d(theta_2)/dt, to the knee servo";
   input Types.AngularVelocity qdot_cmd_3(start = 0) "Ankle joint speed command d(theta_3)/dt, to the ankle servo";
+  input Types.Force f_foot_x(start = 0) "Force of the ground on the foot (frame 3 origin), x, resolved in the base frame 0; 0 while the foot is in the air";
+  input Types.Force f_foot_y(start = 0) "Force of the ground on the foot (frame 3 origin), y, resolved in the base frame 0; 0 while the foot is in the air";
+  input Types.Force f_foot_z(start = 0) "Force of the ground on the foot (frame 3 origin), z, resolved in the base frame 0; 0 while the foot is in the air";
 
   output Types.Angle q_1 = hip.phi "Hip joint angle theta_1 (sensed)";
   output Types.Angle q_2 = knee.phi "Knee joint angle theta_2 (sensed)";
@@ -102,8 +111,44 @@ model LegDynamic "Dynamic hexapod leg: rigid bodies with mass and inertia under 
   ServoJoint hip_servo "Hip servo: speed loop, torque limit, friction, reflected rotor inertia";
   ServoJoint knee_servo "Knee servo: speed loop, torque limit, friction, reflected rotor inertia";
   ServoJoint ankle_servo "Ankle servo: speed loop, torque limit, friction, reflected rotor inertia";
-  LinearSolve3 fd "Forward dynamics: joint accelerations = M^-1 (tau - friction - h), explicitly";
+  LinearSolve3 fd "Forward dynamics: joint accelerations = M^-1 (tau - friction - h + J_v^T f), explicitly";
 
+  Types.Mass m_1 "Mass of link 1: tube rho_1 L1 plus end body m_end_1 (computed; read after initialisation)";
+  Types.Position rc_1_x "Centre of mass of link 1, x in its joint frame (computed from tube and end body; read after initialisation)";
+  Types.Position rc_1_y "Centre of mass of link 1, y in its joint frame (computed from tube and end body; read after initialisation)";
+  Types.Position rc_1_z "Centre of mass of link 1, z in its joint frame (computed from tube and end body; read after initialisation)";
+  Types.Inertia I_1_xx "Inertia of link 1 about its centre of mass, xx, joint-frame axes (computed; read after initialisation)";
+  Types.Inertia I_1_yy "Inertia of link 1 about its centre of mass, yy, joint-frame axes (computed; read after initialisation)";
+  Types.Inertia I_1_zz "Inertia of link 1 about its centre of mass, zz, joint-frame axes (computed; read after initialisation)";
+  Types.Inertia I_1_xy "Inertia of link 1 about its centre of mass, product xy (tensor element), joint-frame axes (computed; read after initialisation)";
+  Types.Inertia I_1_xz "Inertia of link 1 about its centre of mass, product xz (tensor element), joint-frame axes (computed; read after initialisation)";
+  Types.Inertia I_1_yz "Inertia of link 1 about its centre of mass, product yz (tensor element), joint-frame axes (computed; read after initialisation)";
+  Types.Position dt_1[3] "Centre of link 1's tube minus the link's centre of mass, joint-frame axes";
+  Types.Position de_1[3] "Centre of mass of link 1's end body minus the link's centre of mass, joint-frame axes";
+  Types.Mass m_2 "Mass of link 2: tube rho_2 L2 plus end body m_end_2 (computed; read after initialisation)";
+  Types.Position rc_2_x "Centre of mass of link 2, x in its joint frame (computed from tube and end body; read after initialisation)";
+  Types.Position rc_2_y "Centre of mass of link 2, y in its joint frame (computed from tube and end body; read after initialisation)";
+  Types.Position rc_2_z "Centre of mass of link 2, z in its joint frame (computed from tube and end body; read after initialisation)";
+  Types.Inertia I_2_xx "Inertia of link 2 about its centre of mass, xx, joint-frame axes (computed; read after initialisation)";
+  Types.Inertia I_2_yy "Inertia of link 2 about its centre of mass, yy, joint-frame axes (computed; read after initialisation)";
+  Types.Inertia I_2_zz "Inertia of link 2 about its centre of mass, zz, joint-frame axes (computed; read after initialisation)";
+  Types.Inertia I_2_xy "Inertia of link 2 about its centre of mass, product xy (tensor element), joint-frame axes (computed; read after initialisation)";
+  Types.Inertia I_2_xz "Inertia of link 2 about its centre of mass, product xz (tensor element), joint-frame axes (computed; read after initialisation)";
+  Types.Inertia I_2_yz "Inertia of link 2 about its centre of mass, product yz (tensor element), joint-frame axes (computed; read after initialisation)";
+  Types.Position dt_2[3] "Centre of link 2's tube minus the link's centre of mass, joint-frame axes";
+  Types.Position de_2[3] "Centre of mass of link 2's end body minus the link's centre of mass, joint-frame axes";
+  Types.Mass m_3 "Mass of link 3: tube rho_3 L3 plus end body m_end_3 (computed; read after initialisation)";
+  Types.Position rc_3_x "Centre of mass of link 3, x in its joint frame (computed from tube and end body; read after initialisation)";
+  Types.Position rc_3_y "Centre of mass of link 3, y in its joint frame (computed from tube and end body; read after initialisation)";
+  Types.Position rc_3_z "Centre of mass of link 3, z in its joint frame (computed from tube and end body; read after initialisation)";
+  Types.Inertia I_3_xx "Inertia of link 3 about its centre of mass, xx, joint-frame axes (computed; read after initialisation)";
+  Types.Inertia I_3_yy "Inertia of link 3 about its centre of mass, yy, joint-frame axes (computed; read after initialisation)";
+  Types.Inertia I_3_zz "Inertia of link 3 about its centre of mass, zz, joint-frame axes (computed; read after initialisation)";
+  Types.Inertia I_3_xy "Inertia of link 3 about its centre of mass, product xy (tensor element), joint-frame axes (computed; read after initialisation)";
+  Types.Inertia I_3_xz "Inertia of link 3 about its centre of mass, product xz (tensor element), joint-frame axes (computed; read after initialisation)";
+  Types.Inertia I_3_yz "Inertia of link 3 about its centre of mass, product yz (tensor element), joint-frame axes (computed; read after initialisation)";
+  Types.Position dt_3[3] "Centre of link 3's tube minus the link's centre of mass, joint-frame axes";
+  Types.Position de_3[3] "Centre of mass of link 3's end body minus the link's centre of mass, joint-frame axes";
   Real e_1[3](each unit = "1") "Axis of joint 1 (z_0), resolved in the base frame";
   Real e_2[3](each unit = "1") "Axis of joint 2 (z_1), resolved in the base frame";
   Real e_3[3](each unit = "1") "Axis of joint 3 (z_2), resolved in the base frame";
@@ -116,6 +161,10 @@ model LegDynamic "Dynamic hexapod leg: rigid bodies with mass and inertia under 
   Types.Inertia M[3, 3] "Joint-space mass matrix M(q), reflected rotor inertias included (joint coordinates)";
   Types.Torque h[3] "Bias torques h(q, qd): Coriolis, centrifugal and gravity, one per joint";
   Types.Torque tau_g[3] "Gravity torques g(q), one per joint: the torques that hold the leg still";
+  Types.Position jf_1[3] "Velocity of the foot (frame 3 origin) per unit speed of joint 1 (Jacobian column of J_v, m/rad), resolved in the base frame";
+  Types.Position jf_2[3] "Velocity of the foot (frame 3 origin) per unit speed of joint 2 (Jacobian column of J_v, m/rad), resolved in the base frame";
+  Types.Position jf_3[3] "Velocity of the foot (frame 3 origin) per unit speed of joint 3 (Jacobian column of J_v, m/rad), resolved in the base frame";
+  Types.Torque tau_f[3] "Generalised forces of the foot force, J_v(q)^T f, one per joint";
 equation
   // Kinematic chain, as in Leg.
   hip.frame_a.r_0 = base.frame_b.r_0;
@@ -150,6 +199,47 @@ equation
   body3.m = m_3;
   body3.r_cm_a = {rc_3_x, rc_3_y, rc_3_z};
   body3.I_a = {{I_3_xx, I_3_xy, I_3_xz}, {I_3_xy, I_3_yy, I_3_yz}, {I_3_xz, I_3_yz, I_3_zz}};
+
+  // Link bodies from their constituents (rule in the Documentation): a uniform slender tube
+  // from the joint axis to the far end, whose mass and inertia scale with the link length,
+  // and an end body fixed relative to the far end. Written as equations, not as bound
+  // parameters: rumoca 0.9.20 evaluates parameter bindings when the FMU is generated.
+  m_1 = rho_1 * L1 + m_end_1;
+  rc_1_x = (rho_1 * L1 * L1 / 2 + m_end_1 * (L1 + rc_end_1_x)) / m_1;
+  rc_1_y = m_end_1 * rc_end_1_y / m_1;
+  rc_1_z = m_end_1 * rc_end_1_z / m_1;
+  dt_1 = {L1 / 2 - rc_1_x, -rc_1_y, -rc_1_z};
+  de_1 = {L1 + rc_end_1_x - rc_1_x, rc_end_1_y - rc_1_y, rc_end_1_z - rc_1_z};
+  I_1_xx = j_tube_1 * L1 + rho_1 * L1 * (dt_1[2] * dt_1[2] + dt_1[3] * dt_1[3]) + I_end_1_xx + m_end_1 * (de_1[2] * de_1[2] + de_1[3] * de_1[3]);
+  I_1_yy = rho_1 * L1 * L1 * L1 / 12 + rho_1 * L1 * (dt_1[1] * dt_1[1] + dt_1[3] * dt_1[3]) + I_end_1_yy + m_end_1 * (de_1[1] * de_1[1] + de_1[3] * de_1[3]);
+  I_1_zz = rho_1 * L1 * L1 * L1 / 12 + rho_1 * L1 * (dt_1[1] * dt_1[1] + dt_1[2] * dt_1[2]) + I_end_1_zz + m_end_1 * (de_1[1] * de_1[1] + de_1[2] * de_1[2]);
+  I_1_xy = I_end_1_xy - rho_1 * L1 * dt_1[1] * dt_1[2] - m_end_1 * de_1[1] * de_1[2];
+  I_1_xz = I_end_1_xz - rho_1 * L1 * dt_1[1] * dt_1[3] - m_end_1 * de_1[1] * de_1[3];
+  I_1_yz = I_end_1_yz - rho_1 * L1 * dt_1[2] * dt_1[3] - m_end_1 * de_1[2] * de_1[3];
+  m_2 = rho_2 * L2 + m_end_2;
+  rc_2_x = (rho_2 * L2 * L2 / 2 + m_end_2 * (L2 + rc_end_2_x)) / m_2;
+  rc_2_y = m_end_2 * rc_end_2_y / m_2;
+  rc_2_z = m_end_2 * rc_end_2_z / m_2;
+  dt_2 = {L2 / 2 - rc_2_x, -rc_2_y, -rc_2_z};
+  de_2 = {L2 + rc_end_2_x - rc_2_x, rc_end_2_y - rc_2_y, rc_end_2_z - rc_2_z};
+  I_2_xx = j_tube_2 * L2 + rho_2 * L2 * (dt_2[2] * dt_2[2] + dt_2[3] * dt_2[3]) + I_end_2_xx + m_end_2 * (de_2[2] * de_2[2] + de_2[3] * de_2[3]);
+  I_2_yy = rho_2 * L2 * L2 * L2 / 12 + rho_2 * L2 * (dt_2[1] * dt_2[1] + dt_2[3] * dt_2[3]) + I_end_2_yy + m_end_2 * (de_2[1] * de_2[1] + de_2[3] * de_2[3]);
+  I_2_zz = rho_2 * L2 * L2 * L2 / 12 + rho_2 * L2 * (dt_2[1] * dt_2[1] + dt_2[2] * dt_2[2]) + I_end_2_zz + m_end_2 * (de_2[1] * de_2[1] + de_2[2] * de_2[2]);
+  I_2_xy = I_end_2_xy - rho_2 * L2 * dt_2[1] * dt_2[2] - m_end_2 * de_2[1] * de_2[2];
+  I_2_xz = I_end_2_xz - rho_2 * L2 * dt_2[1] * dt_2[3] - m_end_2 * de_2[1] * de_2[3];
+  I_2_yz = I_end_2_yz - rho_2 * L2 * dt_2[2] * dt_2[3] - m_end_2 * de_2[2] * de_2[3];
+  m_3 = rho_3 * L3 + m_end_3;
+  rc_3_x = (rho_3 * L3 * L3 / 2 + m_end_3 * (L3 + rc_end_3_x)) / m_3;
+  rc_3_y = m_end_3 * rc_end_3_y / m_3;
+  rc_3_z = m_end_3 * rc_end_3_z / m_3;
+  dt_3 = {L3 / 2 - rc_3_x, -rc_3_y, -rc_3_z};
+  de_3 = {L3 + rc_end_3_x - rc_3_x, rc_end_3_y - rc_3_y, rc_end_3_z - rc_3_z};
+  I_3_xx = j_tube_3 * L3 + rho_3 * L3 * (dt_3[2] * dt_3[2] + dt_3[3] * dt_3[3]) + I_end_3_xx + m_end_3 * (de_3[2] * de_3[2] + de_3[3] * de_3[3]);
+  I_3_yy = rho_3 * L3 * L3 * L3 / 12 + rho_3 * L3 * (dt_3[1] * dt_3[1] + dt_3[3] * dt_3[3]) + I_end_3_yy + m_end_3 * (de_3[1] * de_3[1] + de_3[3] * de_3[3]);
+  I_3_zz = rho_3 * L3 * L3 * L3 / 12 + rho_3 * L3 * (dt_3[1] * dt_3[1] + dt_3[2] * dt_3[2]) + I_end_3_zz + m_end_3 * (de_3[1] * de_3[1] + de_3[2] * de_3[2]);
+  I_3_xy = I_end_3_xy - rho_3 * L3 * dt_3[1] * dt_3[2] - m_end_3 * de_3[1] * de_3[2];
+  I_3_xz = I_end_3_xz - rho_3 * L3 * dt_3[1] * dt_3[3] - m_end_3 * de_3[1] * de_3[3];
+  I_3_yz = I_end_3_yz - rho_3 * L3 * dt_3[2] * dt_3[3] - m_end_3 * de_3[2] * de_3[3];
 
   // Joint axes: z of the frame each joint turns about.
   e_1 = {hip.frame_a.R[1, 3], hip.frame_a.R[2, 3], hip.frame_a.R[3, 3]};
@@ -193,6 +283,15 @@ equation
   h[2] = jv_2_2 * body2.f + jv_3_2 * body3.f + e_2 * (body2.t + body3.t);
   h[3] = jv_3_3 * body3.f + e_3 * body3.t;
 
+  // Foot force: joint j moves the foot at e_j x (p_foot - o_j) per unit speed, so the
+  // ground's force f on the foot does the generalised work J_v(q)^T f.
+  jf_1 = cross(e_1, link3.frame_b.r_0 - hip.frame_a.r_0);
+  jf_2 = cross(e_2, link3.frame_b.r_0 - knee.frame_a.r_0);
+  jf_3 = cross(e_3, link3.frame_b.r_0 - ankle.frame_a.r_0);
+  tau_f[1] = jf_1 * {f_foot_x, f_foot_y, f_foot_z};
+  tau_f[2] = jf_2 * {f_foot_x, f_foot_y, f_foot_z};
+  tau_f[3] = jf_3 * {f_foot_x, f_foot_y, f_foot_z};
+
   // Gravity alone: weights m_i g along -z, carried by the joints.
   tau_g[1] = g * (body1.m * jv_1_1[3] + body2.m * jv_2_1[3] + body3.m * jv_3_1[3]);
   tau_g[2] = g * (body2.m * jv_2_2[3] + body3.m * jv_3_2[3]);
@@ -227,9 +326,9 @@ equation
   knee_servo.w = knee.w;
   ankle_servo.w = ankle.w;
 
-  // Forward dynamics in explicit form: M qdd = tau - b qd - h, solved by Cramer's rule.
+  // Forward dynamics in explicit form: M qdd = tau - b qd - h + J_v^T f, solved by Cramer's rule.
   fd.A = M;
-  fd.b = {hip_servo.tau - hip_servo.tau_friction - h[1], knee_servo.tau - knee_servo.tau_friction - h[2], ankle_servo.tau - ankle_servo.tau_friction - h[3]};
+  fd.b = {hip_servo.tau - hip_servo.tau_friction - h[1] + tau_f[1], knee_servo.tau - knee_servo.tau_friction - h[2] + tau_f[2], ankle_servo.tau - ankle_servo.tau_friction - h[3] + tau_f[3]};
   der(hip.w) = fd.x[1];
   der(knee.w) = fd.x[2];
   der(ankle.w) = fd.x[3];
@@ -243,12 +342,54 @@ frame (the body is still), and each joint driven by a hobby servo
 stall torque, viscous friction, and the motor's rotor inertia reflected
 through the gearbox. Outputs added to those of <code>Leg</code>: joint speeds
 <code>qd_i</code>, actuator torques <code>tau_i</code>, saturation flags
-<code>sat_i</code> and the static gravity torques <code>tau_grav_i</code>.
-The leg swings in the air: ground contact is not modelled.</p>
-<p>Equations of motion <code>M(q) qdd + h(q, qd) = tau - b qd</code>, with
+<code>sat_i</code> and the static gravity torques <code>tau_grav_i</code>
+(gravity alone, <code>g(q)</code>).</p>
+<h4>Foot force</h4>
+<p>Inputs <code>f_foot_x</code>, <code>f_foot_y</code>, <code>f_foot_z</code>
+(N, start 0): the force of the ground on the foot point (the origin of frame
+3), resolved in the base frame 0. Ground contact itself is not modelled:
+whoever runs the leg (the master, from the robot's weight) sets the force; 0
+is a foot in the air, and with 0 the leg is exactly the free leg. The force
+does the generalised work <code>J_v(q)^T f</code>, where the columns of
+<code>J_v</code> are <code>e_j x (p_foot - o_j)</code> (locals
+<code>jf_j</code>, torques <code>tau_f</code>). At rest the servos must hold
+<code>g(q) - J_v(q)^T f</code>. The interface stays scalar (an importer such as
+Ecos reads FMI 3 arrays as 0). A non-finite force (NaN, inf) is accepted
+by <code>fmi3SetFloat64</code>, but the next evaluation fails:
+<code>fmi3DoStep</code>, <code>fmi3GetFloat64</code> and the Model Exchange
+derivatives return <code>fmi3Error</code> (rumoca's generated code flags any
+non-finite equation value), so a run stops instead of returning NaN.</p>
+<p>Equations of motion <code>M(q) qdd + h(q, qd) = tau - b qd + J_v(q)^T f</code>, with
 <code>M</code> and <code>h</code> assembled from the bodies' centre-of-mass
 Jacobians and their Newton-Euler loads at zero joint acceleration, and
 solved explicitly (<code>LinearSolve3</code>).</p>
+<h4>Link bodies: they follow the link lengths</h4>
+<p>Each link i is two parts, both given in its joint frame
+(<code>DHLink.frame_a</code>: x along the link, z along the axis of the joint
+that turns the link):</p>
+<ul>
+<li>a <b>tube</b> (brackets, tibia) that scales with the link length: a
+uniform slender rod from the joint axis (x = 0) to the far end (x = L_i), of
+mass <code>rho_i L_i</code>, centre <code>(L_i/2, 0, 0)</code>, inertia
+about its centre <code>diag(j_tube_i L_i, rho_i L_i^3/12, rho_i L_i^3/12)</code>;</li>
+<li>an <b>end body</b> that does not scale: the servo the link carries to the
+next joint (knee servo on link 1, ankle servo on link 2) or the foot (link 3),
+mass <code>m_end_i</code>, centre of mass <code>rc_end_i_x/y/z</code>
+relative to the link's far end (the DH frame i origin, so it moves with the
+joint it sits at), inertia <code>I_end_i_xx..yz</code> about its own centre
+of mass.</li>
+</ul>
+<p>The link's mass <code>m_i</code>, centre of mass <code>rc_i_x/y/z</code> and
+inertia about that centre <code>I_i_xx..I_i_yz</code> (tensor elements,
+products <code>-sum m x y</code>) are the sum of the two parts by the parallel
+axis theorem. They are computed in equations, not bound parameters (rumoca
+0.9.20 would freeze a binding when the FMU is generated), so they are
+<b>local variables</b>: set the constituents (and <code>L1..L3</code>) before
+initialisation and read <code>m_i</code>, <code>rc_i_*</code>,
+<code>I_i_*</code> with <code>fmi3GetFloat64</code> after
+<code>fmi3ExitInitializationMode</code> (for example
+<code>cosim.fmu.CoSimulationFMU(path, start_values).get([\"m_1\", ...])</code>).
+They have no start value in the modelDescription.</p>
 <h4>Default parameters: where the numbers come from</h4>
 <ul>
 <li>Servos: a standard-size metal-gear hobby servo of the TowerPro MG996R
@@ -256,26 +397,39 @@ class, as on many 3-DOF hexapods with 100 mm femur and tibia: 55 g, case
 40.7 x 19.7 x 42.9 mm, stall torque 11 kgf.cm = 1.08 N.m and no-load speed
 0.14 s/60 deg = 7.48 rad/s at 6 V (data sheet). The hip servo sits on the
 body and does not move; the knee servo is carried by link 1 and the ankle
-servo by link 2, each centred 10 mm before the joint it drives.</li>
+servo by link 2, each centred 10 mm before the joint it drives
+(<code>rc_end_1_x = rc_end_2_x = -0.01</code>), its inertia that of a
+uniform box of the case's size with the shaft along the driven joint's axis
+(y of link 1's joint frame, z of link 2's): <code>I_end_1 = diag(1.0214e-5,
+9.371e-6, 1.6027e-5)</code>, <code>I_end_2 = diag(1.0214e-5, 1.6027e-5,
+9.371e-6)</code> kg.m2.</li>
 <li>Friction <code>b = 1.08 / 7.48 = 0.144 N.m.s/rad</code>, so that a servo
 at its stall torque cannot run faster than its rated no-load speed.</li>
 <li>Rotor inertia 5e-8 kg.m2 (a 130-size brushed motor rotor) and gear
 ratio 170 (a ~12 000 rpm motor over the 71 rpm output): estimates, not
 data-sheet values; together 1.4e-3 kg.m2 at each joint, as much as the
 links themselves.</li>
-<li>Links: link 1 = 20 g aluminium bracket (slender rod, 0..L1) + knee servo
-(box, shaft along the knee axis); link 2 = 30 g of brackets (rod 0..L2) +
-ankle servo (box); link 3 = 30 g tibia (rod 0..L3) + 5 g rubber foot at the
-tip. Centres of mass and inertias follow from these shapes by the parallel
-axis theorem; the tibia's small xx inertia (1e-6 kg.m2) stands for its
-width.</li>
+<li>Tubes: link 1's aluminium coxa bracket 20 g over 50 mm
+(<code>rho_1 = 0.4 kg/m</code>), link 2's femur brackets 30 g over 100 mm
+(<code>rho_2 = 0.3 kg/m</code>), link 3's tibia 30 g over 100 mm
+(<code>rho_3 = 0.3 kg/m</code>); slender (<code>j_tube_1 = j_tube_2 = 0</code>)
+except the tibia, whose width gives 1e-6 kg.m2 about its axis at 100 mm
+(<code>j_tube_3 = 1e-5 kg.m</code>). Foot: 5 g point mass at the tip
+(<code>m_end_3 = 0.005</code>).</li>
+<li>At the default lengths this gives link masses 75, 85 and 35 g, centres
+of mass at x = 36.0, 75.88 and 57.14 mm and inertias
+<code>I_1 = diag(1.0214, 1.6838, 2.3494)e-5</code>,
+<code>I_2 = diag(1.0214, 7.2086, 6.5430)e-5</code>,
+<code>I_3 = diag(0.1, 3.5714, 3.5714)e-5</code> kg.m2. The previous release
+took these as fixed parameters rounded to three digits (CoM x 36, 75.9, 57.1
+mm; inertias 1.02, 1.68, 2.35 / 1.02, 7.21, 6.54 / 0.1, 3.57, 3.57 e-5): the
+masses are the same, the centres of mass differ by at most 0.08 % and the
+inertias by at most 0.22 %.</li>
 <li>Speed loop: <code>K_p = 0.5 N.m.s/rad</code>, <code>K_i = 40 N.m/rad</code>,
 <code>T_aw = 20 ms</code>: with about 3e-3 kg.m2 at the joint this is a
 nearly critically damped loop at about 120 rad/s.</li>
 </ul>
-<p>Every body parameter is given in its link's joint frame
-(<code>DHLink.frame_a</code>: x along the link, z along the axis of the joint
-that turns the link). Initial angles: the start values of
+<p>Initial angles: the start values of
 <code>hip.phi</code>, <code>knee.phi</code>, <code>ankle.phi</code> (90, 50,
 90 deg); initial speeds: <code>hip.w</code>, <code>knee.w</code>,
 <code>ankle.w</code> (0).</p>

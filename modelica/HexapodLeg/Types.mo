@@ -6,6 +6,8 @@ package Types "SI unit types used by the leg (no Modelica Standard Library neede
   type Position = Real(final quantity = "Length", final unit = "m") "Position coordinate, in m";
   type Mass = Real(final quantity = "Mass", final unit = "kg", min = 0) "Mass, in kg";
   type Inertia = Real(final quantity = "MomentOfInertia", final unit = "kg.m2") "Moment or product of inertia, in kg.m2";
+  type LinearDensity = Real(final quantity = "LinearDensity", final unit = "kg/m", min = 0) "Mass per length, in kg/m";
+  type InertiaPerLength = Real(final quantity = "MomentOfInertiaPerLength", final unit = "kg.m", min = 0) "Moment of inertia per length, in kg.m2/m = kg.m";
   type Acceleration = Real(final quantity = "Acceleration", final unit = "m/s2") "Acceleration, in m/s2";
   type AngularAcceleration = Real(final quantity = "AngularAcceleration", final unit = "rad/s2") "Angular acceleration, in rad/s2";
   type Force = Real(final quantity = "Force", final unit = "N") "Force, in N";

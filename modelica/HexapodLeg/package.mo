@@ -1,6 +1,6 @@
 within;
 package HexapodLeg "Three-joint hexapod leg of the study: DH frames, links and joints, in SI units"
-  annotation (Documentation(info = "<html>
+  annotation (version = "0.2.0", Documentation(info = "<html>
 <p>The leg of the hexapod study (hip, knee and ankle revolute joints;
 L1 = 50 mm, L2 = 100 mm, L3 = 100 mm), modelled as a chain of frames:
 a fixed base frame on the robot body, one revolute joint per DH row that
@@ -10,6 +10,7 @@ carries the next frame by <code>Trans_x(a) Rot_x(alpha)</code>.</p>
 <code>R</code> (its axes as columns), both resolved in the base frame.
 Frames are joined by written-out equations rather than
 <code>connect()</code>, because rumoca 0.9.20's FMI 3 export drops array
-members of connected connectors.</p>
+members of connected connectors. <code>UsersGuide</code> lists every such
+rumoca 0.9.20 workaround and the construct a standard tool would use.</p>
 </html>"));
 end HexapodLeg;

@@ -1,14 +1,10 @@
-"""Figures of a run, readable in print: labelled axes with units, legends, captions."""
+"""The foot path of a run: desired against simulated, in 3D and two planes (mm), and the tracking error."""
 
 from __future__ import annotations
 
-import os
+import numpy as np
 
-import matplotlib
-
-matplotlib.use("Agg")  # files only; no display is needed or assumed
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from cosim.figures.common import equal_axes_3d, fmu_label, new_figure, run_label, save
 
 
 def foot_path_figure(results, path):
@@ -23,7 +19,7 @@ def foot_path_figure(results, path):
     des = 1e3 * results.foot_des
     sim = 1e3 * results.foot
     meta = results.meta
-    fig = plt.figure(figsize=(11, 8.5), constrained_layout=True)
+    fig = new_figure(figsize=(11, 8.5), constrained_layout=True)
     ax3 = fig.add_subplot(2, 2, 1, projection="3d")
     ax3.plot(*des.T, "--", color="tab:blue", lw=2, label="desired")
     ax3.plot(*sim.T, "-", color="tab:red", lw=1, label="simulated (FMU)")
@@ -56,20 +52,8 @@ def foot_path_figure(results, path):
     ax.legend(fontsize=8)
     err = 1e3 * results.error.max()
     fig.suptitle(
-        f"Foot path: scenario '{meta.get('scenario')}', controller '{meta.get('controller')}', "
-        f"step {1e3 * meta.get('step', float('nan')):g} ms, max error {err:.4f} mm\n"
-        f"FMU {os.path.basename(str(meta.get('fmu')))} sha256 {str(meta.get('fmu_sha256'))[:12]}",
+        f"Foot path: {run_label(meta)}, step {1e3 * meta.get('step', float('nan')):g} ms, "
+        f"max error {err:.4f} mm\n{fmu_label(meta)}",
         fontsize=9,
     )
-    fig.savefig(path, dpi=150, format=os.path.splitext(path)[1][1:] or "png")
-    plt.close(fig)
-
-
-def equal_axes_3d(ax, pts):
-    """Equal scaling on the three axes of a 3D plot around points ``pts`` (shape (N, 3), any one unit)."""
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    c, r = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 1.0)
-    ax.set_xlim(c[0] - r, c[0] + r)
-    ax.set_ylim(c[1] - r, c[1] + r)
-    ax.set_zlim(c[2] - r, c[2] + r)
-    ax.set_box_aspect((1, 1, 1))
+    save(fig, path, dpi=150)

@@ -2,32 +2,12 @@
 
 from __future__ import annotations
 
-import os
+import numpy as np
 
-import matplotlib
-
-matplotlib.use("Agg")  # files only
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from cosim.figures.common import new_figure, run_caption, save
+from cosim.fmu_params import stall_torques
 
 JOINT_NAMES = ("hip", "knee", "ankle")
-
-
-def has_torques(results):
-    """Whether the run comes from an FMU with actuator torque outputs tau_1..tau_3."""
-    return all(f"tau_{j}" in results.outputs for j in (1, 2, 3))
-
-
-def stall_torques(fmu_path):
-    """The stall torques tau_stall_1..3 (N.m) an FMU declares, or None."""
-    from cosim.fmu import read_model_description
-
-    try:
-        md = read_model_description(fmu_path)
-        start = {v.name: v.start for v in md.modelVariables}
-        return np.array([float(start[f"tau_stall_{j}"]) for j in (1, 2, 3)])
-    except Exception:  # a figure must not fail a run that succeeded
-        return None
 
 
 def torque_figure(results, path, stall=None):
@@ -45,7 +25,8 @@ def torque_figure(results, path, stall=None):
     out = results.outputs
     t = results.time
     stall = stall_torques(results.meta.get("fmu")) if stall is None else np.asarray(stall, dtype=float)
-    fig, axes = plt.subplots(2, 3, figsize=(12, 6), sharex=True, constrained_layout=True)
+    fig = new_figure(figsize=(12, 6), constrained_layout=True)
+    axes = fig.subplots(2, 3, sharex=True)
     for j in range(3):
         ax = axes[0, j]
         tau = out[f"tau_{j + 1}"]
@@ -72,8 +53,5 @@ def torque_figure(results, path, stall=None):
         ax.set_ylabel("joint speed [rad/s]")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7, loc="best")
-    m = results.meta
-    fig.suptitle(f"Servo torques and speeds: scenario '{m.get('scenario')}', controller '{m.get('controller')}', "
-                 f"FMU {os.path.basename(str(m.get('fmu')))} sha256 {str(m.get('fmu_sha256'))[:12]}", fontsize=9)
-    fig.savefig(path, dpi=130, format=os.path.splitext(path)[1][1:] or "png")
-    plt.close(fig)
+    fig.suptitle(f"Servo torques and speeds: {run_caption(results.meta)}", fontsize=9)
+    save(fig, path, dpi=130)

@@ -8,76 +8,30 @@ triads (x red, y green, z blue), the body (base) and the foot path.
 Positions come from the FMU's own outputs where a run provides them (knee,
 ankle and foot origins in :class:`~cosim.results.Results`); the frame
 orientations and centres of mass follow from the sensed joint angles by
-:mod:`cosim.kinematics`. Lengths are in m inside; the axes are labelled in mm.
-
-The function API, for the report and others:
+:mod:`cosim.kinematics` and :mod:`cosim.fmu_params`. Lengths are in m
+inside; the axes are labelled in mm.
 
 * :func:`draw_leg` -- one leg pose into a 3D axes;
-* :func:`body_coms` -- the centres of mass a dynamic leg FMU declares;
 * :func:`stills_figure` -- a row of poses at several instants of a run;
-* :func:`animate` -- the whole run as a looping GIF (frames rendered by matplotlib, written by Pillow).
+* :func:`animate` -- the whole run as a looping GIF (frames rendered by Agg, written by Pillow).
 """
 
 from __future__ import annotations
 
 import os
 
-import matplotlib
+import numpy as np
+from matplotlib.ticker import MaxNLocator
 
-matplotlib.use("Agg")  # files only; no display is needed or assumed
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.ticker import MaxNLocator  # noqa: E402
-
-from cosim import kinematics  # noqa: E402
+from cosim import kinematics
+from cosim.figures.common import equal_axes_3d, new_figure, run_caption, save
+from cosim.fmu_params import body_coms, com_positions
 
 MM = 1e3
 #: Colours of the triad axes x, y, z.
 TRIAD_COLOURS = ("tab:red", "tab:green", "tab:blue")
 LINK_COLOURS = ("#6b7b8c", "#8c9bab", "#aab8c6")
 JOINT_NAMES = ("hip", "knee", "ankle")
-
-
-def body_coms(fmu_path):
-    """Centres of mass of the three links declared by a dynamic leg FMU, or None.
-
-    Parameters
-    ----------
-    fmu_path : str
-        An FMU with the parameters ``rc_i_x``, ``rc_i_y``, ``rc_i_z``
-        (HexapodLeg.LegDynamic); any other FMU gives None.
-
-    Returns
-    -------
-    2D array, shape (3, 3), in m, or None
-        Row i: the centre of mass of link i+1 in that link's joint frame
-        (x along the link, z along the axis of the joint that turns it).
-    """
-    from cosim.fmu import read_model_description
-
-    try:
-        md = read_model_description(fmu_path)
-    except Exception:  # a drawing must not fail a run that succeeded
-        return None
-    start = {v.name: v.start for v in md.modelVariables}
-    try:
-        return np.array([[float(start[f"rc_{i}_{ax}"]) for ax in "xyz"] for i in (1, 2, 3)])
-    except (KeyError, TypeError, ValueError):
-        return None
-
-
-def com_positions(q, lengths, coms_local):
-    """Centres of mass in the base frame, shape (3, 3), in m.
-
-    Link i's joint frame is DH frame i-1 turned by theta_i about its z axis.
-    """
-    frames = kinematics.frame_transforms(q, lengths)
-    out = np.empty((3, 3))
-    for i in range(3):
-        c, s = np.cos(q[i]), np.sin(q[i])
-        rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        out[i] = frames[i][:3, 3] + frames[i][:3, :3] @ rz @ coms_local[i]
-    return out
 
 
 def _rod(ax, p0, p1, radius, colour, alpha, n=10):
@@ -114,7 +68,7 @@ def draw_leg(ax, q, lengths, frames=True, com=None, points=None, alpha=1.0, tria
         Draw the DH frames 0..3 as small triads.
     com : 2D array, shape (3, 3), optional
         Centres of mass of the links in their joint frames (m), e.g. from
-        :func:`body_coms`; drawn as black-and-white markers.
+        :func:`cosim.fmu_params.body_coms`; drawn as black-and-white markers.
     points : 2D array, shape (4, 3), optional
         Origins of frames 0..3 (m) as the FMU reported them (hip, knee,
         ankle, foot); default: from :mod:`cosim.kinematics`.
@@ -135,7 +89,7 @@ def draw_leg(ax, q, lengths, frames=True, com=None, points=None, alpha=1.0, tria
     reach = float(sum(lengths))
     triad = 0.10 * reach if triad is None else triad
     radius = 0.025 * reach if radius is None else radius
-    O = MM * origins
+    O_mm = MM * origins
     if base:
         s = 0.25 * reach * MM
         corners = np.array([[-s, -s], [s, -s], [s, s], [-s, s], [-s, -s]])
@@ -143,20 +97,20 @@ def draw_leg(ax, q, lengths, frames=True, com=None, points=None, alpha=1.0, tria
         ax.plot_surface(np.array([[-1.2 * s, 0.8 * s], [-1.2 * s, 0.8 * s]]),
                         np.array([[-s, -s], [s, s]]), np.zeros((2, 2)), color="0.85", alpha=0.3 * alpha)
     for i in range(3):
-        _rod(ax, O[i], O[i + 1], MM * radius, LINK_COLOURS[i], alpha)
+        _rod(ax, O_mm[i], O_mm[i + 1], MM * radius, LINK_COLOURS[i], alpha)
     for i in range(3):
         z = T[i][:3, 2]
-        seg = np.array([O[i] - MM * 0.6 * triad * z, O[i] + MM * 0.6 * triad * z])
+        seg = np.array([O_mm[i] - MM * 0.6 * triad * z, O_mm[i] + MM * 0.6 * triad * z])
         ax.plot(*seg.T, color="k", lw=2.5, alpha=alpha, solid_capstyle="round")
-        ax.scatter(*O[i], color="k", s=30, alpha=alpha, depthshade=False)
+        ax.scatter(*O_mm[i], color="k", s=30, alpha=alpha, depthshade=False)
         if labels:
-            ax.text(*(O[i] + MM * 0.3 * triad * np.array([0, 0, 1])), JOINT_NAMES[i], fontsize=7)
-    ax.scatter(*O[3], color="tab:red", s=25, alpha=alpha, depthshade=False)
+            ax.text(*(O_mm[i] + MM * 0.3 * triad * np.array([0, 0, 1])), JOINT_NAMES[i], fontsize=7)
+    ax.scatter(*O_mm[3], color="tab:red", s=25, alpha=alpha, depthshade=False)
     if frames:
         for i in range(4):
             for k in range(3):
-                tip = O[i] + MM * triad * T[i][:3, k]
-                ax.plot(*np.array([O[i], tip]).T, color=TRIAD_COLOURS[k], lw=1.2, alpha=alpha)
+                tip = O_mm[i] + MM * triad * T[i][:3, k]
+                ax.plot(*np.array([O_mm[i], tip]).T, color=TRIAD_COLOURS[k], lw=1.2, alpha=alpha)
     if com is not None:
         C = MM * com_positions(q, lengths, np.asarray(com, dtype=float))
         ax.scatter(*C.T, marker="o", s=40, facecolor="w", edgecolor="k", linewidth=1.2, alpha=alpha,
@@ -164,16 +118,9 @@ def draw_leg(ax, q, lengths, frames=True, com=None, points=None, alpha=1.0, tria
         ax.scatter(*C.T, marker="o", s=6, color="k", alpha=alpha, depthshade=False)
 
 
-def set_equal_3d(ax, pts_mm, margin=0.08):
-    """Equal scaling on all three axes, the same cube for every pose of a run (points in mm)."""
-    pts = np.asarray(pts_mm, dtype=float).reshape(-1, 3)
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    c = (lo + hi) / 2
-    r = max(float((hi - lo).max()) / 2 * (1 + margin), 1.0)
-    ax.set_xlim(c[0] - r, c[0] + r)
-    ax.set_ylim(c[1] - r, c[1] + r)
-    ax.set_zlim(c[2] - r, c[2] + r)
-    ax.set_box_aspect((1, 1, 1))
+def _leg_axes(ax, bounds_mm):
+    """Equal scaling, the same cube for every pose of a run (points in mm); few, small tick labels."""
+    equal_axes_3d(ax, bounds_mm, margin=0.08)
     ax.set_xlabel("x [mm]", labelpad=-4)
     ax.set_ylabel("y [mm]", labelpad=-4)
     ax.set_zlabel("z [mm]", labelpad=-4)
@@ -188,13 +135,13 @@ def _run_points(results):
     return np.stack([np.zeros((n, 3)), results.knee, results.ankle, results.foot], axis=1)
 
 
-def _lengths(results):
+def _run_lengths(results):
     return tuple(results.meta.get("lengths_m") or kinematics.STUDY_LENGTHS)
 
 
 def _bounds(results):
     P = MM * _run_points(results).reshape(-1, 3)
-    reach = MM * float(sum(_lengths(results)))
+    reach = MM * float(sum(_run_lengths(results)))
     plate = np.array([[-0.3 * reach, -0.25 * reach, 0.0], [0.2 * reach, 0.25 * reach, 0.0]])
     return np.vstack([P, MM * results.foot_des, plate])
 
@@ -206,14 +153,8 @@ def _draw_path(ax, results, k=None):
 
 
 def instants(results, n=6):
-    """n evenly spaced point indices over the run, first and last included."""
+    """Indices of ``n`` evenly spaced points of the run, first and last included: 1D int array."""
     return np.unique(np.round(np.linspace(0, len(results.time) - 1, n)).astype(int))
-
-
-def _caption(results):
-    m = results.meta
-    return (f"scenario '{m.get('scenario')}', controller '{m.get('controller')}', "
-            f"FMU {os.path.basename(str(m.get('fmu')))} sha256 {str(m.get('fmu_sha256'))[:12]}")
 
 
 def stills_figure(results, path, n=6, com=None, view=(22, -60)):
@@ -228,32 +169,31 @@ def stills_figure(results, path, n=6, com=None, view=(22, -60)):
         Number of instants (evenly spaced, first and last included).
     com : 2D array, shape (3, 3), optional
         Centres of mass in the links' joint frames (m); default: read from
-        the run's FMU (:func:`body_coms`), none for the kinematic leg.
+        the run's FMU (:func:`cosim.fmu_params.body_coms`), none for the kinematic leg.
     view : (elevation, azimuth) in degrees
     """
     com = body_coms(results.meta.get("fmu")) if com is None else com
-    lengths = _lengths(results)
+    lengths = _run_lengths(results)
     idx = instants(results, n)
     cols = min(3, len(idx))
     rows = int(np.ceil(len(idx) / cols))
-    fig = plt.figure(figsize=(4.0 * cols, 3.9 * rows + 0.5))
+    fig = new_figure(figsize=(4.0 * cols, 3.9 * rows + 0.5))
     bounds = _bounds(results)
     pts = _run_points(results)
     for j, k in enumerate(idx):
         ax = fig.add_subplot(rows, cols, j + 1, projection="3d")
         _draw_path(ax, results)
         draw_leg(ax, results.q[k], lengths, com=com, points=pts[k])
-        set_equal_3d(ax, bounds)
+        _leg_axes(ax, bounds)
         ax.view_init(*view)
         ax.set_title(f"t = {results.time[k]:.2f} s", fontsize=9)
         if j == 0:
             ax.legend(loc="upper left", fontsize=7)
     legend = "links grey, joints black with their axes, DH frames x/y/z red/green/blue"
     legend += ", centres of mass white circles" if com is not None else ""
-    fig.suptitle(f"The leg at {len(idx)} instants: {_caption(results)}\n{legend}", fontsize=9)
+    fig.suptitle(f"The leg at {len(idx)} instants: {run_caption(results.meta)}\n{legend}", fontsize=9)
     fig.subplots_adjust(left=0.02, right=0.98, bottom=0.03, top=0.9, wspace=0.05, hspace=0.12)
-    fig.savefig(path, dpi=110, format=os.path.splitext(path)[1][1:] or "png")
-    plt.close(fig)
+    save(fig, path, dpi=110)
 
 
 def animate(results, path, frames=30, fps=8, com=None, view=(22, -60), dpi=90):
@@ -279,39 +219,29 @@ def animate(results, path, frames=30, fps=8, com=None, view=(22, -60), dpi=90):
     from PIL import Image
 
     com = body_coms(results.meta.get("fmu")) if com is None else com
-    lengths = _lengths(results)
+    lengths = _run_lengths(results)
     idx = instants(results, frames)
     pts = _run_points(results)
-    fig = plt.figure(figsize=(5.2, 5.2), dpi=dpi)
+    fig = new_figure(figsize=(5.2, 5.2), dpi=dpi)
     ax = fig.add_subplot(1, 1, 1, projection="3d")
     fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.88)
-    set_equal_3d(ax, _bounds(results))
+    _leg_axes(ax, _bounds(results))
     ax.view_init(*view)
     ax.plot(*(MM * results.foot_des).T, "--", color="tab:blue", lw=1.2, label="desired foot path")
     trace, = ax.plot([], [], [], "-", color="tab:red", lw=1.0, label="foot (FMU)")
     ax.legend(loc="upper left", fontsize=7)
     fixed_lines, fixed_collections = len(ax.lines), len(ax.collections)
     images = []
-    try:
-        for k in idx:
-            for artist in ax.lines[fixed_lines:] + ax.collections[fixed_collections:] + ax.texts[:]:
-                artist.remove()
-            trace.set_data_3d(*(MM * results.foot[:k + 1]).T)
-            draw_leg(ax, results.q[k], lengths, com=com, points=pts[k])
-            ax.set_title(f"t = {results.time[k]:.2f} s of {results.time[-1]:.2f} s\n"
-                         f"{os.path.basename(str(results.meta.get('fmu')))}, scenario "
-                         f"'{results.meta.get('scenario')}'", fontsize=8)
-            fig.canvas.draw()
-            rgba = np.asarray(fig.canvas.buffer_rgba())
-            images.append(Image.fromarray(rgba[..., :3]).convert("P", palette=Image.Palette.ADAPTIVE, colors=128))
-    finally:
-        plt.close(fig)
+    for k in idx:
+        for artist in ax.lines[fixed_lines:] + ax.collections[fixed_collections:] + ax.texts[:]:
+            artist.remove()
+        trace.set_data_3d(*(MM * results.foot[:k + 1]).T)
+        draw_leg(ax, results.q[k], lengths, com=com, points=pts[k])
+        ax.set_title(f"t = {results.time[k]:.2f} s of {results.time[-1]:.2f} s\n"
+                     f"{os.path.basename(str(results.meta.get('fmu')))}, scenario "
+                     f"'{results.meta.get('scenario')}'", fontsize=8)
+        fig.canvas.draw()
+        rgba = np.asarray(fig.canvas.buffer_rgba())
+        images.append(Image.fromarray(rgba[..., :3]).convert("P", palette=Image.Palette.ADAPTIVE, colors=128))
     images[0].save(path, format="GIF", save_all=True, append_images=images[1:],
                    duration=int(round(1000 / fps)), loop=0)
-
-
-def write_leg_figures(results, target):
-    """Write leg_stills.png and leg.gif through ``target(name) -> path``; return their names."""
-    stills_figure(results, target("leg_stills.png"))
-    animate(results, target("leg.gif"))
-    return ["leg_stills.png", "leg.gif"]

@@ -3,38 +3,26 @@
 * :func:`singularity_map` -- the study's Figure 2, with the singular curves solved exactly;
 * :func:`leg_drawing` -- the leg in a configuration with its DH frames as triads;
 * :func:`loop_diagram` -- the co-simulation loop (FMU, master, controller, signals);
-* :func:`foot_path` and :func:`time_histories` -- a co-simulation run (the study's Figure 8).
+* :func:`foot_path` and :func:`time_histories` -- a co-simulation run (the study's Figure 8);
+* :func:`comparison_figure` -- the ideal against the dynamic leg on one scenario (section 9).
 """
 
 from __future__ import annotations
 
-import io
-import os
-import tempfile
+import numpy as np
+from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
 
-import matplotlib
+from cosim import kinematics, symbolic
+from cosim.figures.common import drawn_png, equal_axes_3d, fmu_label, new_figure, png_bytes
+from cosim.figures.foot_path import foot_path_figure
+from cosim.leg import link_lengths
+from cosim.units import mm_list
 
-matplotlib.use("Agg")  # files only; no display is needed or assumed
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import FancyArrowPatch, FancyBboxPatch  # noqa: E402
-
-from cosim import kinematics, symbolic  # noqa: E402
-from cosim.plots import equal_axes_3d  # noqa: E402
-
-DPI = 130
-
-
-def png_bytes(fig):
-    """The figure as PNG bytes at the report's resolution; the figure is closed."""
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=DPI)
-    plt.close(fig)
-    return buf.getvalue()
+JOINT_NAMES = ("hip", "knee", "ankle")
 
 
 def singularity_map(lengths, q0=None, joint_path=None):
-    """det J_v over theta_2, theta_3 in [-360, 360] deg with every singular family drawn exactly.
+    """The determinant det J_v over theta_2, theta_3 in [-360, 360] deg with every singular family drawn exactly.
 
     The families are solved analytically (see :mod:`cosim.symbolic`):
     theta_3 = k pi lines, the foot-on-hip-axis curve
@@ -48,9 +36,10 @@ def singularity_map(lengths, q0=None, joint_path=None):
     q0 : 3 floats, rad, optional -- marked
     joint_path : 2D array (N, 3), rad, optional -- a run's joint angles, drawn
     """
-    L1, L2, L3 = kinematics._lengths(lengths)
+    L1, L2, L3 = link_lengths(lengths)
     lim = 2 * np.pi
-    fig, ax = plt.subplots(figsize=(7.6, 6.4), constrained_layout=True)
+    fig = new_figure(figsize=(7.6, 6.4), constrained_layout=True)
+    ax = fig.add_subplot()
     g = np.linspace(-lim, lim, 361)
     T2, T3 = np.meshgrid(g, g)
     det = L2 * L3 * np.sin(T3) * (L1 + L2 * np.cos(T2) + L3 * np.cos(T2 + T3)) / (L2 * L3 * (L1 + L2 + L3))
@@ -104,7 +93,7 @@ def singularity_map(lengths, q0=None, joint_path=None):
     ax.set_ylabel("θ3 (ankle) [deg]")
     ax.set_aspect("equal")
     ax.grid(True, alpha=0.3)
-    ax.set_title(f"Singular configurations of J_v (any θ1), L1, L2, L3 = {_mm(lengths)} mm", fontsize=10)
+    ax.set_title(f"Singular configurations of J_v (any θ1), L1, L2, L3 = {mm_list(lengths)} mm", fontsize=10)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), fontsize=8, ncol=1, framealpha=0.95)
     return png_bytes(fig)
 
@@ -123,7 +112,7 @@ def leg_drawing(q, lengths, triad=None):
     P = 1e3 * np.array([T[:3, 3] for T in frames])
     size = 1e3 * (triad or sum(lengths) / 5)
     colors = ("tab:red", "tab:green", "tab:blue")
-    fig = plt.figure(figsize=(11, 5.0), constrained_layout=True)
+    fig = new_figure(figsize=(11, 5.0), constrained_layout=True)
     ax = fig.add_subplot(1, 2, 1, projection="3d")
     ax.plot(*P.T, "-", color="0.25", lw=4, solid_capstyle="round", label="links 1–3")
     ax.plot(*P[:3].T, "o", color="k", ms=6, label="joint axes z0, z1, z2 (hip, knee, ankle)")
@@ -169,14 +158,15 @@ def leg_drawing(q, lengths, triad=None):
     ax2.set_title("Leg plane (axes normal to it: ⊙ out of, × into the page)", fontsize=10)
     ax2.legend(loc="best", fontsize=7.5)
     deg = ", ".join(f"{x:.0f}" for x in np.rad2deg(q))
-    fig.suptitle(f"Leg at q = ({deg})°, L1, L2, L3 = {_mm(lengths)} mm; DH frames: x red, y green, z blue",
+    fig.suptitle(f"Leg at q = ({deg})°, L1, L2, L3 = {mm_list(lengths)} mm; DH frames: x red, y green, z blue",
                  fontsize=10)
     return png_bytes(fig)
 
 
 def loop_diagram(step, fmu_name):
     """Block diagram of one co-simulation step: trajectory, controller, master, FMU and their signals."""
-    fig, ax = plt.subplots(figsize=(10, 4.6), constrained_layout=True)
+    fig = new_figure(figsize=(10, 4.6), constrained_layout=True)
+    ax = fig.add_subplot()
     ax.set_xlim(0, 100)
     ax.set_ylim(0, 50)
     ax.axis("off")
@@ -192,10 +182,10 @@ def loop_diagram(step, fmu_name):
         ax.text((a[0] + b[0]) / 2 + offset[0], (a[1] + b[1]) / 2 + offset[1], label, ha="center",
                 fontsize=8.2, color="navy")
 
-    box(2, 30, 24, 17, "Desired path", ["cosim/trajectory.py", "x_d(t_k) [m], chord velocity", "ẋ_d = (x_d(t_k+1) − x_d(t_k)) / h"],
-        "#e8f1fb")
-    box(37, 30, 25, 17, "Controller", ["cosim/controller.py", "solve J_v(q_k) q̇_k = ẋ_d,k (LU)", "stop if |det J_v| small"],
-        "#eaf7e8")
+    box(2, 30, 24, 17, "Desired path",
+        ["cosim/trajectory.py", "x_d(t_k) [m], chord velocity", "ẋ_d = (x_d(t_k+1) − x_d(t_k)) / h"], "#e8f1fb")
+    box(37, 30, 25, 17, "Controller",
+        ["cosim/controller/", "solve J_v(q_k) q̇_k = ẋ_d,k (LU)", "stop if |det J_v| small"], "#eaf7e8")
     box(75, 30, 23, 17, "FMU (FMI 3.0 CS)", [fmu_name, "joints: θ̇_i = q̇_cmd,i", "rumoca RK45 inside each step"],
         "#fdf0e2")
     box(30, 3, 40, 14, "Master (cosim/master.py)", [f"t_k = k·h, h = {1e3 * step:g} ms (never accumulated)",
@@ -211,20 +201,15 @@ def loop_diagram(step, fmu_name):
 
 
 def foot_path(results):
-    """Desired vs simulated foot path (3D, top and side views, mm), via :func:`cosim.plots.foot_path_figure`."""
-    from cosim import plots
-
-    with tempfile.TemporaryDirectory() as tmp:
-        path = os.path.join(tmp, "foot_path.png")
-        plots.foot_path_figure(results, path)
-        with open(path, "rb") as f:
-            return f.read()
+    """Desired vs simulated foot path (3D, top and side views, mm): :func:`cosim.figures.foot_path.foot_path_figure`."""
+    return drawn_png(foot_path_figure, results)
 
 
 def time_histories(results):
     """Tracking error, joint angles, joint speed commands and |det J_v| over time, for one run."""
     t = results.time
-    fig, axs = plt.subplots(2, 2, figsize=(11, 6.4), constrained_layout=True, sharex=True)
+    fig = new_figure(figsize=(11, 6.4), constrained_layout=True)
+    axs = fig.subplots(2, 2, sharex=True)
     ax = axs[0, 0]
     ax.plot(t, 1e6 * results.error, color="tab:red", label="|x − x_d| (FMU foot vs desired)")
     ax.set_ylabel("tracking error [µm]")
@@ -251,11 +236,45 @@ def time_histories(results):
     for ax in axs[1]:
         ax.set_xlabel("time t [s]")
     meta = results.meta
-    fig.suptitle(f"Run: scenario '{meta.get('scenario')}', step {1e3 * meta.get('step'):g} ms, "
-                 f"FMU {os.path.basename(str(meta.get('fmu')))} sha256 {str(meta.get('fmu_sha256'))[:12]}",
+    fig.suptitle(f"Run: scenario '{meta.get('scenario')}', step {1e3 * meta.get('step'):g} ms, {fmu_label(meta)}",
                  fontsize=9)
     return png_bytes(fig)
 
 
-def _mm(lengths):
-    return ", ".join(f"{1e3 * x:g}" for x in lengths)
+def comparison_figure(name, ideal, dyn, stall):
+    """Foot error of both legs over time, and the dynamic leg's torques against the stall torque (PNG bytes).
+
+    Parameters
+    ----------
+    name : str
+        The scenario, for the titles.
+    ideal, dyn : cosim.results.Results
+        The kinematic and the dynamic leg's runs (``dyn.outputs`` has ``tau_1..3``, N.m).
+    stall : 1D array, shape (3,), N.m, or None
+        The servos' stall torques (:func:`cosim.fmu_params.stall_torques`).
+    """
+    fig = new_figure(figsize=(9.5, 3.8), constrained_layout=True)  # ~0.75 scale on A4: 7 pt labels
+    axes = fig.subplots(1, 2)
+    ax = axes[0]
+    ax.plot(ideal.time, 1e3 * ideal.error, color="tab:blue", lw=1.2, label="ideal leg (HexapodLeg)")
+    ax.plot(dyn.time, 1e3 * dyn.error, color="tab:red", lw=1.2, label="dynamic leg (HexapodLegDynamic)")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("foot tracking error [mm]")
+    ax.set_title(f"{name}: foot tracking error", fontsize=9)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ax = axes[1]
+    colours = ("tab:green", "tab:orange", "tab:purple")
+    for j in range(3):
+        ax.plot(dyn.time, dyn.outputs[f"tau_{j + 1}"], color=colours[j], lw=1.2, label=f"{JOINT_NAMES[j]} torque")
+    if stall is not None:
+        ax.axhline(stall.max(), color="k", ls="--", lw=1.0, label=f"± stall torque {stall.max():.2f} N·m")
+        ax.axhline(-stall.max(), color="k", ls="--", lw=1.0)
+        # Headroom above the stall line: the torques never go there, so the legend hides no data.
+        ax.set_ylim(-1.15 * stall.max(), 1.75 * stall.max())
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("actuator torque [N·m]")
+    ax.set_title(f"{name}: dynamic leg, servo torques", fontsize=9)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, ncol=2, loc="upper center")
+    return png_bytes(fig)

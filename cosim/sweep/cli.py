@@ -1,0 +1,322 @@
+"""``python -m cosim sweep SWEEP.toml --out DIR [--workers N] [--scheduler ADDRESS] [--resume]``.
+
+Runs every point of a sweep file on Dask's distributed scheduler: a local
+cluster of worker processes by default, or an existing cluster with
+``--scheduler``. Rows reach the disk as points finish (see
+:mod:`cosim.sweep.store`); figures and the best designs follow at the end.
+"""
+
+from __future__ import annotations
+
+import datetime
+import hashlib
+import math
+import os
+import sys
+import time
+
+from cosim.errors import CosimError
+
+DEFAULT_OUT = "reports/sweep"
+
+
+def add_parser(subparsers):
+    """Add the ``sweep`` command to the ``python -m cosim`` subparsers; returns its parser."""
+    s = subparsers.add_parser(
+        "sweep", help="run a design sweep (many co-simulations) on a Dask cluster",
+        description="Run every point of a sweep file (grid and/or Latin hypercube over options and FMU "
+                    "parameters) on Dask's distributed scheduler; write sweep.parquet, sweep.csv, "
+                    "sweep.json, best.csv and figures to --out as points finish.")
+    s.add_argument("sweep_file", metavar="SWEEP.toml", help="the sweep file (see sweeps/ for examples)")
+    s.add_argument("--out", default=DEFAULT_OUT, help=f"output directory (default {DEFAULT_OUT})")
+    s.add_argument("--workers", type=int, metavar="N",
+                   help="worker processes of the local cluster (default: one per core)")
+    s.add_argument("--scheduler", metavar="ADDRESS",
+                   help="tcp://HOST:PORT of a running 'dask scheduler' to submit to instead of a local cluster")
+    s.add_argument("--resume", action="store_true",
+                   help="keep the rows already in --out and run only the points missing")
+    s.add_argument("--connect-timeout", type=float, default=10.0, metavar="S",
+                   help="seconds to wait for the scheduler and its first worker (default 10)")
+    s.add_argument("--no-plot", action="store_true", help="write the tables only")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(run=run)
+    return s
+
+
+def run(args):
+    """The ``sweep`` command: returns its exit status (0, 130 on Ctrl-C); CosimError on bad input."""
+    from cosim.results import check_out_dir
+    from cosim.sweep import spec
+    from cosim.sweep.store import CSV_NAME, SweepStore
+
+    if args.workers is not None and args.workers < 1:
+        raise CosimError(f"--workers must be at least 1, got {args.workers}")
+    if args.workers is not None and args.scheduler:
+        raise CosimError("--workers sizes the local cluster; with --scheduler the cluster's own workers run "
+                         "the sweep: drop one of them")
+    if not (math.isfinite(args.connect_timeout) and args.connect_timeout > 0):
+        raise CosimError(f"--connect-timeout must be a positive number of seconds, got {args.connect_timeout:g}")
+    sweep = spec.load(args.sweep_file)
+    check_out_dir(args.out)
+    store = SweepStore(args.out, sweep, resume=args.resume)
+    todo = [p for p in sweep.points if p.key not in store.done]
+    if not args.resume and os.path.isfile(os.path.join(args.out, CSV_NAME)):
+        print(f"note: replacing the sweep in {args.out} (--resume would complete it instead)", file=sys.stderr)
+
+    files = {path: _read(path) for path in sweep.file_sha256}
+    started = time.time()
+    client, cluster = (None, None)
+    interrupted = False
+    n_workers = 0
+    try:
+        if todo:
+            client, cluster = connect(args.scheduler, args.workers, args.connect_timeout)
+            n_workers = len(client.scheduler_info()["workers"])
+            _run_points(client, sweep, todo, files, store, total=len(sweep.points), quiet=args.quiet)
+    except KeyboardInterrupt:
+        interrupted = True
+    finally:
+        try:
+            meta = _meta(sweep, store, args, started, n_workers, complete=not interrupted)
+            written = store.close(meta)
+        finally:
+            _shutdown(client, cluster)
+    if interrupted:
+        print(f"error: interrupted; {store.new_rows + len(store.done)} of {len(sweep.points)} points are kept "
+              f"in {args.out}: run the same command with --resume to finish", file=sys.stderr)
+        return 130
+
+    rows = _all_rows(args.out)
+    seconds = time.time() - started
+    ok = sum(r["status"] == "ok" for r in rows)
+    print(f"sweep {sweep.path}: {len(rows)} points ({ok} ok, {len(rows) - ok} error); "
+          f"{len(todo)} run in {seconds:.1f} s on {n_workers} workers"
+          + (f" ({len(todo) / seconds:.2f} points/s)" if todo and seconds > 0 else ""))
+    errors = [r for r in rows if r["status"] != "ok"]
+    if errors:
+        print(f"  first error (point {errors[0]['point'] + 1}): {errors[0]['error']}")
+    written += _best_and_figures(rows, sweep, store.metrics or [], args.out, plot=not args.no_plot)
+    for path in written:
+        print(f"  wrote {path}")
+    return 0
+
+
+def connect(scheduler, workers, timeout):
+    """A Dask client on ``scheduler`` (an address) or on a new local cluster of ``workers`` processes.
+
+    Returns
+    -------
+    (distributed.Client, distributed.LocalCluster or None)
+
+    Raises
+    ------
+    CosimError
+        If the scheduler cannot be reached, or no worker joins, within ``timeout`` s.
+    """
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            client = Client(scheduler, timeout=timeout)
+        except Exception as exc:  # OSError, TimeoutError, ValueError for a malformed address
+            raise CosimError(f"cannot reach the Dask scheduler at {scheduler} within {timeout:g} s "
+                             f"({_first_line(exc)}); start one with 'dask scheduler' (see README) or drop "
+                             "--scheduler for a local cluster") from None
+        try:
+            client.wait_for_workers(1, timeout=timeout)
+        except Exception:
+            client.close()
+            raise CosimError(f"the Dask scheduler at {scheduler} has no workers after {timeout:g} s; start some "
+                             f"with 'dask worker {scheduler} --nthreads 1'") from None
+        return client, None
+    n = workers or os.cpu_count() or 1
+    # Ctrl-C in a terminal reaches the whole process group. The worker processes are
+    # started with SIGINT ignored (they inherit it), so only this process handles it:
+    # it keeps the finished rows and closes the cluster, with one line, not a traceback per worker.
+    import signal
+    import threading
+
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None
+    try:
+        # One thread per process: the co-simulation loop holds the GIL, so processes are what run in parallel.
+        # No dashboard; the scheduler's HTTP endpoint on a free loopback port (not 8787, maybe taken).
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address=None, silence_logs=logging.CRITICAL,
+                               scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGINT, previous)
+    return Client(cluster), cluster
+
+
+def _run_points(client, sweep, todo, files, store, total, quiet):
+    from distributed import as_completed
+    from tqdm import tqdm
+
+    from cosim.sweep.worker import run_point
+
+    # hash=False: a key of its own, so a release of an earlier sweep's copy (same bytes, same
+    # hashed key) cannot take this one with it ("lost dependencies").
+    data = {path: client.scatter(content, broadcast=True, hash=False) for path, content in files.items()}
+    futures = {}
+    for p in todo:
+        names = {dest: (sweep.file_sha256[path], os.path.basename(path)) for dest, path in p.files.items()}
+        fut = client.submit(run_point, sweep.command, p.argv, p.start_values, names,
+                            *(data[path] for path in p.files.values()), pure=False)
+        futures[fut] = p
+    bar = tqdm(total=total, initial=total - len(todo), unit="point", file=sys.stderr, disable=quiet,
+               leave=False, smoothing=0.1)
+    try:
+        for fut in as_completed(futures):
+            point = futures.pop(fut)
+            store.add(point, _result(fut))
+            fut.release()
+            bar.update(1)
+    finally:
+        bar.close()
+        if futures:
+            try:
+                client.cancel(list(futures))
+            except Exception:
+                pass  # shutting down after Ctrl-C or an error: the rows on disk are what matters
+
+
+def _result(fut):
+    """A worker's row, or an error row if the point could not run at all (its workers kept dying)."""
+    from distributed import KilledWorker
+
+    try:
+        return fut.result()
+    except KilledWorker:
+        message = ("the worker running this point died each time it was tried (a crash inside the FMU?); "
+                   "run it alone with python -m cosim to see why")
+    except Exception as exc:
+        message = f"unexpected {type(exc).__name__}: {_first_line(exc)}"
+    return {"status": "error", "error": message, "wall_s": math.nan, "worker": "", "metrics": {}}
+
+
+def _shutdown(client, cluster):
+    for thing in (client, cluster):
+        if thing is not None:
+            try:
+                thing.close()
+            except Exception:
+                pass  # the sweep's rows are already on disk; a failing shutdown must not hide them
+
+
+def _meta(sweep, store, args, started, n_workers, complete):
+    import importlib.metadata as md
+    import platform
+
+    from cosim.sweep.store import param_types
+
+    types = param_types(sweep)
+    with open(sweep.path, "rb") as f:
+        sweep_sha = hashlib.sha256(f.read()).hexdigest()
+    versions = {"python": platform.python_version()}
+    for pkg in ("hexapod-leg-cosim", "fmpy", "numpy", "scipy", "dask", "distributed", "pyarrow"):
+        try:
+            versions[pkg] = md.version(pkg)
+        except md.PackageNotFoundError:
+            pass
+    fmu = sweep.kind.fmu_option
+    fmus = sorted({p.files[fmu] for p in sweep.points if fmu in p.files})
+    return {
+        "sweep_file": sweep.path,
+        "sweep_file_sha256": sweep_sha,
+        "description": sweep.description,
+        "command": sweep.command,
+        "points": len(sweep.points),
+        "complete": bool(complete),
+        "parameters": types,
+        "metrics": store.metrics or [],
+        "objective": sweep.objective,
+        "goal": sweep.goal,
+        "seed": sweep.seed,
+        "fmu_sha256": {path: sweep.file_sha256[path] for path in fmus},
+        "files_sha256": dict(sweep.file_sha256),
+        "scheduler": args.scheduler or f"local cluster of {n_workers} processes",
+        "workers": n_workers,
+        "started_utc": _utc(started),
+        "finished_utc": _utc(time.time()),
+        "versions": versions,
+    }
+
+
+def _all_rows(out_dir):
+    from cosim.sweep.store import read_table
+
+    rows = read_table(out_dir).to_pylist()
+    return sorted(rows, key=lambda r: r["point"])
+
+
+def best_rows(rows, objective, goal, k):
+    """The ``k`` ok rows best by ``objective`` (smallest for goal "min"), NaN last; best first."""
+    ok = [r for r in rows if r["status"] == "ok" and r.get(objective) is not None
+          and not math.isnan(r[objective])]
+    ok.sort(key=lambda r: (r[objective] if goal == "min" else -r[objective], r["point"]))
+    return ok[:k]
+
+
+def _best_and_figures(rows, sweep, metrics, out_dir, plot):
+    import csv
+
+    from cosim.results import atomic_outputs
+
+    params = [p.name for p in sweep.parameters]
+    best = []
+    if sweep.objective:
+        if sweep.objective not in metrics:
+            print(f"  note: the objective {sweep.objective!r} is not among the metrics ({', '.join(metrics)})")
+        else:
+            best = best_rows(rows, sweep.objective, sweep.goal, sweep.best)
+    written = []
+    with atomic_outputs(out_dir) as target:
+        if best:
+            cols = ["point", *params, *metrics]
+            with open(target("best.csv"), "w", newline="") as f:
+                w = csv.writer(f, lineterminator="\n")
+                w.writerow(cols)
+                for r in best:
+                    w.writerow([repr(r[c]) if isinstance(r[c], float) else r[c] for c in cols])
+            written.append("best.csv")
+            print(f"  best by {sweep.objective} ({sweep.goal}):")
+            for r in best[:min(3, len(best))]:
+                values = ", ".join(f"{p} = {r[p]!r}" for p in params)
+                print(f"    point {r['point'] + 1}: {values}: {sweep.objective} = {r[sweep.objective]:.6g}")
+        if plot:
+            from cosim.sweep import figures
+
+            written += figures.write_figures(rows, params, metrics, target, objective=sweep.objective,
+                                             goal=sweep.goal, best=best)
+    return [os.path.join(out_dir, n) for n in written]
+
+
+def _read(path):
+    try:
+        with open(path, "rb") as f:
+            return f.read()
+    except OSError as exc:
+        raise CosimError(f"cannot read {path}: {exc.strerror}") from None
+
+
+def _utc(t):
+    return datetime.datetime.fromtimestamp(t, datetime.timezone.utc).isoformat(timespec="seconds")
+
+
+def _first_line(exc):
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+def main(argv=None):
+    """``python -m cosim.sweep ARGS``: the sweep command on its own, until ``python -m cosim sweep`` has it."""
+    from cosim.cli import _Parser, guarded
+
+    parser = _Parser(prog="python -m cosim")
+    add_parser(parser.add_subparsers(dest="command", required=True, parser_class=_Parser))
+    args = parser.parse_args(["sweep", *(sys.argv[1:] if argv is None else argv)])
+    return guarded(args.run, args)

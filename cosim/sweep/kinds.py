@@ -1,0 +1,79 @@
+"""What a sweep point can run: a command of ``python -m cosim`` mapped to its run function.
+
+A point is a command line (``simulate --fmu ... --speed 30 ...``) parsed by
+the workbench's own parser, so a point accepts and rejects exactly what the
+command does; its run function does the command's work without writing
+files and returns an object with ``summary()`` (a :class:`cosim.results.Results`).
+The hexapod commands (``walk``, ``payload``) add an entry to :data:`KINDS`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+#: Options a point never takes: the sweep writes one table, not a directory per point.
+OUTPUT_OPTIONS = ("out", "no_plot", "draw_leg", "quiet")
+
+
+@dataclass(frozen=True)
+class PointKind:
+    """How to run one kind of point.
+
+    Attributes
+    ----------
+    command : str
+        The ``python -m cosim`` command whose options a point takes.
+    run : callable (args, start_values, pool) -> Results
+        Runs the parsed command line ``args`` (argparse.Namespace) with the
+        extra FMU start values ``start_values`` (dict of str to float, SI),
+        reusing FMU instances from ``pool`` (None: a fresh instance), and
+        writes nothing.
+    file_options : tuple of str
+        Destinations of options that name input files; the files travel to
+        the workers as bytes.
+    fmu_option : str
+        The option naming the FMU that ``start_values`` go to.
+    reserved_start_values : tuple of (str, str)
+        FMU variables the command sets itself, each with the option to use
+        instead (sweeping them as start values would bypass the command).
+    """
+
+    command: str
+    run: Callable
+    file_options: tuple
+    fmu_option: str
+    reserved_start_values: tuple = ()
+
+
+def _run_simulate(args, start_values, pool):
+    from cosim.runs import simulate_run
+
+    return simulate_run(args, pool=pool, start_values=start_values)
+
+
+def _run_walk(args, start_values, pool):
+    from cosim.runs import walk_run
+
+    return walk_run(args, pool=pool, start_values=start_values)
+
+
+KINDS = {
+    "simulate": PointKind(
+        command="simulate",
+        run=_run_simulate,
+        file_options=("fmu", "trajectory"),
+        fmu_option="fmu",
+        reserved_start_values=(("L1", "--lengths"), ("L2", "--lengths"), ("L3", "--lengths"),
+                               ("hip.phi", "--q0"), ("knee.phi", "--q0"), ("ankle.phi", "--q0")),
+    ),
+    "walk": PointKind(
+        command="walk",
+        run=_run_walk,
+        file_options=("fmu", "robot"),
+        fmu_option="fmu",
+        # Each leg's lengths and initial angles come from the robot file.
+        reserved_start_values=(("L1", "--robot"), ("L2", "--robot"), ("L3", "--robot"),
+                               ("hip.phi", "--robot"), ("knee.phi", "--robot"), ("ankle.phi", "--robot")),
+    ),
+}

@@ -1,0 +1,522 @@
+"""A sweep file (TOML): what each point runs, which parameters vary, which metrics to keep.
+
+The file, in full (every table but ``[options]`` and one of ``[grid]`` /
+``[samples]`` is optional)::
+
+    command = "simulate"               # the python -m cosim command each point runs
+
+    [options]                          # its options, as on the command line (no leading --)
+    fmu = "fmus/HexapodLeg.fmu"        # file paths: relative to the current directory, as on the command line
+    scenario = "step"
+    lengths = [0.05, 0.10, 0.10]       # an option with several values takes a list
+
+    [start_values]                     # FMU variables that are no option, set before initialisation (SI)
+    tau_stall_1 = 0.6
+
+    [grid]                             # lists: the sweep is their product (the last varies fastest)
+    L2 = [0.06, 0.10, 0.14]            # one value of a multi-value option, by its name in --help (L1 L2 L3)
+    scenario = ["stroke", "step"]      # or a whole option
+    "start.Kp_2" = [2.0, 4.0]          # or an FMU variable
+
+    [samples]                          # and/or a Latin hypercube (scipy.stats.qmc) within ranges
+    n = 20
+    seed = 1
+    ranges = { speed = [10.0, 40.0], "start.tau_stall_1" = [0.3, 0.9] }
+
+    [metrics]
+    keep = ["max_error_m", "min_abs_det_Jv_m3"]   # default: every number of the run's summary
+    objective = "max_error_m"                      # the best designs are ranked by it
+    goal = "min"                                   # or "max"
+    best = 5                                       # how many best designs to list
+
+With both a grid and samples, every grid combination runs with every sample.
+Each point's command line is parsed by the command's own parser before the
+sweep starts, so a value the command would reject is reported at once.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import hashlib
+import io
+import json
+import math
+import os
+import tomllib
+from dataclasses import dataclass, field
+
+from cosim.errors import ConfigError
+from cosim.sweep.kinds import KINDS, OUTPUT_OPTIONS
+
+#: Prefix of a parameter that is an FMU variable rather than a command-line option.
+START = "start."
+TOP_KEYS = ("command", "options", "start_values", "grid", "samples", "metrics", "description")
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One swept quantity.
+
+    Attributes
+    ----------
+    name : str
+        As written in the sweep file: an option (``speed``), one value of a
+        multi-value option (``L2``) or ``start.NAME`` (an FMU variable).
+    dest : str or None
+        The option's argparse destination; None for an FMU variable.
+    index : int or None
+        Position within a multi-value option (0-based), else None.
+    start : str or None
+        The FMU variable's name, for ``start.NAME``.
+    integer : bool
+        The option takes an integer (Latin hypercube values are rounded).
+    """
+
+    name: str
+    dest: str | None = None
+    index: int | None = None
+    start: str | None = None
+    integer: bool = False
+
+
+@dataclass
+class Point:
+    """One design: its parameter values, command line and FMU start values.
+
+    Attributes
+    ----------
+    index : int
+        Position in the sweep (0-based), the order points are listed in.
+    values : dict of str to float, int, str or bool
+        The swept parameters' values, by parameter name.
+    argv : list of str
+        The command line, starting with the command.
+    start_values : dict of str to float
+        FMU start values (the file's ``[start_values]`` and swept ``start.*``).
+    files : dict of str to str
+        Input file per option destination (paths as given).
+    key : str
+        Hex digest identifying the point for ``--resume``: its command line
+        and start values, with every input file replaced by its SHA-256.
+    """
+
+    index: int
+    values: dict
+    argv: list
+    start_values: dict
+    files: dict
+    key: str = ""
+
+
+@dataclass
+class Sweep:
+    """A parsed and validated sweep file.
+
+    Attributes
+    ----------
+    path : str
+    command : str
+    parameters : list of Parameter
+    points : list of Point
+    file_sha256 : dict of str to str
+        SHA-256 of every input file a point uses, by path.
+    seed : int or None
+        The Latin hypercube's seed (None without samples).
+    keep : list of str or None
+        Metrics to keep; None keeps every number of the summary.
+    objective, goal : str or None, "min" or "max"
+    best : int
+    description : str
+    """
+
+    path: str
+    command: str
+    parameters: list
+    points: list
+    file_sha256: dict
+    seed: int | None = None
+    keep: list | None = None
+    objective: str | None = None
+    goal: str = "min"
+    best: int = 5
+    description: str = ""
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def kind(self):
+        return KINDS[self.command]
+
+
+def load(path):
+    """Read, check and expand the sweep file at ``path``.
+
+    Returns
+    -------
+    Sweep
+
+    Raises
+    ------
+    ConfigError
+        On the first problem found, naming it and the fix.
+    """
+    try:
+        with open(path, "rb") as f:
+            data = tomllib.load(f)
+    except FileNotFoundError:
+        raise ConfigError(f"sweep file not found: {path}") from None
+    except OSError as exc:
+        raise ConfigError(f"cannot read the sweep file {path}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"the sweep file {path} is not UTF-8 text") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"the sweep file {path} is not valid TOML: {exc}") from None
+    return from_dict(data, path)
+
+
+def from_dict(data, path="<sweep>"):
+    """The :class:`Sweep` described by ``data`` (a parsed sweep file); see :func:`load`."""
+    where = f"in {path}"
+    unknown = sorted(set(data) - set(TOP_KEYS))
+    if unknown:
+        raise ConfigError(f"unknown key {unknown[0]!r} {where}; a sweep file has {', '.join(TOP_KEYS)}")
+    command = data.get("command")
+    if command not in KINDS:
+        raise ConfigError(f"{where}: command must be one of {', '.join(map(repr, KINDS))}, got {command!r}")
+    from cosim.cli import build_parser
+
+    parser = _subparser(build_parser(), command)
+    actions = _actions(parser)
+
+    options = _table(data, "options", where)
+    base = {}
+    for name, value in options.items():
+        action = _option(actions, name, where, "[options]")
+        base[action.dest] = _option_value(action, value, f"{where}, [options] {name}")
+    base_start = {}
+    for name, value in _table(data, "start_values", where).items():
+        base_start[name] = _number(value, f"{where}, [start_values] {name}")
+
+    grid = _flatten_start(_table(data, "grid", where))
+    samples = _table(data, "samples", where)
+    ranges = _flatten_start(_table(samples, "ranges", f"{where}, [samples]")) if samples else {}
+    extra = sorted(set(samples) - {"n", "seed", "ranges"})
+    if extra:
+        raise ConfigError(f"unknown key {extra[0]!r} in [samples] {where}; it has n, seed and ranges")
+    if not grid and not samples:
+        raise ConfigError(f"{where}: nothing to sweep; add a [grid] of value lists or [samples] with ranges")
+    both = sorted(set(grid) & set(ranges))
+    if both:
+        raise ConfigError(f"{where}: {both[0]!r} is both in [grid] and in [samples] ranges; keep one")
+
+    elements = _elements(actions)
+    params = {}
+    for name in list(grid) + list(ranges):
+        params[name] = _parameter(name, actions, elements, where)
+
+    grid_values = {}
+    for name, values in grid.items():
+        if not isinstance(values, list):
+            raise ConfigError(f"{where}: [grid] {name} must be a list of values, got {values!r}")
+        if not values:
+            raise ConfigError(f"{where}: [grid] {name} is an empty list; give at least one value")
+        grid_values[name] = [_param_value(params[name], actions, v, f"{where}, [grid] {name}") for v in values]
+
+    seed = None
+    samples_rows = [{}]
+    if samples:
+        n = samples.get("n")
+        if not (isinstance(n, int) and not isinstance(n, bool) and n >= 1):
+            raise ConfigError(f"{where}: [samples] n must be a whole number >= 1, got {n!r}")
+        seed = samples.get("seed", 0)
+        if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
+            raise ConfigError(f"{where}: [samples] seed must be a whole number >= 0, got {seed!r}")
+        if not ranges:
+            raise ConfigError(f"{where}: [samples] has no ranges; add ranges = {{ NAME = [LOW, HIGH] }}")
+        bounds = {name: _range(params[name], actions, r, f"{where}, [samples] ranges {name}")
+                  for name, r in ranges.items()}
+        from cosim.sweep.points import latin_hypercube
+
+        samples_rows = latin_hypercube(bounds, n, seed, integer={k: params[k].integer for k in bounds})
+
+    from cosim.sweep.points import grid_product
+
+    combos = [{**g, **s} for g in grid_product(grid_values) for s in samples_rows]
+    points = [_point(i, values, params, base, base_start, actions, parser, command, where)
+              for i, values in enumerate(combos)]
+
+    kind = KINDS[command]
+    file_sha = _check_files(points, kind, base_start, params)
+    for p in points:
+        p.key = point_key(p, file_sha)
+
+    metrics = _table(data, "metrics", where)
+    extra = sorted(set(metrics) - {"keep", "objective", "goal", "best"})
+    if extra:
+        raise ConfigError(f"unknown key {extra[0]!r} in [metrics] {where}; it has keep, objective, goal and best")
+    keep = metrics.get("keep")
+    if keep is not None and not (isinstance(keep, list) and keep and all(isinstance(k, str) for k in keep)):
+        raise ConfigError(f"{where}: [metrics] keep must be a non-empty list of metric names, got {keep!r}")
+    objective = metrics.get("objective")
+    if objective is not None and not isinstance(objective, str):
+        raise ConfigError(f"{where}: [metrics] objective must be a metric name, got {objective!r}")
+    if objective is not None and keep is not None and objective not in keep:
+        raise ConfigError(f"{where}: [metrics] objective {objective!r} is not among the metrics kept; add it to keep")
+    goal = metrics.get("goal", "min")
+    if goal not in ("min", "max"):
+        raise ConfigError(f"{where}: [metrics] goal must be 'min' or 'max', got {goal!r}")
+    best = metrics.get("best", 5)
+    if not (isinstance(best, int) and not isinstance(best, bool) and best >= 1):
+        raise ConfigError(f"{where}: [metrics] best must be a whole number >= 1, got {best!r}")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise ConfigError(f"{where}: description must be a string")
+    return Sweep(path=str(path), command=command, parameters=list(params.values()), points=points,
+                 file_sha256=file_sha, seed=seed, keep=keep, objective=objective, goal=goal, best=best,
+                 description=description)
+
+
+def point_key(point, file_sha):
+    """The point's identity for ``--resume``: SHA-256 of its command line and start values, files by content."""
+    paths = set(point.files.values())
+    argv = [f"sha256:{file_sha[a]}" if a in paths else a for a in point.argv]
+    text = json.dumps({"argv": argv, "start_values": sorted(point.start_values.items())}, sort_keys=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:24]
+
+
+def parse_point(argv):
+    """``cosim.cli.build_parser().parse_args(argv)``, with the parser's one-line error as a ConfigError."""
+    from cosim.cli import build_parser
+
+    return _parse(build_parser(), argv)
+
+
+# -- the command's parser ------------------------------------------------------
+
+def _subparser(parser, command):
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return action.choices[command]
+    raise ConfigError(f"the command line has no subcommands; cannot sweep {command!r}")
+
+
+def _actions(parser):
+    return [a for a in parser._actions if a.option_strings and not isinstance(a, argparse._HelpAction)]
+
+
+def _normal(name):
+    return name.lstrip("-").replace("-", "_")
+
+
+def _option(actions, name, where, table):
+    for a in actions:
+        if _normal(name) == a.dest or any(_normal(s) == _normal(name) for s in a.option_strings):
+            if a.dest in OUTPUT_OPTIONS:
+                raise ConfigError(f"{where}: {table} {name}: a sweep writes one table, not files per point; "
+                                  "drop it (use sweep's --out)")
+            return a
+    names = ", ".join(a.option_strings[0].lstrip("-") for a in actions if a.dest not in OUTPUT_OPTIONS)
+    raise ConfigError(f"{where}: {table} {name!r} is not an option of this command; it has {names}")
+
+
+def _elements(actions):
+    """Names of single values of multi-value options (their metavars: L1, L2, ...) -> (action, index)."""
+    out = {}
+    for a in actions:
+        if isinstance(a.metavar, tuple) and a.dest not in OUTPUT_OPTIONS:
+            for i, m in enumerate(a.metavar):
+                out[m] = (a, i)
+    return out
+
+
+def _parameter(name, actions, elements, where):
+    if name.startswith(START):
+        var = name[len(START):]
+        if not var:
+            raise ConfigError(f"{where}: {name!r} names no FMU variable; write start.NAME")
+        return Parameter(name=name, start=var)
+    if name in elements:
+        a, i = elements[name]
+        return Parameter(name=name, dest=a.dest, index=i, integer=a.type is int)
+    try:
+        a = _option(actions, name, where, "parameter")
+    except ConfigError:
+        raise ConfigError(f"{where}: unknown parameter {name!r}; sweep an option "
+                          f"({', '.join(a.option_strings[0].lstrip('-') for a in actions if a.dest not in OUTPUT_OPTIONS)}), "
+                          f"one value of a multi-value option ({', '.join(elements)}) or an FMU variable as start.NAME"
+                          ) from None
+    if isinstance(a.metavar, tuple) or a.nargs not in (None, 0):
+        parts = ", ".join(a.metavar) if isinstance(a.metavar, tuple) else "its values"
+        raise ConfigError(f"{where}: {name!r} takes several values; sweep them one by one ({parts})")
+    return Parameter(name=name, dest=a.dest, integer=a.type is int)
+
+
+def _option_value(action, value, where):
+    if action.nargs == 0:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where}: a flag takes true or false, got {value!r}")
+        return value
+    if isinstance(action.metavar, tuple) or action.nargs not in (None,):
+        if not isinstance(value, list):
+            raise ConfigError(f"{where}: takes a list of values, got {value!r}")
+        return [_scalar(v, where) for v in value]
+    return _scalar(value, where)
+
+
+def _scalar(value, where):
+    if isinstance(value, bool) or not isinstance(value, (int, float, str)):
+        raise ConfigError(f"{where}: expected a number or a string, got {value!r}")
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ConfigError(f"{where}: expected a finite number, got {value!r}")
+    return value
+
+
+def _number(value, where):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ConfigError(f"{where}: expected a finite number, got {value!r}")
+    return float(value)
+
+
+def _param_value(param, actions, value, where):
+    if param.start is not None:
+        return _number(value, where)
+    action = next(a for a in actions if a.dest == param.dest)
+    if param.index is None and action.nargs == 0:
+        return _option_value(action, value, where)
+    return _scalar(value, where)
+
+
+def _range(param, actions, r, where):
+    if param.start is None:
+        action = next(a for a in actions if a.dest == param.dest)
+        if action.choices is not None or action.nargs == 0:
+            raise ConfigError(f"{where}: {param.name} takes one of a set of values; put it in [grid]")
+    if not (isinstance(r, list) and len(r) == 2):
+        raise ConfigError(f"{where}: a range is [LOW, HIGH], got {r!r}")
+    low, high = (_number(v, where) for v in r)
+    if not low < high:
+        raise ConfigError(f"{where}: the range [{low:g}, {high:g}] is empty; LOW must be below HIGH")
+    return low, high
+
+
+def _flatten_start(table):
+    # A dotted key (start.Kp_2 = ...) arrives as a nested table; "start.Kp_2" quoted arrives flat.
+    out = {}
+    for k, v in table.items():
+        if k == "start" and isinstance(v, dict):
+            for kk, vv in v.items():
+                out[START + kk] = vv
+        else:
+            out[k] = v
+    return out
+
+
+def _table(data, key, where):
+    t = data.get(key, {})
+    if not isinstance(t, dict):
+        raise ConfigError(f"{where}: {key} must be a table ([{key}]), got {t!r}")
+    return t
+
+
+# -- points ----------------------------------------------------------------------
+
+def _point(index, values, params, base, base_start, actions, parser, command, where):
+    opts = {k: (list(v) if isinstance(v, list) else v) for k, v in base.items()}
+    start = dict(base_start)
+    for name, value in values.items():
+        p = params[name]
+        if p.start is not None:
+            start[p.start] = value
+        elif p.index is not None:
+            action = next(a for a in actions if a.dest == p.dest)
+            current = opts.get(p.dest)
+            if current is None:
+                current = action.default
+            if current is None:
+                raise ConfigError(f"{where}: sweeping {name} needs the other values of --{p.dest.replace('_', '-')}: "
+                                  f"give {p.dest} = [{', '.join(action.metavar)}] in [options]")
+            current = list(current)
+            current[p.index] = value
+            opts[p.dest] = current
+        else:
+            opts[p.dest] = value
+    argv = [command]
+    for a in actions:  # the parser's own order: one point, one command line
+        if a.dest not in opts:
+            continue
+        v = opts[a.dest]
+        if a.nargs == 0:
+            if v:
+                argv.append(a.option_strings[0])
+            continue
+        argv.append(a.option_strings[-1] if a.option_strings[-1].startswith("--") else a.option_strings[0])
+        argv += [_text(x) for x in (v if isinstance(v, list) else [v])]
+    try:
+        args = _parse(parser, argv[1:])
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: point {index + 1} ({_describe(values)}): {exc}") from None
+    kind = KINDS[command]
+    files = {d: getattr(args, d) for d in kind.file_options if getattr(args, d, None) is not None}
+    return Point(index=index, values=dict(values), argv=argv, start_values=start, files=files)
+
+
+def _text(x):
+    # repr of a float round-trips exactly, so the point runs the very number in the table.
+    return repr(float(x)) if isinstance(x, float) else str(x)
+
+
+def _describe(values):
+    return ", ".join(f"{k} = {v!r}" for k, v in values.items())
+
+
+def _parse(parser, argv):
+    err = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(err):
+            return parser.parse_args(argv)
+    except SystemExit:
+        text = err.getvalue().strip().splitlines()
+        message = text[-1] if text else "rejected by the command line"
+        raise ConfigError(message.removeprefix("error: ")) from None
+
+
+def _check_files(points, kind, base_start, params):
+    """SHA-256 of every input file; every FMU variable set as a start value checked in its FMU."""
+    from cosim.fmu import read_model_description
+    from cosim.results import file_sha256
+
+    sha = {}
+    fmus = set()
+    for p in points:
+        for dest, path in p.files.items():
+            if path in sha:
+                continue
+            if dest == kind.fmu_option:
+                read_model_description(path)  # missing, not an FMU, not FMI 3: its own one-line error
+                fmus.add(path)
+            elif not os.path.isfile(path):
+                raise ConfigError(f"--{dest.replace('_', '-')} file not found: {path}")
+            sha[path] = file_sha256(path)
+    names = set(base_start) | {p.start for p in params.values() if p.start is not None}
+    reserved = dict(kind.reserved_start_values)
+    for name in sorted(names):
+        if name in reserved:
+            raise ConfigError(f"the FMU variable {name} is set by the command's {reserved[name]}; "
+                              f"sweep that option instead of start.{name}")
+    for path in sorted(fmus):
+        md = read_model_description(path)
+        by_name = {v.name: v for v in md.modelVariables}
+        for name in sorted(names):
+            v = by_name.get(name)
+            if v is None:
+                near = [n for n in by_name if by_name[n].causality == "parameter"]
+                raise ConfigError(f"the FMU {path} has no variable {name!r}; its parameters are {', '.join(near)}")
+            if v.type not in ("Float64", "Real") or v.causality not in ("parameter", "local", "input"):
+                raise ConfigError(f"the FMU variable {name} of {path} is not a Float64 parameter or start value")
+    return sha
+
+
+def describe_product(sweep):
+    """One line: how many points, from which parameters."""
+    names = ", ".join(p.name for p in sweep.parameters)
+    return f"{len(sweep.points)} points over {names}"

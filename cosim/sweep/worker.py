@@ -1,0 +1,159 @@
+"""What runs on a Dask worker: one point, from its command line to a row of numbers.
+
+Nothing here writes results: the worker returns the row and the client
+writes it. Input files arrive as bytes, keyed by SHA-256, and each worker
+process stores each of them once in its local directory.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+import time
+
+import numpy as np
+
+from cosim.errors import ConfigError, CosimError
+
+_parser = None
+_pool = None
+
+
+def fmu_pool():
+    """This process's :class:`cosim.fmu.FMUPool`: one instance per FMU, reused across points with fmi3Reset.
+
+    The one place that decides reuse: return None here for a fresh
+    instance per point.
+    """
+    global _pool
+    if _pool is None:
+        from cosim.fmu import FMUPool
+
+        _pool = FMUPool()
+    return _pool
+
+
+def run_point(command, argv, start_values, file_names, *file_data):
+    """Run one point and return its row (everything but the parameters).
+
+    Parameters
+    ----------
+    command : str
+        A key of :data:`cosim.sweep.kinds.KINDS`.
+    argv : list of str
+        The point's command line, starting with ``command``.
+    start_values : dict of str to float
+        FMU start values (SI).
+    file_names : dict of str to (str, str)
+        Per option destination: (SHA-256, file name) of an input file.
+    *file_data : bytes
+        The files' contents, in the order of ``file_names``.
+
+    Returns
+    -------
+    dict
+        ``status`` ("ok" or "error"), ``error`` (one line, "" if ok),
+        ``wall_s`` (s), ``worker`` (its address) and ``metrics`` (flat dict
+        of str to float; empty on error).
+    """
+    from cosim.sweep.kinds import KINDS
+
+    t0 = time.perf_counter()
+    status, error, metrics = "ok", "", {}
+    try:
+        args = _parse(argv)
+        for (dest, (sha, name)), data in zip(file_names.items(), file_data):
+            setattr(args, dest, local_file(sha, name, data))
+        res = KINDS[command].run(args, dict(start_values), fmu_pool())
+        metrics = flatten(res.summary())
+    except CosimError as exc:
+        status, error = "error", _first_line(exc)
+    except Exception as exc:
+        # Not a failure the run foresaw (a bug, an FMU crash caught by ctypes): still one row, named as such.
+        status, error = "error", f"unexpected {type(exc).__name__}: {_first_line(exc)}"
+    return {"status": status, "error": error, "wall_s": time.perf_counter() - t0,
+            "worker": worker_name(), "metrics": metrics}
+
+
+def flatten(summary, prefix=""):
+    """The numbers of a run's summary, nested dicts as dotted keys, lists of numbers as ``name.1`` ...
+
+    Strings, None and lists of lists (intervals) are no single number and
+    are left out.
+
+    Returns
+    -------
+    dict of str to float
+    """
+    out = {}
+    for k, v in summary.items():
+        name = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(flatten(v, name + "."))
+        elif isinstance(v, (list, tuple, np.ndarray)):
+            if all(_is_number(x) for x in v):
+                out.update({f"{name}.{i + 1}": float(x) for i, x in enumerate(v)})
+        elif _is_number(v):
+            out[name] = float(v)
+    return out
+
+
+def _is_number(x):
+    return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, str)
+
+
+def local_file(sha, name, data):
+    """Path of the input file with SHA-256 ``sha`` in this worker's directory, written on first use.
+
+    Raises
+    ------
+    ConfigError
+        If ``data`` does not have the SHA-256 the client computed.
+    """
+    path = os.path.join(_local_dir(), "cosim-files", sha, name)
+    if not os.path.isfile(path):
+        if hashlib.sha256(data).hexdigest() != sha:
+            raise ConfigError(f"{name} arrived corrupted on worker {worker_name()} (SHA-256 differs)")
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        tmp = f"{path}.{os.getpid()}.partial"
+        with open(tmp, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)  # several threads or processes may race here: the same bytes win
+    return path
+
+
+def _local_dir():
+    try:
+        from distributed import get_worker
+
+        return get_worker().local_directory
+    except (ImportError, ValueError):
+        return os.path.join(tempfile.gettempdir(), f"cosim-sweep-{os.getuid()}")
+
+
+def worker_name():
+    """This worker's address (tcp://HOST:PORT), or ``local-PID`` outside a Dask worker."""
+    try:
+        from distributed import get_worker
+
+        return get_worker().address
+    except (ImportError, ValueError):
+        return f"local-{os.getpid()}"
+
+
+def _parse(argv):
+    # One parser per process: building it costs about as much as parsing.
+    global _parser
+    from cosim.sweep.spec import _parse as parse_with
+
+    if _parser is None:
+        from cosim.cli import build_parser
+
+        _parser = build_parser()
+    return parse_with(_parser, argv)
+
+
+def _first_line(exc):
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__

@@ -1,0 +1,408 @@
+"""Design sweeps on Dask's distributed scheduler (issue 13).
+
+The points run the real leg FMU through the real command-line parser, on
+real Dask clusters: a LocalCluster of worker processes, and a ``dask
+scheduler`` with two ``dask worker`` processes on 127.0.0.1. Each row is
+checked against a direct ``python -m cosim simulate`` run of its point, a
+killed worker and a Ctrl-C against the run without the fault.
+"""
+
+import json
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, run_cli
+from cosim.sweep import spec
+from cosim.sweep.cli import best_rows, main
+from cosim.sweep.points import grid_product, latin_hypercube
+from cosim.sweep.store import read_table
+from cosim.sweep.worker import flatten, run_point
+
+ENV = dict(os.environ, PYTHONPATH=str(ROOT))
+#: The sweep command on its own entry point (python -m cosim sweep once cosim/cli.py adds it).
+SWEEP = [sys.executable, "-m", "cosim.sweep"]
+#: With L3 = 0.02 m the stroke's end is out of the leg's reach: those points fail, as rows.
+L2 = [0.08, 0.10, 0.12, 0.14]
+L3 = [0.02, 0.08, 0.11, 0.14]
+
+
+def sweep_text(fmu, extra=""):
+    return f"""
+command = "simulate"
+[options]
+fmu = "{fmu}"
+scenario = "stroke"
+stroke = 100.0
+speed = 50.0
+lengths = [0.05, 0.10, 0.10]
+[grid]
+L2 = {L2}
+L3 = {L3}
+{extra}
+"""
+
+
+# -- points -------------------------------------------------------------------------
+
+def test_grid_is_the_product_with_the_last_list_fastest():
+    assert grid_product({"a": [1, 2], "b": ["x", "y", "z"]}) == [
+        {"a": 1, "b": "x"}, {"a": 1, "b": "y"}, {"a": 1, "b": "z"},
+        {"a": 2, "b": "x"}, {"a": 2, "b": "y"}, {"a": 2, "b": "z"}]
+    assert grid_product({}) == [{}]
+
+
+def test_latin_hypercube_has_one_sample_per_stratum_and_repeats_with_its_seed():
+    bounds = {"L2": (0.06, 0.14), "speed": (10.0, 40.0)}
+    n = 16
+    rows = latin_hypercube(bounds, n, seed=3)
+    for name, (lo, hi) in bounds.items():
+        v = np.array([r[name] for r in rows])
+        assert np.all((v >= lo) & (v <= hi))
+        # The defining property: each of the n equal slices of the range holds exactly one sample.
+        assert sorted(np.floor((v - lo) / (hi - lo) * n).astype(int)) == list(range(n))
+    assert latin_hypercube(bounds, n, seed=3) == rows
+    assert latin_hypercube(bounds, n, seed=4) != rows
+    ints = latin_hypercube({"cycles": (1.0, 4.0)}, 8, seed=0, integer={"cycles": True})
+    assert all(isinstance(r["cycles"], int) and 1 <= r["cycles"] <= 4 for r in ints)
+
+
+def test_flatten_keeps_numbers_with_dotted_names():
+    s = {"scenario": "stroke", "steps": 3, "max_error_m": 1.5e-3, "none": None, "peak": [1.0, 2.0],
+         "intervals": [[0.1, 0.2]], "ctrl": {"gain": 2.0, "name": "x"}}
+    assert flatten(s) == {"steps": 3.0, "max_error_m": 1.5e-3, "peak.1": 1.0, "peak.2": 2.0, "ctrl.gain": 2.0}
+
+
+def test_best_rows_rank_by_the_objective():
+    rows = [{"point": i, "status": s, "e": e} for i, (s, e) in
+            enumerate([("ok", 3.0), ("ok", 1.0), ("error", math.nan), ("ok", 2.0), ("ok", math.nan)])]
+    assert [r["point"] for r in best_rows(rows, "e", "min", 2)] == [1, 3]
+    assert [r["point"] for r in best_rows(rows, "e", "max", 5)] == [0, 3, 1]
+
+
+# -- bad input: one line, exit 2, nothing written --------------------------------------
+
+BAD = {
+    "malformed TOML": ('command = simulate\n', "not valid TOML"),
+    "unknown parameter": ('command = "simulate"\n[options]\nfmu = "x.fmu"\n[grid]\nL9 = [0.1]\n',
+                          "unknown parameter 'L9'"),
+    "unknown option": ('command = "simulate"\n[options]\nspead = 3.0\n[grid]\nspeed = [1.0]\n',
+                       "'spead' is not an option"),
+    "empty range": ('command = "simulate"\n[samples]\nn = 4\nranges = { speed = [40.0, 10.0] }\n',
+                    "is empty"),
+    "empty list": ('command = "simulate"\n[grid]\nspeed = []\n', "empty list"),
+    "whole multi-value option": ('command = "simulate"\n[grid]\nlengths = [[0.05, 0.1, 0.1]]\n',
+                                 "sweep them one by one (L1, L2, L3)"),
+    "value the command rejects": ('command = "simulate"\n[grid]\ncontroller = ["fast"]\n',
+                                  "invalid choice: 'fast'"),
+    "per-point output option": ('command = "simulate"\n[options]\nout = "x"\n[grid]\nspeed = [1.0]\n',
+                                "drop it"),
+    "unknown command": ('command = "fly"\n[grid]\nspeed = [1.0]\n', "command must be one of"),
+    "nothing to sweep": ('command = "simulate"\n', "nothing to sweep"),
+}
+
+
+def _one_line_error(capsys, rc):
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and err[0].startswith("error: "), (rc, err)
+    return err[0]
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_sweep_file_is_one_line_and_writes_nothing(tmp_path, capsys, case):
+    text, words = BAD[case]
+    (tmp_path / "s.toml").write_text(text)
+    out = tmp_path / "out"
+    line = _one_line_error(capsys, main([str(tmp_path / "s.toml"), "--out", str(out)]))
+    assert words in line
+    assert not out.exists()
+
+
+@pytest.mark.fmu
+@pytest.mark.parametrize("grid, words", [('"start.Kp_9" = [1.0]', "has no variable 'Kp_9'"),
+                                         ('"start.L2" = [0.1]', "set by the command's --lengths")])
+def test_bad_start_value_names_the_fmu_variable(tmp_path, capsys, dyn_fmu, grid, words):
+    (tmp_path / "s.toml").write_text(f'command = "simulate"\n[options]\nfmu = "{dyn_fmu}"\n[grid]\n{grid}\n')
+    line = _one_line_error(capsys, main([str(tmp_path / "s.toml"), "--out", str(tmp_path / "out")]))
+    assert words in line
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.fmu
+def test_unreachable_scheduler_is_one_line_and_writes_nothing(tmp_path, capsys, leg_fmu):
+    (tmp_path / "s.toml").write_text(sweep_text(leg_fmu))
+    out = tmp_path / "out"
+    rc = main([str(tmp_path / "s.toml"), "--out", str(out), "--scheduler", f"tcp://127.0.0.1:{_closed_port()}",
+               "--connect-timeout", "1"])
+    assert "cannot reach the Dask scheduler" in _one_line_error(capsys, rc)
+    assert not out.exists()
+
+
+def _closed_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+# -- start values reach the FMU ------------------------------------------------------------
+
+@pytest.mark.fmu
+def test_swept_start_value_reaches_the_fmu(tmp_path, dyn_fmu):
+    """The knee's stall torque, swept as start.tau_stall_2, caps the knee torque the FMU reports."""
+    sweep = spec.from_dict({"command": "simulate",
+                            "options": {"fmu": dyn_fmu, "stroke": 10.0, "speed": 20.0},
+                            "grid": {"start.tau_stall_2": [0.05, 1.08]}})
+    rows = [run_point(sweep.command, p.argv, p.start_values, {}) for p in sweep.points]
+    assert [r["status"] for r in rows] == ["ok", "ok"], rows
+    low, high = (r["metrics"]["peak_torque_N_m.2"] for r in rows)
+    assert low <= 0.05 * (1 + 1e-9) < high
+
+
+# -- sweeps on clusters ------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def sweep_file(tmp_path_factory, leg_fmu):
+    path = tmp_path_factory.mktemp("sweepfile") / "lengths.toml"
+    path.write_text(sweep_text(leg_fmu))
+    return path
+
+
+@pytest.fixture(scope="module")
+def local_run(sweep_file, tmp_path_factory):
+    """The sweep on a LocalCluster of 2 processes, in this process; the reference of the fault tests."""
+    out = tmp_path_factory.mktemp("local")
+    assert main([str(sweep_file), "--out", str(out), "--workers", "2", "--quiet"]) == 0
+    return out, _rows(out)
+
+
+def slow_text(fmu):
+    """The same points with 0.1 ms steps (~0.2 s each): long enough to interrupt a sweep mid-way."""
+    return sweep_text(fmu).replace("speed = 50.0", "speed = 50.0\nstep = 0.0001")
+
+
+@pytest.fixture(scope="module")
+def slow_run(tmp_path_factory, leg_fmu):
+    """The slow sweep's file, and its rows from a LocalCluster run without any fault."""
+    tmp = tmp_path_factory.mktemp("slow")
+    path = tmp / "slow.toml"
+    path.write_text(slow_text(leg_fmu))
+    assert main([str(path), "--out", str(tmp / "out"), "--workers", "2", "--quiet", "--no-plot"]) == 0
+    return path, _rows(tmp / "out")
+
+
+def _rows(out):
+    rows = read_table(str(out)).to_pylist()
+    points = [r["point"] for r in rows]
+    assert sorted(points) == list(range(len(L2) * len(L3))), "every point exactly once"
+    return {r["point"]: r for r in rows}
+
+
+def _same_numbers(rows, reference):
+    """Equal parameters, status, error and metrics (wall time and worker differ by nature)."""
+    assert rows.keys() == reference.keys()
+    for k, r in rows.items():
+        ref = reference[k]
+        for col in ref:
+            if col in ("wall_s", "worker"):
+                continue
+            a, b = r[col], ref[col]
+            assert a == b or (isinstance(a, float) and math.isnan(a) and math.isnan(b)), (k, col, a, b)
+
+
+@pytest.mark.fmu
+def test_local_sweep_rows_and_files(local_run):
+    out, rows = local_run
+    assert len(rows) == 16
+    bad = [r for r in rows.values() if r["status"] == "error"]
+    assert sorted(r["L2"] for r in bad) == L2 and {r["L3"] for r in bad} == {0.02}, bad
+    from cosim.kinematics import forward_kinematics
+
+    for r in bad:
+        # Out of reach indeed: the stroke's end (100 mm along x from the initial foot) is farther
+        # than L2 + L3 from the knee axis, wherever the hip turns the knee to face it.
+        L1, L2_, L3_ = 0.05, r["L2"], r["L3"]
+        x, y, z = forward_kinematics(np.deg2rad([90.0, 50.0, 90.0]), (L1, L2_, L3_))[:3, 3] + [0.1, 0.0, 0.0]
+        assert math.hypot(math.hypot(x, y) - L1, z) > L2_ + L3_
+        assert "out of the leg's reach" in r["error"] and math.isnan(r["max_error_m"])
+    assert all(math.isfinite(r["max_error_m"]) and r["error"] == "" for r in rows.values() if r["status"] == "ok")
+    for name in ("sweep.csv", "sweep.parquet", "sweep.json"):
+        assert (out / name).is_file()
+    meta = json.loads((out / "sweep.json").read_text())
+    from cosim.results import file_sha256
+
+    assert meta["complete"] and meta["points"] == 16
+    assert list(meta["fmu_sha256"].values()) == [file_sha256(str(ROOT / "fmus" / "HexapodLeg.fmu"))]
+    # The CSV holds the same numbers as the Parquet table, exactly (repr round-trips).
+    import csv
+
+    with open(out / "sweep.csv") as f:
+        for rec in csv.DictReader(f):
+            row = rows[int(rec["point"])]
+            for col in ("L2", "L3", "max_error_m", "min_abs_det_Jv_m3"):
+                assert (float(rec[col]) if rec[col] else math.nan) == row[col] or math.isnan(row[col])
+
+
+@pytest.mark.fmu
+def test_a_row_equals_a_direct_run_of_its_point(local_run, sweep_file, tmp_path):
+    """python -m cosim simulate with the point's options writes the same numbers as its row."""
+    _, rows = local_run
+    sweep = spec.load(str(sweep_file))
+    point = next(p for p in sweep.points if p.values == {"L2": 0.12, "L3": 0.11})
+    proc = run_cli(*point.argv, "--out", tmp_path / "direct", "--no-plot", "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    summary = flatten(json.loads((tmp_path / "direct" / "summary.json").read_text())["summary"])
+    row = rows[point.index]
+    metrics = {k: row[k] for k in summary}
+    assert metrics == summary
+    assert len(summary) >= 5
+
+
+@pytest.mark.fmu
+def test_heat_map_shows_the_rows(local_run):
+    from cosim.sweep.figures import metric_figure
+
+    _, rows = local_run
+    fig = metric_figure(list(rows.values()), ["L2", "L3"], "max_error_m")
+    mesh = fig.axes[0].collections[0]
+    Z = np.asarray(mesh.get_array()).reshape(3, 4)  # ok rows: L3 in 0.08, 0.11, 0.14 (y) x L2 (x)
+    for i, l3 in enumerate(L3[1:]):
+        for j, l2 in enumerate(L2):
+            row = next(r for r in rows.values() if r["L2"] == l2 and r["L3"] == l3)
+            assert Z[i, j] == pytest.approx(1e3 * row["max_error_m"], rel=1e-12)
+
+
+@pytest.fixture(scope="module")
+def dask_cluster(tmp_path_factory):
+    """A real `dask scheduler` and two `dask worker` processes (with nannies) on 127.0.0.1, random ports."""
+    tmp = tmp_path_factory.mktemp("dask")
+    info = tmp / "scheduler.json"
+    dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
+    procs = [subprocess.Popen(dask + ["--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                                      "--dashboard-address", "127.0.0.1:0",
+                                      "--scheduler-file", str(info)],
+                              cwd=tmp, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    try:
+        deadline = time.monotonic() + 30
+        while not info.is_file() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        address = json.loads(info.read_text())["address"]
+        for i in range(2):
+            procs.append(subprocess.Popen(
+                [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1", "--host",
+                 "127.0.0.1", "--no-dashboard", "--name", f"w{i}", "--local-directory", str(tmp / f"w{i}")],
+                cwd=tmp, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        from distributed import Client
+
+        with Client(address, timeout=30) as c:
+            c.wait_for_workers(2, timeout=30)
+        yield address
+    finally:
+        try:
+            from distributed import Client
+
+            with Client(address, timeout=5) as c:
+                c.shutdown()  # the scheduler closes its workers: quicker than signalling each
+        except Exception:
+            pass
+        for p in procs:
+            try:
+                p.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+
+
+@pytest.mark.fmu
+@pytest.mark.slow
+def test_scheduler_sweep_gives_the_local_rows(local_run, sweep_file, dask_cluster, tmp_path):
+    out = tmp_path / "remote"
+    proc = subprocess.run(SWEEP + [str(sweep_file), "--out", str(out), "--scheduler", dask_cluster, "--quiet",
+                                   "--no-plot"], cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    rows = _rows(out)
+    _same_numbers(rows, local_run[1])
+    assert {r["worker"] for r in rows.values()} <= set(_worker_pids(dask_cluster))
+
+
+def _worker_pids(address):
+    from distributed import Client
+
+    with Client(address, timeout=30) as c:
+        return c.run(os.getpid)
+
+
+def _wait_rows(csv_path, n, proc, timeout=60):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if csv_path.is_file() and csv_path.read_text().count("\n") - 1 >= n:
+            return
+        assert proc.poll() is None, proc.communicate()
+        time.sleep(0.02)
+    raise AssertionError(f"fewer than {n} rows after {timeout} s")
+
+
+@pytest.mark.fmu
+@pytest.mark.slow
+def test_a_killed_worker_loses_nothing(slow_run, tmp_path, dask_cluster):
+    """SIGKILL one worker process mid-sweep: every point once, the numbers of the run without the fault."""
+    slow = slow_run[0]
+    out = tmp_path / "killed"
+    proc = subprocess.Popen(SWEEP + [str(slow), "--out", str(out), "--scheduler", dask_cluster, "--quiet",
+                                     "--no-plot"], cwd=ROOT, env=ENV, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    _wait_rows(out / "sweep.csv", 3, proc)
+    victim_address, victim = sorted(_worker_pids(dask_cluster).items())[0]
+    os.kill(victim, signal.SIGKILL)
+    kept = (out / "sweep.csv").read_text().count("\n") - 1
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 0, stderr
+    assert kept < 16, "the worker was killed after the sweep had finished"
+    with pytest.raises(ProcessLookupError):
+        os.kill(victim, 0)
+    _same_numbers(_rows(out), slow_run[1])
+
+
+@pytest.mark.fmu
+@pytest.mark.slow
+def test_ctrl_c_keeps_the_rows_and_resume_completes(slow_run, tmp_path):
+    out = tmp_path / "interrupted"
+    slow = slow_run[0]
+    cmd = SWEEP + [str(slow), "--out", str(out), "--workers", "2", "--quiet", "--no-plot"]
+    # Its own process group, as a terminal has: Ctrl-C reaches the client and its worker processes.
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    _wait_rows(out / "sweep.csv", 3, proc)
+    os.killpg(proc.pid, signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 130, stderr
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: interrupted") and "--resume" in lines[0], stderr
+    before = read_table(str(out)).to_pylist()
+    assert 3 <= len(before) < 16
+    proc = subprocess.run(cmd + ["--resume"], cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    rows = _rows(out)
+    _same_numbers(rows, slow_run[1])
+    for r in before:  # kept as they were, not run again
+        assert rows[r["point"]]["wall_s"] == r["wall_s"] and rows[r["point"]]["worker"] == r["worker"]
+
+
+@pytest.mark.fmu
+def test_resume_refuses_a_changed_sweep_file(local_run, sweep_file, tmp_path, capsys):
+    import shutil
+
+    out = tmp_path / "copy"
+    shutil.copytree(local_run[0], out)
+    changed = tmp_path / "changed.toml"
+    changed.write_text(sweep_file.read_text().replace("speed = 50.0", "speed = 40.0"))
+    before = sorted(os.listdir(out))
+    line = _one_line_error(capsys, main([str(changed), "--out", str(out), "--resume"]))
+    assert "--resume" in line
+    assert sorted(os.listdir(out)) == before
