@@ -10,6 +10,7 @@
 #   make interfaces regenerate fmus/INTERFACES.md from the built FMUs
 #   make walk       the hexapod walking (six leg FMU instances): reports/walk/
 #   make urdf       the hexapod as URDF: reports/hexapod.urdf
+#   make payload    largest body mass the servos carry, tripod and wave gait: reports/payload/ (~30 s)
 #   make lint       ruff check (pyproject.toml)
 
 PY      := .venv/bin/python
@@ -43,7 +44,11 @@ GAIT     ?= tripod
 WALK_FMU ?= $(LEG_FMU)
 WALK_ARGS ?=
 
-.PHONY: all setup fmu ssp simulate test report design bench interfaces walk urdf lint clean distclean
+# make payload [PAYLOAD_GAITS="tripod ripple"] [PAYLOAD_ARGS="--speed 20"]; one walk cycle per evaluation.
+PAYLOAD_GAITS ?= tripod wave
+PAYLOAD_ARGS  ?=
+
+.PHONY: all setup fmu ssp simulate test report design bench interfaces walk urdf payload lint clean distclean
 
 all: simulate
 
@@ -81,6 +86,12 @@ walk: $(STAMP) $(WALK_FMU)
 
 urdf: $(STAMP) $(DYN_FMU)
 	$(PY) -m cosim urdf --dynamic-fmu $(DYN_FMU) --out reports/hexapod.urdf
+
+# Each gait's search is a dozen one-cycle dynamic walks (bisection to 1 % or 10 g).
+payload: $(STAMP) $(DYN_FMU)
+	@for g in $(PAYLOAD_GAITS); do \
+	  $(PY) -m cosim payload --fmu $(DYN_FMU) --gait $$g --out reports/payload/$$g $(PAYLOAD_ARGS) || exit $$?; \
+	done
 
 lint: $(STAMP)
 	$(PY) -m ruff check cosim tests bench fmus

@@ -6,11 +6,10 @@
 On one FMU, one step (1 ms) and one scenario (make bench's step cycles), per
 repeat and interleaved, so machine load hits them alike:
 
-* ``master_compiled_us_per_step``: cosim.compiled.run_loop with the closed
-  controller (damping, speed and joint limits included), the time of the
-  run_loop call divided by the steps;
-* ``master_us_per_step``: cosim.master.simulate (Python), closed controller,
-  its loop only (bench/loops.py, time_master);
+* ``master_compiled_us_per_step``: cosim.master.simulate(engine="compiled")
+  with the closed controller (damping, speed and joint limits included),
+  its loop only (timed by the progress hook around it);
+* ``master_us_per_step``: the same with engine="python";
 * ``c_limit_us_per_step``: bench/c_loop.c, the open controller's loop in C
   through the FMI 3 C API (compiled here if the path given does not exist);
 * ``ecos_us_per_step``: Ecos stepping the same FMU open-loop (commands held
@@ -36,38 +35,29 @@ ROOT = os.path.dirname(HERE)
 sys.path.insert(0, ROOT)
 sys.path.insert(0, HERE)
 
+import loops  # noqa: E402
 import numpy as np  # noqa: E402
 
-import loops  # noqa: E402
 from cosim import compiled, master  # noqa: E402
-from cosim.controller import ResolvedRateController  # noqa: E402
 from cosim.errors import CosimError  # noqa: E402
-from cosim.fmu import CoSimulationFMU, value_references  # noqa: E402
+from cosim.leg_fmu import (  # noqa: E402
+    COMMANDS,
+    JOINT_ANGLES,
+    fmu_defaults,
+    leg_from_fmu,  # noqa: E402
+    start_values,
+)
 
 
-def time_compiled(fmu_path, step, duration):
-    """One compiled run of the bench scenario, closed controller: (us per step, whole call s, Y, U)."""
-    t_total = time.perf_counter()
-    lengths, q0, start = _start(fmu_path)
-    with CoSimulationFMU(fmu_path, start_values=start) as fmu:
-        md = fmu.model_description
-        names = loops.output_names(md)
-        y0 = fmu.get(names)
-        traj = loops.make_scenario(duration)(y0[3:6].copy())
-        n = int(round(duration / step))
-        p_des, v_des = loops.desired_path(traj, step, n)
-        kind, params = compiled.controller_spec(ResolvedRateController(lengths, step=step))
-        inst = compiled.Instance(slave=fmu._slave, out_refs=value_references(md, names),
-                                 cmd_refs=value_references(md, master.COMMANDS), kind=kind, params=params,
-                                 p_des=p_des, v_des=v_des, Y=np.empty((n + 1, len(names))), U=np.empty((n + 1, 3)),
-                                 D=np.empty((n + 1, compiled.N_DIAG)))
-        plan = compiled.Plan(n_steps=n, step=step, instances=[inst])
-        t0 = time.perf_counter()
-        outcome = compiled.run_loop(plan)
-        loop = time.perf_counter() - t0
-    if not outcome.ok:
-        raise outcome.error(step)
-    return 1e6 * loop / n, time.perf_counter() - t_total, inst.Y, inst.U
+def time_master(fmu_path, step, duration, engine):
+    """cosim.master.simulate of the bench scenario, closed controller: (us per step of its loop, Results).
+
+    The loop is timed by the progress hook, which both engines call right before and after their loop.
+    """
+    clock = loops._LoopClock()
+    res = master.simulate(fmu_path, loops.make_scenario(duration), step=step, duration=duration,
+                          controller="closed", progress=clock, engine=engine)
+    return 1e6 * (clock.t1 - clock.t0) / (len(res.time) - 1), res
 
 
 def time_ecos(fmu_path, step, n, u_const):
@@ -85,12 +75,12 @@ def time_ecos(fmu_path, step, n, u_const):
         with quiet_stdio():
             if not sim.init(0.0, "start"):
                 raise CosimError(f"Ecos could not initialise {fmu_path}: {mod.EcosLib.get_last_error()}")
-        for name, u in zip(master.COMMANDS, u_const):
+        for name, u in zip(COMMANDS, u_const):
             sim.set_real(f"leg::{name}", float(u))
         t0 = time.perf_counter()
         sim.step(n)
         loop = time.perf_counter() - t0
-        q_end = np.array([sim.get_real(f"leg::{name}") for name in master.JOINT_ANGLES])
+        q_end = np.array([sim.get_real(f"leg::{name}") for name in JOINT_ANGLES])
         sim.terminate()
     finally:
         sim.free()
@@ -109,8 +99,8 @@ def c_loop_binary(path, tmp):
 
 
 def _start(fmu_path):
-    lengths, q0 = master.fmu_defaults(fmu_path)
-    return lengths, q0, {**dict(zip(master.LENGTHS, lengths)), **dict(zip(master.INITIAL_ANGLES, q0))}
+    lengths, q0 = fmu_defaults(fmu_path)
+    return lengths, q0, start_values(leg_from_fmu(fmu_path))
 
 
 def _stats(xs):
@@ -136,9 +126,9 @@ def main():
     n = int(round(duration / step))
     lengths, q0, start = _start(args.fmu)
     try:
-        # Warm-up (imports, page cache, the first unpacking), and the run the others are checked against.
-        _, _, Yc, Uc = time_compiled(args.fmu, step, duration)
-        t, res = loops.time_master(args.fmu, step, duration)
+        # Warm-up (imports, page cache, the first unpacking, the engine's build), and the runs compared.
+        _, res_c = time_master(args.fmu, step, duration, "compiled")
+        _, res = time_master(args.fmu, step, duration, "python")
         u_const = res.qdot_cmd[0].copy()
         samples = {"compiled": [], "master": [], "c": [], "ecos": []}
         with tempfile.TemporaryDirectory(prefix="compiled-bench-") as tmp, loops.UnpackedFMU(args.fmu) as unpacked:
@@ -148,8 +138,8 @@ def main():
             path_file = os.path.join(tmp, "path.bin")
             loops.write_path_file(path_file, p_des, v_des)
             for i in range(args.repeats):
-                samples["compiled"].append(time_compiled(args.fmu, step, duration)[0])
-                samples["master"].append(loops.time_master(args.fmu, step, duration)[0]["loop_us_per_step"])
+                samples["compiled"].append(time_master(args.fmu, step, duration, "compiled")[0])
+                samples["master"].append(time_master(args.fmu, step, duration, "python")[0])
                 samples["c"].extend(loops.time_c_loop(c_loop, unpacked, step, n, start, lengths, path_file,
                                                       1)["loop_us_per_step"])
                 us, q_ecos = time_ecos(args.fmu, step, n, u_const)
@@ -174,9 +164,12 @@ def main():
           f"goal <= 1.5: {'met' if mc / c <= 1.5 else 'NOT met'})")
     print(f"ratio_compiled_over_ecos {mc / e:.3f}  (per repeat {min(paired_e):.2f}..{max(paired_e):.2f}; "
           f"goal <= 1.0: {'met' if mc <= e else 'NOT met'})")
+    lo = {k: v[1] for k, v in med.items()}
+    print(f"ratio_of_minima compiled/C {lo['compiled'] / lo['c']:.3f}, compiled/Ecos {lo['compiled'] / lo['ecos']:.3f} "
+          "(the minima suffer least from other load on the machine)")
     print(f"ratio_master_over_compiled {py / mc:.1f}")
-    print(f"check_compiled_vs_master_q_max_abs_diff {np.max(np.abs(Yc[:, 0:3] - res.q)):.1e}")
-    print(f"check_compiled_vs_master_command_max_abs_diff {np.max(np.abs(Uc - res.qdot_cmd)):.1e}")
+    print(f"check_compiled_vs_python_q_max_abs_diff {np.max(np.abs(res_c.q - res.q)):.1e}")
+    print(f"check_compiled_vs_python_command_max_abs_diff {np.max(np.abs(res_c.qdot_cmd - res.qdot_cmd)):.1e}")
     q_const = np.asarray(q0) + u_const * n * step
     print(f"check_ecos_final_angles_vs_q0_plus_u_T_max_abs_diff {np.max(np.abs(q_ecos - q_const)):.1e}")
     return 0

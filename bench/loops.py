@@ -94,6 +94,31 @@ def time_master(fmu_path, step, duration, controller=None):
             "controller": res.meta.get("controller")}, res
 
 
+def time_walk(fmu_path, step, duration):
+    """Run the hexapod walk (six instances of the FMU, the same loop) once; return its timing.
+
+    A tripod walk of two cycles filling ``duration`` (default robot, closed
+    controllers): per communication step the loop reads, commands, writes
+    and steps six instances.
+
+    Returns
+    -------
+    dict
+        ``loop_us_per_step`` (us per step of all six), ``total_s`` (s), ``n_steps``.
+    """
+    from cosim.gait import GAITS, WalkCommand
+    from cosim.robot import load_robot
+    from cosim.walk import walk
+
+    clock = _LoopClock()
+    t0 = time.perf_counter()
+    res = walk(load_robot(), GAITS["tripod"], WalkCommand(cycle_time=duration / 2, cycles=2.0), fmu_path,
+               step=step, progress=clock)
+    total = time.perf_counter() - t0
+    n = len(res.time) - 1
+    return {"loop_us_per_step": 1e6 * (clock.t1 - clock.t0) / n, "total_s": total, "n_steps": n}
+
+
 def time_fmpy(fmu_path, step, duration, start_values, u_const):
     """Run fmpy.simulate_fmu once with the commands held at ``u_const`` (rad/s).
 

@@ -77,7 +77,9 @@ def measure_loops(fmu_path, c_loop, step, duration, repeats, log):
     u_const = res.qdot_cmd[0].copy()
     loops.time_fmpy(fmu_path, step, duration, start, u_const)
 
-    samples = {"master": [], "master_total": [], "fmpy": [], "fmpy_total": [], "open": [], "open_total": []}
+    samples = {"master": [], "master_total": [], "fmpy": [], "fmpy_total": [], "open": [], "open_total": [],
+               "six": [], "six_total": []}
+    loops.time_walk(fmu_path, step, duration)
     open_res = res
     for i in range(repeats):
         t, res = loops.time_master(fmu_path, step, duration)
@@ -90,8 +92,11 @@ def measure_loops(fmu_path, c_loop, step, duration, repeats, log):
         t, fres = loops.time_fmpy(fmu_path, step, duration, start, u_const)
         samples["fmpy"].append(t["loop_us_per_step"])
         samples["fmpy_total"].append(t["total_s"])
+        t = loops.time_walk(fmu_path, step, duration)
+        samples["six"].append(t["loop_us_per_step"])
+        samples["six_total"].append(t["total_s"])
         log(f"bench: repeat {i + 1}/{repeats}: master {samples['master'][-1]:.2f} us/step, "
-            f"fmpy {samples['fmpy'][-1]:.2f} us/step")
+            f"fmpy {samples['fmpy'][-1]:.2f} us/step, six legs {samples['six'][-1]:.2f} us/step")
     if not also_open:
         samples["open"], samples["open_total"] = samples["master"], samples["master_total"]
 
@@ -123,6 +128,9 @@ def measure_loops(fmu_path, c_loop, step, duration, repeats, log):
         "c_limit": stats(c["loop_us_per_step"]),
         "c_total_s": stats(c["total_s"]),
         "paired_ratio_master_fmpy": stats([a / b for a, b in zip(samples["master"], samples["fmpy"])]),
+        "six_legs": stats(samples["six"]),
+        "six_legs_total_s": stats(samples["six_total"]),
+        "paired_ratio_six_one": stats([a / b for a, b in zip(samples["six"], samples["master"])]),
         "checks": checks,
     }
 
@@ -158,20 +166,24 @@ def report_text(data):
     rows = [(f"(1) master, default controller '{L['default_controller']}'", L["master"], L["master_total_s"])]
     if L["default_controller"] != InverseJacobianController.name:
         rows.append(("(1o) master, open InverseJacobianController", L["master_open"], L["master_open_total_s"]))
-    rows += [("(2) fmpy.simulate_fmu, constant input", L["fmpy"], L["fmpy_total_s"]),
+    rows += [("(6) six-leg walk: the same loop, six instances", L["six_legs"], L["six_legs_total_s"]),
+             ("(2) fmpy.simulate_fmu, constant input", L["fmpy"], L["fmpy_total_s"]),
              ("(3) C loop via the FMI 3 C API (limit)", L["c_limit"], L["c_total_s"])]
     for label, s, tot in rows:
         lines.append(f"{label:<52}{_fmt(s['median']):>9}{_fmt(s['min']):>9}{_fmt(s['max']):>9}   {_fmt(tot['median'], '.4f')}")
     lines.append("  (loop only: the master between its progress hook's start and close, fmpy between its first and "
                  "last step_finished callback, C around its loop; whole call adds loading, checks, teardown)")
     r12, r13 = data["ratio_master_fmpy"], data["ratio_master_c"]
-    verdict = "met" if r12 is not None and r12 <= 1.0 else "NOT met"
+    verdict = "met" if r12 is not None and r12 <= 0.75 else "NOT met"
     pr = L["paired_ratio_master_fmpy"]
+    r61, p61 = data["ratio_six_legs_one_leg"], L["paired_ratio_six_one"]
     lines += [
         "",
-        f"ratio 1/2 (master / fmpy)   {_fmt(r12)}   target <= 1.0: {verdict} "
+        f"ratio 1/2 (master / fmpy)   {_fmt(r12)}   target <= 0.75: {verdict} "
         f"(per-repeat ratios {_fmt(pr['min'])}..{_fmt(pr['max'])})",
         f"ratio 1/3 (master / C loop) {_fmt(r13, '.1f')}",
+        f"ratio 6/1 (six legs / one leg) {_fmt(r61)}   target <= 6.5: {'met' if r61 <= 6.5 else 'NOT met'} "
+        f"(per-repeat {_fmt(p61['min'])}..{_fmt(p61['max'])})",
     ]
     if L["default_controller"] != InverseJacobianController.name:
         lines.append(f"ratio 1o/2 (open master / fmpy) {_fmt(data['ratio_master_open_fmpy'])}; "
@@ -306,6 +318,8 @@ def _run(argv=None):
         "ratio_master_fmpy": med["master"] / med["fmpy"],
         "ratio_master_open_fmpy": med["master_open"] / med["fmpy"],
         "ratio_master_c": med["master"] / med["c_limit"],
+        "six_legs_us_per_step": L["six_legs"]["median"],
+        "ratio_six_legs_one_leg": L["six_legs"]["median"] / med["master"],
         "ratio_master_open_c": med["master_open"] / med["c_limit"],
         "make_fmu_s": cmd_med.get("fmu"),
         "make_simulate_s": cmd_med.get("simulate"),

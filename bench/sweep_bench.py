@@ -53,7 +53,6 @@ def throughput(sweep, workers):
     """
     from cosim.sweep import cli
     from cosim.sweep.store import SweepStore, read_table
-
     from cosim.sweep.worker import run_point
 
     client, cluster = cli.connect(None, workers, 60.0)
@@ -95,8 +94,9 @@ def main(argv=None):
     ratio = runs[1]["points_per_s"] / runs[0]["points_per_s"]
     print(f"sweep throughput ({runs[0]['points']} points, step scenario, L2 x L3 grid):")
     for r in runs:
+        failed = f", {r['failed']} points failed" if r["failed"] else ""
         print(f"  {r['workers']} worker{'s' if r['workers'] > 1 else ' '}: {r['points_per_s']:7.2f} points/s "
-              f"({r['seconds']:.2f} s{', %d points failed' % r['failed'] if r['failed'] else ''})")
+              f"({r['seconds']:.2f} s{failed})")
     print(f"  2 workers / 1 worker = {ratio:.2f} (goal >= 1.8; load average {os.getloadavg()[0]:.1f} "
           f"on {os.cpu_count()} cores)")
     if args.json:

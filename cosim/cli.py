@@ -82,6 +82,9 @@ def build_parser():
                    help="also draw the leg itself: leg_stills.png (poses at several instants) and leg.gif "
                         "(the whole run animated); takes a few seconds")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.add_argument("--engine", choices=("compiled", "python"), default="compiled",
+                   help="compiled (default): the loop in C, calling the FMU's own functions; python: the "
+                        "reference loop (the same laws; a one-line note says when compiled cannot run)")
     s.set_defaults(run=_simulate)
 
     d = sub.add_parser("design", help="design the closed-loop controller's gain K on the linearised FMU",
@@ -162,7 +165,35 @@ def build_parser():
     w.add_argument("--out", default="reports/walk", help="output directory (default reports/walk)")
     w.add_argument("--no-plot", action="store_true", help="write the CSV and summary only")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
+    w.add_argument("--engine", choices=("compiled", "python"), default="compiled",
+                   help="compiled (default): the loop in C, calling the FMU's own functions; python: the "
+                        "reference loop (the same laws; a one-line note says when compiled cannot run)")
     w.set_defaults(run=_walk)
+
+    pl = sub.add_parser("payload", help="the largest body mass the servos carry: bisection over dynamic walks",
+                        description="Find, by bisection over co-simulated walks with the dynamic leg (each a whole "
+                                    "six-leg run, one gait cycle by default), the largest body mass at which no "
+                                    "servo saturates; bracket by doubling from the robot's body mass; write "
+                                    "payload.json and payload.png to --out.")
+    # The walk's own options, copied from its parser so the two never drift apart.
+    own = {"help", "fmu", "body_mass", "cycles", "out", "no_plot", "quiet"}
+    for action in w._actions:
+        if action.dest not in own:
+            pl._add_action(action)
+    pl.add_argument("--fmu", default="fmus/HexapodLegDynamic.fmu",
+                    help="the dynamic leg FMU, one instance per leg (default fmus/HexapodLegDynamic.fmu)")
+    pl.add_argument("--body-mass", type=_finite("body mass"),
+                    help="first body mass walked, kg, without the legs (default: the robot file's)")
+    pl.add_argument("--cycles", type=_finite("cycles"),
+                    help="gait cycles per walk (default 1: every phase of the gait, with the start and stop ramps)")
+    pl.add_argument("--tolerance-kg", type=_finite("tolerance"), default=0.01,
+                    help="stop when the bracket is this narrow, kg, or --tolerance-rel of the mass (default 0.01)")
+    pl.add_argument("--tolerance-rel", type=_finite("tolerance"), default=0.01,
+                    help="relative bracket width to stop at (default 0.01: 1 %%)")
+    pl.add_argument("--out", default="reports/payload", help="output directory (default reports/payload)")
+    pl.add_argument("--no-plot", action="store_true", help="write payload.json only")
+    pl.add_argument("--quiet", action="store_true", help="no progress line per walk")
+    pl.set_defaults(run=_payload)
 
     u = sub.add_parser("urdf", help="write the robot as a URDF file (ROS, MuJoCo, Pinocchio, ...)",
                        description="Write the hexapod of a robot file as URDF: links body, leg{i}_coxa, femur, "
@@ -295,38 +326,16 @@ def guarded(run, *args, outputs="no results were written"):
 
 
 def _simulate(args):
-    from cosim import master, results, trajectory
+    from cosim import figures, results, runs
 
-    # Checked here in the units the user typed (mm, mm/s), before they become m and m/s.
-    for name, value, unit in (("speed", args.speed, "mm/s"), ("stroke", args.stroke, "mm")):
-        if not value > 0:
-            raise CosimError(f"--{name} must be a positive number of {unit}, got {value:g}")
     results.check_out_dir(args.out)  # before the run, not after it
-    mm = 1e-3
-    if args.trajectory:
-        def make(p0):
-            return trajectory.from_toml(args.trajectory, p0)
-    elif args.scenario == "stroke":
-        def make(p0):
-            return trajectory.stroke(p0, args.stroke * mm, args.speed * mm)
-    else:
-        def make(p0):
-            return trajectory.step_cycle(p0, args.stroke * mm, args.speed * mm, args.lift * mm,
-                                         args.swing_time, args.cycles)
-
-    q0 = None if args.q0 is None else np.deg2rad(args.q0)
-    res = master.simulate(args.fmu, make, step=args.step, duration=args.duration, q0=q0,
-                          lengths=args.lengths, controller=args.controller,
-                          progress=None if args.quiet else _progress_bar)
-    from cosim import figures
-
+    res = runs.simulate_run(args, progress=None if args.quiet else _progress_bar)
     written = results.write_results(res, args.out, writers=figures.run_writers(
         plot=not args.no_plot, draw_leg=args.draw_leg and not args.no_plot))
     print(res.summary_text())
     for path in written:
         print(f"  wrote {path}")
     return 0
-
 
 def _walk(args):
     from cosim import results, runs
@@ -337,6 +346,35 @@ def _walk(args):
     print(res.summary_text())
     for path in written:
         print(f"  wrote {path}")
+    return 0
+
+
+def _payload(args):
+    import os
+    import time
+
+    from cosim import payload, results
+
+    results.check_out_dir(args.out)  # before the walks, not after them
+    if args.cycles is None and args.distance is None:
+        args.cycles = 1.0
+    t0 = time.perf_counter()
+    report = None if args.quiet else (lambda line: print(line, flush=True))
+    found, meta = payload.payload_run(args, report=report)
+    data = payload.payload_json(found, meta, time.perf_counter() - t0)
+    names = ["payload.json"] + ([] if args.no_plot else ["payload.png"])
+    with results.atomic_outputs(args.out) as target:
+        with open(target("payload.json"), "w") as f:
+            json.dump(data, f, indent=2, default=results.jsonable)
+            f.write("\n")
+        if not args.no_plot:
+            from cosim.figures.payload import payload_figure
+
+            payload_figure(data, target("payload.png"))
+    print(payload.summary_text(found, meta))
+    print(f"  {len(found.steps)} walks in {data['seconds']:.1f} s")
+    for name in names:
+        print(f"  wrote {os.path.join(args.out, name)}")
     return 0
 
 

@@ -15,15 +15,25 @@ one never again:
   (the project's ``.venv``);
 * else ``~/.cache/hexapod-cosim/``.
 
-Typical use (the master does this; the FMUs are loaded, instantiated and
-initialised through fmpy as usual)::
+Two levels of use; the FMUs are loaded, instantiated and initialised
+through fmpy as usual, the loop only gets, sets and steps them:
 
-    ok, reason = compiled.available()          # False, "no C compiler ..." and the Python path runs
-    inst = compiled.Instance(slave=fmu_slave, out_refs=..., cmd_refs=..., kind="closed",
-                             params=compiled.closed_params(...), p_des=P, v_des=V, Y=Y, U=U, D=D)
+* :func:`run_channels` -- what :func:`cosim.master.run_loop` calls for
+  ``engine="compiled"``: the master's channels in, their Y and U filled and
+  the closed controllers' logs recorded, or False (and one line on stderr
+  saying why) when the compiled loop cannot run them;
+* :func:`run_loop` on a :class:`Plan` of :class:`Instance` s -- the loop
+  itself, on arrays the caller allocates::
+
+    ok, reason = compiled.available()          # (False, "no C compiler ...") when it cannot build
+    kind, params = compiled.controller_spec(controller)
+    inst = compiled.Instance(slave=fmu.slave, out_refs=..., cmd_refs=..., kind=kind, params=params,
+                             p_des=P, v_des=V, Y=Y, U=U, D=D)
     outcome = compiled.run_loop(compiled.Plan(n_steps=n, step=h, instances=[inst]))
     if not outcome.ok:
         raise outcome.error(h)
+
+:func:`closed_command` and :func:`open_command` call the C laws once, for tests.
 
 Units are SI: angles rad, lengths m, speeds rad/s and m/s, times s.
 """
@@ -39,8 +49,8 @@ import shutil
 import subprocess
 import sys
 import tempfile
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Callable, Optional, Sequence
 
 import numpy as np
 
@@ -90,10 +100,14 @@ def cache_dir():
 
 
 def fmi_include_dir():
-    """fmpy's copy of the FMI 3.0 C headers (fmi3FunctionTypes.h), which loop.c includes."""
-    import fmpy
+    """The directory of fmpy's copy of the FMI 3.0 C headers (fmi3FunctionTypes.h), which loop.c includes."""
+    import importlib.util
 
-    return os.path.join(os.path.dirname(fmpy.__file__), "c-code")
+    # Located, not imported: importing fmpy costs ~50 ms, and the master may not have needed it yet.
+    spec = importlib.util.find_spec("fmpy")
+    if spec is None or spec.origin is None:
+        raise NativeError("fmpy is not installed in this Python (its FMI 3 headers are needed); run 'make setup'")
+    return os.path.join(os.path.dirname(spec.origin), "c-code")
 
 
 def build_key():
@@ -143,12 +157,24 @@ def compile_library(out_path):
             raise NativeError(f"compiling the compiled engine failed: {lines[0].strip()} "
                               "(fix cosim/native/ or use --engine python)")
         os.replace(tmp, out_path)
+        _prune(directory, keep=out_path)
     finally:
         if os.path.exists(tmp):
             os.unlink(tmp)
 
 
-@functools.lru_cache(maxsize=None)
+def _prune(directory, keep):
+    """Remove the libraries of older sources from the cache (best effort; a loaded one stays mapped)."""
+    for name in os.listdir(directory):
+        path = os.path.join(directory, name)
+        if name.startswith("cosim-native-") and name.endswith(".so") and path != keep:
+            try:
+                os.unlink(path)
+            except OSError:
+                pass
+
+
+@functools.cache
 def _load(path):
     if not os.path.isfile(path):
         compile_library(path)
@@ -406,7 +432,7 @@ class Instance:
     U: np.ndarray
     D: np.ndarray
     sched_refs: Sequence[int] = ()
-    S: Optional[np.ndarray] = None
+    S: np.ndarray | None = None
     det_sign: float = 0.0
 
 
@@ -452,12 +478,13 @@ class Outcome:
     status: str
     instance: int
     k: int
-    function: Optional[str]
+    function: str | None
     fmi_status: int
     value: float
 
     @property
     def ok(self):
+        """Whether every communication point was done."""
         return self.status == "ok"
 
     def error(self, step):
@@ -539,7 +566,7 @@ def _c_instance(inst, n, keep):
     return c
 
 
-def run_loop(plan, update: Optional[Callable[[int], None]] = None, chunk=65536):
+def run_loop(plan, update: Callable[[int], None] | None = None, chunk=65536):
     """Run a :class:`Plan` in the compiled loop; the arrays of its instances are filled in place.
 
     Parameters

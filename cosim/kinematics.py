@@ -204,10 +204,27 @@ def linear_jacobian_factors(q, lengths=STUDY_LENGTHS):
         ((a, b), (c, d)) in m/rad.
     """
     L1, L2, L3 = _lengths(lengths)
+    t1, t2, t3 = _angles(q).tolist()
+    return jacobian_factors(t1, t2, t3, L1, L2, L3)
+
+
+def jacobian_factors(t1, t2, t3, L1, L2, L3):
+    """:func:`linear_jacobian_factors` on Python floats, unchecked: the per-step path of the controllers.
+
+    Parameters
+    ----------
+    t1, t2, t3 : float
+        Joint angles, rad.
+    L1, L2, L3 : float
+        Link lengths, m (positive; not checked here).
+
+    Returns
+    -------
+    As :func:`linear_jacobian_factors`.
+    """
     # Python floats and math: the master calls this every step, and numpy's
     # per-call overhead on scalars was most of its cost (make bench); the
     # arithmetic is the same IEEE double arithmetic.
-    t1, t2, t3 = _angles(q).tolist()
     s2, c2 = math.sin(t2), math.cos(t2)
     s23, c23 = math.sin(t2 + t3), math.cos(t2 + t3)
     reach = L1 + L3 * c23 + L2 * c2  # horizontal distance foot - hip axis

@@ -374,3 +374,16 @@ def test_build_ssp_out_that_is_a_directory_or_under_a_file(tmp_path):
         assert proc.returncode != 0 and "Traceback" not in proc.stderr, proc.stderr
         assert len(lines) == 1 and "error: " in lines[0] and fragment in lines[0], proc.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
+def test_console_script_is_the_same_command_line():
+    import shutil
+    import subprocess
+    import sys
+
+    script = os.path.join(os.path.dirname(sys.executable), "hexapod-cosim")
+    exe = script if os.path.exists(script) else shutil.which("hexapod-cosim")
+    assert exe, "make setup installs the console script hexapod-cosim into .venv/bin"
+    r = subprocess.run([exe, "kinematics", "--q", "90", "50", "90", "--deg", "--json"], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout == run_cli("kinematics", "--q", "90", "50", "90", "--deg", "--json").stdout

@@ -9,11 +9,17 @@ import numpy as np
 import pytest
 
 from cosim import compiled, master, trajectory
-from cosim import leg_fmu as iface
 from cosim import kinematics as kin
-from cosim.controller import (DEFAULT_JOINT_LIMITS, InverseJacobianController, OpenParams, ResolvedRateController,
-                              closed_command, open_command)
-from cosim.errors import FMICallError, FMUError, SingularityError
+from cosim import leg_fmu as iface
+from cosim.controller import (
+    DEFAULT_JOINT_LIMITS,
+    InverseJacobianController,
+    OpenParams,
+    ResolvedRateController,
+    closed_command,
+    open_command,
+)
+from cosim.errors import FMICallError, SingularityError
 from cosim.fmu import CoSimulationFMU
 
 H = 1e-3
@@ -85,6 +91,17 @@ def test_closed_command_equals_the_python_controller_at_random_states():
         hits["plain"] += diag[1] == 0 and diag[2] == 1 and diag[3] == 0
     # Every branch of the controller was exercised, so the comparison means something.
     assert all(count >= 10 for count in hits.values()), hits
+
+
+def test_the_parameter_vector_is_the_controllers_own():
+    ctrl = ResolvedRateController((0.04, 0.12, 0.09), gain=(10.0, 20.0, 30.0), step=2e-3, speed_limit=(1, 2, 3),
+                                  joint_limits=[(-1, 1), (-2, 2), (-3, 3)], sigma_0=0.02, lambda_max=0.01)
+    kind, params = compiled.controller_spec(ctrl)
+    assert kind == "closed" and params.shape == (compiled.N_CLOSED_PARAMS,)
+    np.testing.assert_array_equal(params, ctrl.params.vector())
+    kind, params = compiled.controller_spec(InverseJacobianController((0.04, 0.12, 0.09), 2e-3))
+    assert kind == "open"
+    np.testing.assert_array_equal(params, [0.04, 0.12, 0.09, 2e-3])
 
 
 def test_closed_command_at_the_singular_configurations_and_limits_exactly():
@@ -217,7 +234,7 @@ class CompiledRun:
                 fmu.open()
                 opened.append(fmu)
             instances, trajs = [], []
-            for (fmu, lengths), spec in zip(fmus, self.specs):
+            for (fmu, _), spec in zip(fmus, self.specs):
                 names = output_names(fmu)
                 y = fmu.get(names)
                 trajs.append(spec["traj"](y[3:6].copy()))
@@ -516,3 +533,45 @@ def test_tripod_walk_compiled_equals_python(leg_fmu, compiled_calls):
         for name in oa:
             np.testing.assert_allclose(oa[name], ob[name], rtol=TOL, atol=1e-15, err_msg=name)
     assert np.ptp(a.body[:, 0]) > 0.01  # the robot walked
+
+
+def test_scheduled_foot_forces_on_the_dynamic_leg_compiled_equal_python(dyn_fmu, compiled_calls):
+    # The dynamic leg with ground forces on the foot as scheduled inputs, through the master's run_loop.
+    leg = iface.leg_from_fmu(dyn_fmu)
+    n = 1500
+    time = np.arange(n + 1) * H
+    force = np.column_stack([2.0 * np.sin(6.0 * time), np.zeros(n + 1), -5.0 * (time > 0.5)])  # N
+    runs = {}
+    for engine in ("python", "compiled"):
+        with CoSimulationFMU(dyn_fmu, start_values=iface.start_values(leg)) as fmu:
+            outputs = iface.STANDARD_OUTPUTS + master.extra_outputs(fmu)
+            p0 = fmu.get(outputs[3:6])
+            p_des, v_des = master.sampled_path(trajectory.stroke(p0, 0.02, 0.02), time, H)
+            ch = master.Channel(fmu, outputs, ResolvedRateController(leg.lengths, step=H), p_des, v_des,
+                                schedule=("f_foot_x", "f_foot_y", "f_foot_z"), schedule_values=force)
+            master.run_loop(time, H, [ch], engine=engine)
+            runs[engine] = ch
+    assert compiled_calls == [1]
+    a, b = runs["compiled"], runs["python"]
+    np.testing.assert_allclose(a.Y, b.Y, rtol=TOL, atol=TOL)
+    np.testing.assert_allclose(a.U, b.U, rtol=TOL, atol=TOL)
+    for name, values in a.controller.log.items():
+        np.testing.assert_allclose(values, b.controller.log[name], rtol=TOL, atol=1e-15, err_msg=name)
+    # The forces reached the FMU: a run without them ends elsewhere.
+    with CoSimulationFMU(dyn_fmu, start_values=iface.start_values(leg)) as fmu:
+        ch = master.Channel(fmu, a.outputs, ResolvedRateController(leg.lengths, step=H), a.p_des, a.v_des)
+        master.run_loop(time, H, [ch], engine="compiled")
+    assert np.abs(ch.Y[-1] - a.Y[-1]).max() > 1e-6
+
+
+def test_a_changed_source_gets_a_new_cache_entry(tmp_path, monkeypatch):
+    import shutil
+
+    copy = tmp_path / "native"
+    shutil.copytree(compiled.NATIVE_DIR, copy)
+    monkeypatch.setattr(compiled, "NATIVE_DIR", str(copy))
+    before = compiled.build_key()
+    assert before == compiled.build_key()  # deterministic
+    with open(copy / "loop.c", "a") as fh:
+        fh.write("/* changed */\n")
+    assert compiled.build_key() != before

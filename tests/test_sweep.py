@@ -18,8 +18,8 @@ import time
 
 import numpy as np
 import pytest
-
 from conftest import ROOT, run_cli
+
 from cosim.sweep import spec
 from cosim.sweep.cli import best_rows, main
 from cosim.sweep.points import grid_product, latin_hypercube
@@ -149,6 +149,37 @@ def _closed_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+@pytest.mark.fmu
+def test_grid_times_samples_and_command_lines(leg_fmu):
+    sweep = spec.from_dict({"command": "simulate",
+                            "options": {"fmu": leg_fmu, "lengths": [0.05, 0.10, 0.10]},
+                            "grid": {"scenario": ["stroke", "step"]},
+                            "samples": {"n": 3, "seed": 7, "ranges": {"L2": [0.06, 0.14], "speed": [10, 40]}}})
+    assert [p.values["scenario"] for p in sweep.points] == ["stroke"] * 3 + ["step"] * 3
+    samples = latin_hypercube({"L2": (0.06, 0.14), "speed": (10.0, 40.0)}, 3, seed=7)
+    for p, s in zip(sweep.points, samples + samples):
+        assert {k: p.values[k] for k in s} == s
+        args = spec.parse_point(p.argv)  # the command's own parser reads back the very numbers
+        assert args.lengths == [0.05, s["L2"], 0.10] and args.speed == s["speed"]
+        assert args.scenario == p.values["scenario"] and args.fmu == leg_fmu
+    assert len({p.key for p in sweep.points}) == 6
+
+
+@pytest.mark.fmu
+def test_a_kept_metric_the_run_lacks_is_an_error_before_anything_is_written(tmp_path, leg_fmu):
+    from cosim.errors import ConfigError
+    from cosim.sweep.store import SweepStore
+
+    sweep = spec.from_dict({"command": "simulate", "options": {"fmu": leg_fmu}, "grid": {"speed": [10.0, 20.0]},
+                            "metrics": {"keep": ["max_error_m", "nope"]}})
+    store = SweepStore(str(tmp_path / "out"), sweep)
+    store.add(sweep.points[0], {"status": "error", "error": "x", "wall_s": 0.1, "worker": "w", "metrics": {}})
+    with pytest.raises(ConfigError, match="'nope' is not in the run's summary"):
+        store.add(sweep.points[1], {"status": "ok", "error": "", "wall_s": 0.1, "worker": "w",
+                                    "metrics": {"max_error_m": 1e-6}})
+    assert not (tmp_path / "out").exists()
 
 
 # -- start values reach the FMU ------------------------------------------------------------
@@ -358,9 +389,14 @@ def test_a_killed_worker_loses_nothing(slow_run, tmp_path, dask_cluster):
                                      "--no-plot"], cwd=ROOT, env=ENV, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     _wait_rows(out / "sweep.csv", 3, proc)
-    victim_address, victim = sorted(_worker_pids(dask_cluster).items())[0]
-    os.kill(victim, signal.SIGKILL)
+    from distributed import Client
+
+    with Client(dask_cluster, timeout=30) as c:
+        victim_address, victim = sorted(c.run(os.getpid).items())[0]
+        in_flight = c.processing()[victim_address]
+        os.kill(victim, signal.SIGKILL)
     kept = (out / "sweep.csv").read_text().count("\n") - 1
+    assert in_flight, "the worker had no point to lose"
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 0, stderr
     assert kept < 16, "the worker was killed after the sweep had finished"

@@ -45,4 +45,6 @@ if ! .venv/bin/python -c "import rumoca, importlib.metadata as m; assert m.versi
   CARGO_PROFILE_RELEASE_LTO=off CARGO_PROFILE_RELEASE_OPT_LEVEL=1 CARGO_PROFILE_RELEASE_CODEGEN_UNITS=64 \
     .venv/bin/python -m pip install --disable-pip-version-check --progress-bar off "rumoca==${RUMOCA_VERSION}"
 fi
+# The project itself, editable, for the console script `hexapod-cosim` (the same as `python -m cosim`).
+.venv/bin/python -m pip install -q --disable-pip-version-check --no-deps -e .
 say "done: $(.venv/bin/python -c 'import importlib.metadata as m; print(", ".join(f"{p} {m.version(p)}" for p in ("rumoca","fmpy","numpy","scipy","control","matplotlib")))')"

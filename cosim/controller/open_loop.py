@@ -68,7 +68,9 @@ def open_command(q, xdot_d, params):
     det : float
         det J_v / (L2 L3 (L1 + L2 + L3)), dimensionless, signed.
     """
-    c1, s1, reach, ((a, b), (c, d)) = kinematics.linear_jacobian_factors(q, params.lengths)
+    t1, t2, t3 = _floats3(q)
+    L1, L2, L3 = params.lengths
+    c1, s1, reach, ((a, b), (c, d)) = kinematics.jacobian_factors(t1, t2, t3, L1, L2, L3)
     vx, vy, vz = _floats3(xdot_d)
     # The velocity in the leg's frame (e_t, e_r, e_z): J_v qdot = v  <=>  B qdot = R^T v.
     wt, wr, wz = c1 * vy - s1 * vx, c1 * vx + s1 * vy, vz

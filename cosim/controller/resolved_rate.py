@@ -186,8 +186,9 @@ def closed_command(q, x, x_d, xdot_d, params):
     # Everything below is Python float arithmetic on the factors of J_v = R B
     # (kinematics.linear_jacobian_factors): numpy's per-call overhead on 3x3 and
     # scalar operations (svd, solve, clip, norm) was most of a step's time (make bench).
-    c1, s1, reach, ((a, b), (c, d)) = kinematics.linear_jacobian_factors(q, params.lengths)
     q0, q1, q2 = _floats3(q)
+    L1, L2, L3 = params.lengths
+    c1, s1, reach, ((a, b), (c, d)) = kinematics.jacobian_factors(q0, q1, q2, L1, L2, L3)
     px, py, pz = _floats3(x)
     dx, dy, dz = _floats3(x_d)
     vx, vy, vz = _floats3(xdot_d)

@@ -16,8 +16,11 @@ import sys
 import time
 
 from cosim.errors import CosimError
+from cosim.fmu import first_line
 
 DEFAULT_OUT = "reports/sweep"
+#: Times a point is submitted again after its input files were lost with the workers holding them.
+MAX_RESUBMIT = 3
 
 
 def add_parser(subparsers):
@@ -122,7 +125,7 @@ def connect(scheduler, workers, timeout):
             client = Client(scheduler, timeout=timeout)
         except Exception as exc:  # OSError, TimeoutError, ValueError for a malformed address
             raise CosimError(f"cannot reach the Dask scheduler at {scheduler} within {timeout:g} s "
-                             f"({_first_line(exc)}); start one with 'dask scheduler' (see README) or drop "
+                             f"({first_line(exc)}); start one with 'dask scheduler' (see README) or drop "
                              "--scheduler for a local cluster") from None
         try:
             client.wait_for_workers(1, timeout=timeout)
@@ -158,20 +161,40 @@ def _run_points(client, sweep, todo, files, store, total, quiet):
 
     from cosim.sweep.worker import run_point
 
-    # hash=False: a key of its own, so a release of an earlier sweep's copy (same bytes, same
-    # hashed key) cannot take this one with it ("lost dependencies").
-    data = {path: client.scatter(content, broadcast=True, hash=False) for path, content in files.items()}
-    futures = {}
-    for p in todo:
+    data = {}
+
+    def scatter():
+        # hash=False: a key of its own, so a release of an earlier copy of the same bytes
+        # (same hashed key) cannot take this one with it.
+        for path, content in files.items():
+            if path not in data or data[path].status != "finished":
+                data[path] = client.scatter(content, broadcast=True, hash=False)
+
+    def submit(p):
         names = {dest: (sweep.file_sha256[path], os.path.basename(path)) for dest, path in p.files.items()}
         fut = client.submit(run_point, sweep.command, p.argv, p.start_values, names,
                             *(data[path] for path in p.files.values()), pure=False)
         futures[fut] = p
+        return fut
+
+    scatter()
+    futures = {}
+    for p in todo:
+        submit(p)
+    resubmitted = {}
     bar = tqdm(total=total, initial=total - len(todo), unit="point", file=sys.stderr, disable=quiet,
                leave=False, smoothing=0.1)
     try:
-        for fut in as_completed(futures):
+        pending = as_completed(list(futures))
+        for fut in pending:
             point = futures.pop(fut)
+            if fut.status == "cancelled" and resubmitted.get(point.index, 0) < MAX_RESUBMIT:
+                # Its input files were lost with every worker that held them (all died at once):
+                # send them again and run the point again, rather than record a failure that is not its own.
+                resubmitted[point.index] = resubmitted.get(point.index, 0) + 1
+                scatter()
+                pending.add(submit(point))
+                continue
             store.add(point, _result(fut))
             fut.release()
             bar.update(1)
@@ -194,7 +217,7 @@ def _result(fut):
         message = ("the worker running this point died each time it was tried (a crash inside the FMU?); "
                    "run it alone with python -m cosim to see why")
     except Exception as exc:
-        message = f"unexpected {type(exc).__name__}: {_first_line(exc)}"
+        message = f"unexpected {type(exc).__name__}: {first_line(exc)}"
     return {"status": "error", "error": message, "wall_s": math.nan, "worker": "", "metrics": {}}
 
 
@@ -210,6 +233,7 @@ def _shutdown(client, cluster):
 def _meta(sweep, store, args, started, n_workers, complete):
     import importlib.metadata as md
     import platform
+    import subprocess
 
     from cosim.sweep.store import param_types
 
@@ -222,6 +246,12 @@ def _meta(sweep, store, args, started, n_workers, complete):
             versions[pkg] = md.version(pkg)
         except md.PackageNotFoundError:
             pass
+    try:
+        here = os.path.dirname(os.path.abspath(__file__))
+        versions["cosim_git_commit"] = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True,
+                                                      text=True, timeout=10).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        versions["cosim_git_commit"] = None
     fmu = sweep.kind.fmu_option
     fmus = sorted({p.files[fmu] for p in sweep.points if fmu in p.files})
     return {
@@ -285,7 +315,8 @@ def _best_and_figures(rows, sweep, metrics, out_dir, plot):
             written.append("best.csv")
             print(f"  best by {sweep.objective} ({sweep.goal}):")
             for r in best[:min(3, len(best))]:
-                values = ", ".join(f"{p} = {r[p]!r}" for p in params)
+                values = ", ".join(f"{p} = {r[p]:.6g}" if isinstance(r[p], float) else f"{p} = {r[p]}"
+                                   for p in params)
                 print(f"    point {r['point'] + 1}: {values}: {sweep.objective} = {r[sweep.objective]:.6g}")
         if plot:
             from cosim.sweep import figures
@@ -304,12 +335,7 @@ def _read(path):
 
 
 def _utc(t):
-    return datetime.datetime.fromtimestamp(t, datetime.timezone.utc).isoformat(timespec="seconds")
-
-
-def _first_line(exc):
-    text = str(exc).strip()
-    return text.splitlines()[0] if text else type(exc).__name__
+    return datetime.datetime.fromtimestamp(t, datetime.UTC).isoformat(timespec="seconds")
 
 
 def main(argv=None):

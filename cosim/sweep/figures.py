@@ -87,27 +87,39 @@ def metric_figure(rows, params, metric):
         ax.set_title(zlabel)
         return fig
     n = len(params)
-    fig = Figure(figsize=(2.4 * n + 1, 2.4 * n), layout="constrained")
+    # The lower triangle and the diagonal only (the upper one mirrors it); no constrained
+    # layout, which costs seconds on a grid of axes.
+    fig = Figure(figsize=(2.2 * n + 1.2, 2.2 * n))
     axes = fig.subplots(n, n, squeeze=False)
+    fig.subplots_adjust(left=0.09, right=0.86, bottom=0.08, top=0.93, wspace=0.08, hspace=0.08)
     mappable = None
     for i, pi in enumerate(params):
         for j, pj in enumerate(params):
             ax = axes[i, j]
+            if j > i:
+                ax.set_visible(False)
+                continue
             if i == j:
                 x, labels = _numeric(ok, pj)
-                xs, xlabel = shown(pj, x) if labels is None else (x, pj)
+                xs = shown(pj, x)[0] if labels is None else x
                 ax.plot(xs, z, ".", ms=4)
                 _ticks(ax.xaxis, labels)
-                ax.set_ylabel(zlabel if j == 0 else "")
+                ax.yaxis.tick_right()
+                if _norm(z) is not None:
+                    ax.set_yscale("log")
             else:
                 mappable = _scatter(ax, ok, pj, pi, z)
             if i == n - 1:
                 ax.set_xlabel(_label(ok, pj))
+            else:
+                ax.tick_params(labelbottom=False)
             if j == 0 and i != j:
                 ax.set_ylabel(_label(ok, pi))
+            elif i != j:
+                ax.tick_params(labelleft=False)
     if mappable is not None:
-        fig.colorbar(mappable, ax=axes, label=zlabel, shrink=0.6)
-    fig.suptitle(f"{zlabel} over the swept parameters")
+        fig.colorbar(mappable, cax=fig.add_axes((0.89, 0.2, 0.02, 0.6)), label=zlabel)
+    fig.suptitle(f"{zlabel} over the swept parameters (diagonal: {zlabel} itself)")
     return fig
 
 
@@ -189,7 +201,8 @@ def best_figure(best, params, objective, goal):
     y = np.arange(len(best))[::-1]
     ax.barh(y, z)
     ax.set_yticks(y, labels, fontsize=8)
-    ax.set(xlabel=zlabel, title=f"best {len(best)} designs by {objective} ({'smallest' if goal == 'min' else 'largest'})")
+    which = "smallest" if goal == "min" else "largest"
+    ax.set(xlabel=zlabel, title=f"best {len(best)} designs by {objective} ({which})")
     return fig
 
 

@@ -9,8 +9,8 @@ The hexapod commands (``walk``, ``payload``) add an entry to :data:`KINDS`.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 #: Options a point never takes: the sweep writes one table, not a directory per point.
 OUTPUT_OPTIONS = ("out", "no_plot", "draw_leg", "quiet")

@@ -44,7 +44,7 @@ import json
 import math
 import os
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from cosim.errors import ConfigError
 from cosim.sweep.kinds import KINDS, OUTPUT_OPTIONS
@@ -141,10 +141,10 @@ class Sweep:
     goal: str = "min"
     best: int = 5
     description: str = ""
-    meta: dict = field(default_factory=dict)
 
     @property
     def kind(self):
+        """The :class:`~cosim.sweep.kinds.PointKind` of the sweep's command."""
         return KINDS[self.command]
 
 
@@ -341,10 +341,9 @@ def _parameter(name, actions, elements, where):
     try:
         a = _option(actions, name, where, "parameter")
     except ConfigError:
-        raise ConfigError(f"{where}: unknown parameter {name!r}; sweep an option "
-                          f"({', '.join(a.option_strings[0].lstrip('-') for a in actions if a.dest not in OUTPUT_OPTIONS)}), "
-                          f"one value of a multi-value option ({', '.join(elements)}) or an FMU variable as start.NAME"
-                          ) from None
+        options = ", ".join(a.option_strings[0].lstrip("-") for a in actions if a.dest not in OUTPUT_OPTIONS)
+        raise ConfigError(f"{where}: unknown parameter {name!r}; sweep an option ({options}), one value of a "
+                          f"multi-value option ({', '.join(elements)}) or an FMU variable as start.NAME") from None
     if isinstance(a.metavar, tuple) or a.nargs not in (None, 0):
         parts = ", ".join(a.metavar) if isinstance(a.metavar, tuple) else "its values"
         raise ConfigError(f"{where}: {name!r} takes several values; sweep them one by one ({parts})")
@@ -515,8 +514,3 @@ def _check_files(points, kind, base_start, params):
                 raise ConfigError(f"the FMU variable {name} of {path} is not a Float64 parameter or start value")
     return sha
 
-
-def describe_product(sweep):
-    """One line: how many points, from which parameters."""
-    names = ", ".join(p.name for p in sweep.parameters)
-    return f"{len(sweep.points)} points over {names}"

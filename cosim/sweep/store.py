@@ -159,6 +159,7 @@ class SweepStore:
 
     @property
     def columns(self):
+        """Column names, in order: point, key, the parameters, status, error, wall_s, worker, the metrics."""
         return ["point", "key", *self.params, *FIXED, *(self.metrics or ())]
 
     def _open(self):

@@ -15,13 +15,14 @@ import time
 import numpy as np
 
 from cosim.errors import ConfigError, CosimError
+from cosim.fmu import first_line
 
 _parser = None
 _pool = None
 
 
 def fmu_pool():
-    """This process's :class:`cosim.fmu.FMUPool`: one instance per FMU, reused across points with fmi3Reset.
+    """The :class:`cosim.fmu.FMUPool` of this process: one instance per FMU, reused across points with fmi3Reset.
 
     The one place that decides reuse: return None here for a fresh
     instance per point.
@@ -68,10 +69,10 @@ def run_point(command, argv, start_values, file_names, *file_data):
         res = KINDS[command].run(args, dict(start_values), fmu_pool())
         metrics = flatten(res.summary())
     except CosimError as exc:
-        status, error = "error", _first_line(exc)
+        status, error = "error", first_line(exc)
     except Exception as exc:
         # Not a failure the run foresaw (a bug, an FMU crash caught by ctypes): still one row, named as such.
-        status, error = "error", f"unexpected {type(exc).__name__}: {_first_line(exc)}"
+        status, error = "error", f"unexpected {type(exc).__name__}: {first_line(exc)}"
     return {"status": status, "error": error, "wall_s": time.perf_counter() - t0,
             "worker": worker_name(), "metrics": metrics}
 
@@ -133,7 +134,7 @@ def _local_dir():
 
 
 def worker_name():
-    """This worker's address (tcp://HOST:PORT), or ``local-PID`` outside a Dask worker."""
+    """The address of this worker (tcp://HOST:PORT), or ``local-PID`` outside a Dask worker."""
     try:
         from distributed import get_worker
 
@@ -152,8 +153,3 @@ def _parse(argv):
 
         _parser = build_parser()
     return parse_with(_parser, argv)
-
-
-def _first_line(exc):
-    text = str(exc).strip()
-    return text.splitlines()[0] if text else type(exc).__name__
