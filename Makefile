@@ -3,7 +3,7 @@
 #   make test       the test suite (builds what it needs first)
 #   make setup      .venv with pinned packages and rumoca (first time: ~20 min, compiles rumoca)
 #   make fmu        build every fmus/*.fmu from modelica/
-#   make ssp        the stroke scenario's closed loop as fmus/HexapodLegStroke.ssp
+#   make ssp        the stroke's closed loop (fmus/HexapodLegStroke.ssp) and the walking hexapod (fmus/HexapodTripod.ssp)
 #   make report     regenerate the study: reports/report.html and .pdf
 #   make design     gain design of the closed-loop controller: reports/design/
 #   make bench      benchmarks: reports/bench/ (print only; never fail)
@@ -22,8 +22,11 @@ LEG_FMU        := fmus/HexapodLeg.fmu
 DYN_FMU        := fmus/HexapodLegDynamic.fmu
 CONTROLLER_FMU := fmus/HexapodLegController.fmu
 TRAJECTORY_FMU := fmus/HexapodLegStrokeTrajectory.fmu
-FMUS           := $(LEG_FMU) $(DYN_FMU) $(CONTROLLER_FMU) $(TRAJECTORY_FMU)
+GAIT_FMU       := fmus/HexapodLegGait.fmu
+CLOSED_FMU     := fmus/HexapodLegClosedController.fmu
+FMUS           := $(LEG_FMU) $(DYN_FMU) $(CONTROLLER_FMU) $(TRAJECTORY_FMU) $(GAIT_FMU) $(CLOSED_FMU)
 STROKE_SSP     := fmus/HexapodLegStroke.ssp
+TRIPOD_SSP     := fmus/HexapodTripod.ssp
 
 # make simulate [SCENARIO=step] [SIM_FMU=fmus/HexapodLegDynamic.fmu] [SIM_ARGS="--speed 10"]
 SCENARIO ?= stroke
@@ -65,20 +68,26 @@ MODEL.$(LEG_FMU)        := HexapodLeg.Leg
 MODEL.$(DYN_FMU)        := HexapodLeg.LegDynamic
 MODEL.$(CONTROLLER_FMU) := HexapodLeg.Controller
 MODEL.$(TRAJECTORY_FMU) := HexapodLeg.StrokeTrajectory
+MODEL.$(GAIT_FMU)       := HexapodLeg.Gait
+MODEL.$(CLOSED_FMU)     := HexapodLeg.ClosedController
 
 # Order-only on the set-up: a new pin updates .venv but does not rebuild the FMUs.
 $(FMUS): $(MODELICA_SRC) fmus/build_fmu.py | $(STAMP)
 	$(PY) fmus/build_fmu.py --model $(MODEL.$@) --out $@
 
-ssp: $(STROKE_SSP)
+ssp: $(STROKE_SSP) $(TRIPOD_SSP)
 
 $(STROKE_SSP): $(LEG_FMU) $(CONTROLLER_FMU) $(TRAJECTORY_FMU) fmus/build_ssp.py cosim/ssp.py cosim/kinematics.py
 	$(PY) fmus/build_ssp.py --out $@
 
+# The walking hexapod as one system: gait -> six controllers -> six legs -> controllers.
+$(TRIPOD_SSP): $(LEG_FMU) $(GAIT_FMU) $(CLOSED_FMU) fmus/build_ssp.py cosim/ssp.py cosim/gait.py cosim/robot.py cosim/robots/default.toml
+	$(PY) fmus/build_ssp.py --system tripod --out $@
+
 simulate: $(STAMP) $(SIM_FMU)
 	$(PY) -m cosim simulate --fmu $(SIM_FMU) --scenario $(SCENARIO) --out reports/simulate --draw-leg $(SIM_ARGS)
 
-test: $(STAMP) $(FMUS) $(STROKE_SSP)
+test: $(STAMP) $(FMUS) $(STROKE_SSP) $(TRIPOD_SSP)
 	$(PY) -m pytest -q tests
 
 walk: $(STAMP) $(WALK_FMU)

@@ -20,13 +20,11 @@ import math
 import pstats
 import time
 
+import loops
 import numpy as np
 
-from cosim import controller as controller_module
 from cosim import kinematics, leg_fmu, master
 from cosim.fmu import CoSimulationFMU, value_references
-
-import loops
 
 
 def _per_call_us(fn, n, *args):
@@ -90,7 +88,7 @@ def call_costs(fmu_path, step, n_calls, start_values, lengths, controllers):
         vr = (ctypes.c_uint32 * n_out)(*value_references(md, names))
         buf = (ctypes.c_double * n_out)()
         costs["FMI: raw ctypes fmi3GetFloat64 (no fmpy wrapper)"] = _per_call_us(
-            getattr(slave.dll, "fmi3GetFloat64"), n_calls, slave.component, vr, n_out, buf, n_out)
+            slave.dll.fmi3GetFloat64, n_calls, slave.component, vr, n_out, buf, n_out)
         y = read()
 
     q, x = y[0:3], y[3:6]
@@ -98,13 +96,9 @@ def call_costs(fmu_path, step, n_calls, start_values, lengths, controllers):
     v = np.array([-0.02, 0.0, 0.0])
     for label, ctrl in controllers.items():
         costs[f"controller '{label}' (whole call)"] = _per_call_us(ctrl, n_calls, 0.0, q, x, x_d, v)
-        if hasattr(ctrl, "reset"):
-            ctrl.reset()  # the closed controller logs every call
+        ctrl.reset()  # the closed controller logs every call
     J = kinematics.linear_jacobian(q, lengths)
-    Jl = J.tolist()
     costs["  kinematics.linear_jacobian"] = _per_call_us(kinematics.linear_jacobian, n_calls, q, lengths)
-    if hasattr(controller_module, "solve3"):
-        costs["  controller.solve3 (3x3 LU, Python floats)"] = _per_call_us(controller_module.solve3, n_calls, Jl, [0.1, 0.2, 0.3])
     costs["  numpy: np.linalg.solve (3x3)"] = _per_call_us(np.linalg.solve, n_calls, J, v)
     costs["  numpy: np.linalg.det (3x3)"] = _per_call_us(np.linalg.det, n_calls, J)
     costs["  numpy: np.linalg.svd (3x3)"] = _per_call_us(np.linalg.svd, n_calls, J)
@@ -144,7 +138,7 @@ def profile_master(fmu_path, step, duration, controller=None, top=12):
     n = len(res.time) - 1
     stats = pstats.Stats(prof)
     rows = []
-    for (file, line, name), (cc, nc, tt, ct, _) in stats.stats.items():
+    for (file, line, name), (_cc, nc, tt, ct, _) in stats.stats.items():
         rows.append({"function": f"{name} ({_short(file)}:{line})", "calls": nc,
                      "own_us_per_step": 1e6 * tt / n, "cumulative_us_per_step": 1e6 * ct / n})
     rows.sort(key=lambda r: -r["own_us_per_step"])

@@ -94,7 +94,7 @@ def time_master(fmu_path, step, duration, controller=None):
             "controller": res.meta.get("controller")}, res
 
 
-def time_walk(fmu_path, step, duration):
+def time_walk(fmu_path, step, duration, engine="python"):
     """Run the hexapod walk (six instances of the FMU, the same loop) once; return its timing.
 
     A tripod walk of two cycles filling ``duration`` (default robot, closed
@@ -113,7 +113,7 @@ def time_walk(fmu_path, step, duration):
     clock = _LoopClock()
     t0 = time.perf_counter()
     res = walk(load_robot(), GAITS["tripod"], WalkCommand(cycle_time=duration / 2, cycles=2.0), fmu_path,
-               step=step, progress=clock)
+               step=step, progress=clock, engine=engine)
     total = time.perf_counter() - t0
     n = len(res.time) - 1
     return {"loop_us_per_step": 1e6 * (clock.t1 - clock.t0) / n, "total_s": total, "n_steps": n}

@@ -21,9 +21,9 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, ROOT)
 
+import loops  # noqa: E402
 import numpy as np  # noqa: E402
 
-import loops  # noqa: E402
 from cosim import leg_fmu, master  # noqa: E402
 
 
@@ -53,7 +53,7 @@ def main():
     peak_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     # The master's default controller, built here so its own per-step state can be inspected.
     lengths, _ = leg_fmu.fmu_defaults(args.fmu)
-    controller = master.make_controller(None, lengths, args.step) if hasattr(master, "make_controller") else None
+    controller = master.make_controller(None, lengths, args.step)
     res = master.simulate(args.fmu, loops.make_scenario(args.duration), step=args.step, duration=args.duration,
                           controller=controller)
     peak_after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss

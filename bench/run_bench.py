@@ -35,11 +35,12 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, ROOT)
 
-import numpy as np  # noqa: E402
-
 import anatomy  # noqa: E402
 import commands  # noqa: E402
+import compiled_bench  # noqa: E402
 import loops  # noqa: E402
+import numpy as np  # noqa: E402
+
 from cosim import leg_fmu, master  # noqa: E402
 from cosim.cli import guarded  # noqa: E402
 from cosim.controller import InverseJacobianController  # noqa: E402
@@ -78,8 +79,9 @@ def measure_loops(fmu_path, c_loop, step, duration, repeats, log):
     loops.time_fmpy(fmu_path, step, duration, start, u_const)
 
     samples = {"master": [], "master_total": [], "fmpy": [], "fmpy_total": [], "open": [], "open_total": [],
-               "six": [], "six_total": []}
+               "six": [], "six_total": [], "compiled": [], "ecos": [], "six_compiled": []}
     loops.time_walk(fmu_path, step, duration)
+    compiled_bench.time_master(fmu_path, step, duration, "compiled")  # compiles once, if not cached
     open_res = res
     for i in range(repeats):
         t, res = loops.time_master(fmu_path, step, duration)
@@ -95,6 +97,13 @@ def measure_loops(fmu_path, c_loop, step, duration, repeats, log):
         t = loops.time_walk(fmu_path, step, duration)
         samples["six"].append(t["loop_us_per_step"])
         samples["six_total"].append(t["total_s"])
+        us, cres = compiled_bench.time_master(fmu_path, step, duration, "compiled")
+        samples["compiled"].append(us)
+        samples["six_compiled"].append(loops.time_walk(fmu_path, step, duration, engine="compiled")["loop_us_per_step"])
+        try:
+            samples["ecos"].append(compiled_bench.time_ecos(fmu_path, step, n, u_const)[0])
+        except Exception as exc:  # Ecos missing here: the other figures still stand
+            log(f"bench: Ecos not timed: {exc}")
         log(f"bench: repeat {i + 1}/{repeats}: master {samples['master'][-1]:.2f} us/step, "
             f"fmpy {samples['fmpy'][-1]:.2f} us/step, six legs {samples['six'][-1]:.2f} us/step")
     if not also_open:
@@ -114,7 +123,8 @@ def measure_loops(fmu_path, c_loop, step, duration, repeats, log):
     checks["c_loop_vs_master_open_last_command_max_abs_diff"] = float(np.max(np.abs(c["u_last"] - open_res.qdot_cmd[-1])))
     # With the commands held constant the kinematic leg's angles are q0 + u t: fmpy ran what we think.
     q_fmpy = np.array([fres[name][-1] for name in leg_fmu.JOINT_ANGLES])
-    checks["fmpy_final_angles_vs_q0_plus_u_T_max_abs_diff"] = float(np.max(np.abs(q_fmpy - (np.asarray(q0) + u_const * n * step))))
+    q_exact = np.asarray(q0) + u_const * n * step
+    checks["fmpy_final_angles_vs_q0_plus_u_T_max_abs_diff"] = float(np.max(np.abs(q_fmpy - q_exact)))
     return {
         "n_steps": n,
         "default_controller": default_name,
@@ -128,6 +138,10 @@ def measure_loops(fmu_path, c_loop, step, duration, repeats, log):
         "c_limit": stats(c["loop_us_per_step"]),
         "c_total_s": stats(c["total_s"]),
         "paired_ratio_master_fmpy": stats([a / b for a, b in zip(samples["master"], samples["fmpy"])]),
+        "master_compiled": stats(samples["compiled"]),
+        "ecos": stats(samples["ecos"]),
+        "six_legs_compiled": stats(samples["six_compiled"]),
+        "compiled_equals_python": bool(np.array_equal(cres.q, res.q) and np.array_equal(cres.qdot_cmd, res.qdot_cmd)),
         "six_legs": stats(samples["six"]),
         "six_legs_total_s": stats(samples["six_total"]),
         "paired_ratio_six_one": stats([a / b for a, b in zip(samples["six"], samples["master"])]),
@@ -167,6 +181,9 @@ def report_text(data):
     if L["default_controller"] != InverseJacobianController.name:
         rows.append(("(1o) master, open InverseJacobianController", L["master_open"], L["master_open_total_s"]))
     rows += [("(6) six-leg walk: the same loop, six instances", L["six_legs"], L["six_legs_total_s"]),
+             ("(1c) master, closed controller, compiled engine", L["master_compiled"], stats([])),
+             ("(6c) six-leg walk, compiled engine", L["six_legs_compiled"], stats([])),
+             ("(4) Ecos stepping the FMU, open loop (its own loop)", L["ecos"], stats([])),
              ("(2) fmpy.simulate_fmu, constant input", L["fmpy"], L["fmpy_total_s"]),
              ("(3) C loop via the FMI 3 C API (limit)", L["c_limit"], L["c_total_s"])]
     for label, s, tot in rows:
@@ -184,13 +201,19 @@ def report_text(data):
         f"ratio 1/3 (master / C loop) {_fmt(r13, '.1f')}",
         f"ratio 6/1 (six legs / one leg) {_fmt(r61)}   target <= 6.5: {'met' if r61 <= 6.5 else 'NOT met'} "
         f"(per-repeat {_fmt(p61['min'])}..{_fmt(p61['max'])})",
+        f"ratio 1c/3 (compiled / C limit) {_fmt(data['ratio_compiled_c'])}   target <= 1.5: "
+        f"{'met' if data['ratio_compiled_c'] <= 1.5 else 'NOT met'}",
+        f"ratio 1c/4 (compiled, closed loop / Ecos, open loop) {_fmt(data['ratio_compiled_ecos'])}   target <= 1: "
+        f"{'met' if data['ratio_compiled_ecos'] is not None and data['ratio_compiled_ecos'] <= 1 else 'NOT met'}; "
+        f"compiled = Python run bit for bit: {L['compiled_equals_python']}",
     ]
     if L["default_controller"] != InverseJacobianController.name:
         lines.append(f"ratio 1o/2 (open master / fmpy) {_fmt(data['ratio_master_open_fmpy'])}; "
                      f"ratio 1o/3 (open master / C loop, the same loop) {_fmt(data['ratio_master_open_c'], '.1f')}")
     ch = L["checks"]
     lines += [
-        f"checks: C loop reproduces the open master's final outputs to {ch['c_loop_vs_master_open_final_outputs_max_abs_diff']:.1e} "
+        "checks: C loop reproduces the open master's final outputs to "
+        f"{ch['c_loop_vs_master_open_final_outputs_max_abs_diff']:.1e} "
         f"and its last command to {ch['c_loop_vs_master_open_last_command_max_abs_diff']:.1e}; "
         f"fmpy's final angles = q0 + u T to {ch['fmpy_final_angles_vs_q0_plus_u_T_max_abs_diff']:.1e} rad",
         "",
@@ -293,7 +316,7 @@ def _run(argv=None):
     log("bench: where the step time goes")
     default = data["loops"]["default_controller"]
     controllers = {"open": InverseJacobianController(lengths)}
-    if default != InverseJacobianController.name and hasattr(master, "make_controller"):
+    if default != InverseJacobianController.name:
         controllers = {default: master.make_controller(None, lengths, args.step), **controllers}
     data["call_costs_us"] = anatomy.call_costs(args.fmu, args.step, cfg["calls"], start, lengths, controllers)
     data["profile"] = anatomy.profile_master(args.fmu, args.step, cfg["duration"])
@@ -318,6 +341,12 @@ def _run(argv=None):
         "ratio_master_fmpy": med["master"] / med["fmpy"],
         "ratio_master_open_fmpy": med["master_open"] / med["fmpy"],
         "ratio_master_c": med["master"] / med["c_limit"],
+        "master_compiled_us_per_step": L["master_compiled"]["median"],
+        "ecos_us_per_step": L["ecos"]["median"],
+        "ratio_compiled_c": L["master_compiled"]["median"] / med["c_limit"],
+        "ratio_compiled_ecos": (L["master_compiled"]["median"] / L["ecos"]["median"]) if L["ecos"]["median"] else None,
+        "ratio_python_compiled": med["master"] / L["master_compiled"]["median"],
+        "six_legs_compiled_us_per_step": L["six_legs_compiled"]["median"],
         "six_legs_us_per_step": L["six_legs"]["median"],
         "ratio_six_legs_one_leg": L["six_legs"]["median"] / med["master"],
         "ratio_master_open_c": med["master_open"] / med["c_limit"],
@@ -346,7 +375,7 @@ def _run(argv=None):
         "cpu": _cpu_name(),
         "cores": os.cpu_count(),
         "load_average": list(os.getloadavg()),
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
     }
     text = report_text(data)
     with atomic_outputs(args.out) as target:

@@ -1,6 +1,6 @@
 """Sweep throughput: points per second with 1 and 2 local worker processes on the same sweep.
 
-    python bench/sweep_bench.py [--fmu fmus/HexapodLeg.fmu] [--points 36] [--quick] [--json FILE]
+    python bench/sweep_bench.py [--fmu fmus/HexapodLeg.fmu] [--points 100] [--quick] [--json FILE]
 
 The sweep is a grid of link lengths L2 x L3 on the step scenario (the shape
 of ``make sweep``). Each cluster is started and warmed up (every worker has
@@ -67,21 +67,23 @@ def throughput(sweep, workers):
         with tempfile.TemporaryDirectory() as tmp:
             files = {path: open(path, "rb").read() for path in sweep.file_sha256}
             store = SweepStore(os.path.join(tmp, "run"), sweep)
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             cli._run_points(client, sweep, sweep.points, files, store, total=len(sweep.points), quiet=True)
             seconds = time.perf_counter() - t0
+            client_cpu = time.process_time() - c0
             store.close({})
             failed = sum(r["status"] != "ok" for r in read_table(os.path.join(tmp, "run")).to_pylist())
     finally:
         cli._shutdown(client, cluster)
     n = len(sweep.points)
-    return {"workers": workers, "points": n, "failed": failed, "seconds": seconds, "points_per_s": n / seconds}
+    return {"workers": workers, "points": n, "failed": failed, "seconds": seconds,
+            "client_cpu_s": client_cpu, "points_per_s": n / seconds}
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fmu", default=os.path.join(ROOT, "fmus", "HexapodLeg.fmu"))
-    ap.add_argument("--points", type=int, default=36, help="points in the sweep (a square grid; default 36)")
+    ap.add_argument("--points", type=int, default=100, help="points in the sweep (a square grid; default 100)")
     ap.add_argument("--quick", action="store_true", help="9 points (tests)")
     ap.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     args = ap.parse_args(argv)
@@ -96,7 +98,7 @@ def main(argv=None):
     for r in runs:
         failed = f", {r['failed']} points failed" if r["failed"] else ""
         print(f"  {r['workers']} worker{'s' if r['workers'] > 1 else ' '}: {r['points_per_s']:7.2f} points/s "
-              f"({r['seconds']:.2f} s{failed})")
+              f"({r['seconds']:.2f} s; client and scheduler CPU {r['client_cpu_s']:.2f} s{failed})")
     print(f"  2 workers / 1 worker = {ratio:.2f} (goal >= 1.8; load average {os.getloadavg()[0]:.1f} "
           f"on {os.cpu_count()} cores)")
     if args.json:

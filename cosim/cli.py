@@ -14,7 +14,7 @@ import sys
 import numpy as np
 
 from cosim.errors import CosimError
-from cosim.leg import link_lengths
+from cosim.leg import lengths_of
 
 DEFAULT_FMU = "fmus/HexapodLeg.fmu"
 DEFAULT_OUT = "reports/simulate"
@@ -225,7 +225,7 @@ def _report(args):
 
     if args.lengths is not None:
         try:
-            link_lengths(args.lengths)
+            lengths_of(args.lengths)
         except ValueError as exc:
             raise CosimError(str(exc)) from None
     import os
@@ -452,7 +452,7 @@ def _kinematics(args):
     q = np.deg2rad(args.q) if args.deg else np.asarray(args.q, dtype=float)
     lengths = kin.STUDY_LENGTHS if args.lengths is None else args.lengths
     try:
-        link_lengths(lengths)
+        lengths_of(lengths)
     except ValueError as exc:
         raise CosimError(str(exc)) from None
     J = kin.geometric_jacobian(q, lengths)

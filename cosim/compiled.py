@@ -147,7 +147,7 @@ def compile_library(out_path):
         os.close(fd)
     except OSError as exc:
         raise NativeError(f"cannot write the compiled engine to {directory} ({exc.strerror}); "
-                          "set COSIM_NATIVE_CACHE to a writable directory or use --engine python") from None
+                          "set COSIM_NATIVE_CACHE to a writable directory or use --engine python") from exc
     cmd = [cc, *CFLAGS, "-I", NATIVE_DIR, "-I", fmi_include_dir(), "-o", tmp,
            *(os.path.join(NATIVE_DIR, s) for s in SOURCES), "-lm"]
     try:
@@ -181,7 +181,7 @@ def _load(path):
     try:
         lib = ctypes.CDLL(path)
     except OSError as exc:
-        raise NativeError(f"cannot load the compiled engine {path}: {exc} (delete it to rebuild)") from None
+        raise NativeError(f"cannot load the compiled engine {path}: {exc} (delete it to rebuild)") from exc
     if lib.cosim_abi_version() != ABI_VERSION:
         raise NativeError(f"the compiled engine {path} has ABI {lib.cosim_abi_version()}, not {ABI_VERSION}; "
                           "delete it to rebuild")

@@ -47,8 +47,8 @@ import numpy as np
 
 from cosim import kinematics
 from cosim.errors import ConfigError
+from cosim.leg import lengths_of
 from cosim.results import jsonable
-from cosim.leg import link_lengths
 
 #: The default design specification: loop crossover (Hz), least phase margin (deg), least gain margin (dB).
 SPEC = {"crossover_hz": 4.0, "phase_margin_deg": 60.0, "gain_margin_db": 10.0}
@@ -145,11 +145,11 @@ def linear_plant(fmu_path, q0=None, lengths=None):
     start_values : dict of str to float
         The trimmed states (servo integrators, N m) by name, {} for the kinematic leg.
     """
-    from cosim import leg_fmu, master
+    from cosim import leg_fmu
     from cosim.linearise import linearise
 
-    default_lengths, default_q0 = leg_fmu.fmu_defaults(fmu_path)
-    lengths = link_lengths(default_lengths if lengths is None else lengths)
+    lengths_fmu, default_q0 = leg_fmu.fmu_defaults(fmu_path)
+    lengths = lengths_of(lengths_fmu if lengths is None else lengths)
     q0 = tuple(float(a) for a in (default_q0 if q0 is None else q0))
     start = {**dict(zip(leg_fmu.LENGTHS, lengths)), **dict(zip(leg_fmu.INITIAL_ANGLES, q0))}
     from cosim.fmu import read_model_description

@@ -32,7 +32,6 @@ import tempfile
 import numpy as np
 
 from cosim.controller import Controller
-
 from cosim.errors import CosimError, FMUError
 
 
@@ -49,7 +48,7 @@ def ecospy():
         raise EcosError("ecospy is not installed in this Python; run 'make setup'") from None
     except OSError as exc:
         raise EcosError(f"ecospy cannot load its engine ({_first_line(exc)}); "
-                        "it needs Debian's libtbb12: run 'make setup' (as root) or apt-get install libtbb12") from None
+                        "it needs Debian's libtbb12: run 'make setup' (as root) or apt-get install libtbb12") from exc
     module.EcosLib.set_log_level("warn")
     return module
 
@@ -122,6 +121,7 @@ class OneStepDelay(Controller):
         return self.controller.signals()
 
     def __call__(self, t, q, x, x_d, xdot_d):
+        """The command computed at the previous call (the first call's at the first two)."""
         current = np.array(self.controller(t, q, x, x_d, xdot_d), dtype=float)
         applied = current if self._previous is None else self._previous
         self._previous = current
@@ -201,7 +201,7 @@ def run_fmu(fmu_path, inputs, outputs, step, n_steps, start_values=None, instanc
                 structure.add_parameter_set("start", {f"{instance}::{k}": float(v) for k, v in start_values.items()})
             sim = mod.EcosSimulation(structure=structure, step_size=float(step))
         except Exception as exc:
-            raise EcosError(f"Ecos cannot load {fmu_path}: {_first_line(exc) or _first_line(printed())}") from None
+            raise EcosError(f"Ecos cannot load {fmu_path}: {_first_line(exc) or _first_line(printed())}") from exc
     try:
         with quiet_stdio():
             ok = sim.init(0.0, "start" if start_values else None)
@@ -268,7 +268,7 @@ def run_ssp(ssp_path, identifiers=None, stop=None):
         try:
             sim = mod.EcosSimulation(step_size=structure.step, ssp_path=os.path.abspath(ssp_path))
         except Exception as exc:
-            raise EcosError(f"Ecos cannot load {ssp_path}: {_first_line(exc) or _first_line(printed())}") from None
+            raise EcosError(f"Ecos cannot load {ssp_path}: {_first_line(exc) or _first_line(printed())}") from exc
     try:
         # Ecos applies the SSD's parameter bindings only when init() names their set.
         with quiet_stdio():

@@ -347,7 +347,7 @@ def plan_walk(robot, g, command, step):
 
     # Lift-off and touch-down times per leg; no lift-off after the walk, swings under way land.
     swings = []  # per leg: list of (t_lift, t_touch)
-    for i, off in enumerate(g.offsets):
+    for off in g.offsets:
         legs = []
         k = -1
         while True:

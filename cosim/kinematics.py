@@ -6,7 +6,7 @@ Conventions used throughout (SI, as inside every module of this package):
 * ``q`` is a 1D array of shape (3,): (theta_1, theta_2, theta_3) for hip,
   knee and ankle;
 * ``lengths`` is a :class:`cosim.leg.Leg` or the three link lengths
-  (L1, L2, L3) in m, checked by :func:`cosim.leg.link_lengths`;
+  (L1, L2, L3) in m, checked by :func:`cosim.leg.lengths_of`;
 * frames 0..3 are the DH frames of the study: frame 0 is the base frame fixed
   on the robot body, frame i is attached to link i, frame 3 is the foot.
 
@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 # The study's leg is defined in cosim.leg; its constants are re-exported here.
-from cosim.leg import STUDY_LENGTHS, STUDY_Q0, link_lengths  # noqa: F401
+from cosim.leg import STUDY_LENGTHS, STUDY_Q0, lengths_of  # noqa: F401
 
 
 @dataclass(frozen=True)
@@ -285,7 +285,7 @@ def reachable(p, lengths=STUDY_LENGTHS) -> bool:
 
 def _lengths(lengths):
     # A Leg, or three numbers (m), checked by cosim.leg (a tuple of floats passes at once).
-    return link_lengths(lengths)
+    return lengths_of(lengths)
 
 
 def _angles(q):

@@ -31,7 +31,7 @@ DEFAULT_JOINT_LIMITS = tuple(tuple(float(x) for x in np.deg2rad(row))
                              for row in ((0.0, 180.0), (-90.0, 120.0), (0.0, 160.0)))
 
 
-def link_lengths(value):
+def lengths_of(value):
     """``value`` (a :class:`Leg` or three numbers, m) as a checked tuple of three floats.
 
     Raises
@@ -102,7 +102,7 @@ class Leg:
 
     def __post_init__(self):
         set_ = object.__setattr__  # frozen: normalise once, here
-        set_(self, "lengths", link_lengths(self.lengths))
+        set_(self, "lengths", lengths_of(self.lengths))
         set_(self, "qlim", joint_limits(self.qlim))
         q0 = np.asarray(self.q0, dtype=float).reshape(-1)
         if q0.shape != (3,) or not np.all(np.isfinite(q0)):

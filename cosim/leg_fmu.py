@@ -68,8 +68,8 @@ def leg_from_fmu(fmu_path, lengths=None, q0=None, qlim=DEFAULT_JOINT_LIMITS, nam
     -------
     Leg
     """
-    default_lengths, default_q0 = fmu_defaults(fmu_path)
-    return Leg(default_lengths if lengths is None else lengths, qlim,
+    lengths_fmu, default_q0 = fmu_defaults(fmu_path)
+    return Leg(lengths_fmu if lengths is None else lengths, qlim,
                default_q0 if q0 is None else q0, name)
 
 

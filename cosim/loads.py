@@ -86,11 +86,15 @@ def distribute_weight(feet, com, weight):
         The vertical forces, N (least norm; see the module docstring).
         With fewer than three stance feet, or all on one line, the
         balance has no exact solution: the least-squares one is returned.
+        Non-finite feet, centre of mass or weight give NaN forces (refused by :func:`cosim.walk.walk`).
     """
     P = np.asarray(feet, dtype=float)[:, :2]
     c = np.asarray(com, dtype=float)[:2]
     if len(P) == 0:
         return np.zeros(0)
+    if not (np.all(np.isfinite(P)) and np.all(np.isfinite(c)) and np.isfinite(weight)):
+        # No balance to solve (lstsq would fail on NaN): NaN forces, which walk refuses before any FMU gets them.
+        return np.full(len(P), np.nan)
     A = np.vstack([np.ones(len(P)), P[:, 0] - c[0], P[:, 1] - c[1]])
     b = np.array([weight, 0.0, 0.0])
     # lstsq gives the least-norm solution of an under-determined consistent system.

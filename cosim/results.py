@@ -203,7 +203,7 @@ def atomic_outputs(out_dir):
         staging = tempfile.mkdtemp(prefix=".partial-", dir=out_dir)
     except OSError as exc:
         raise CosimError(f"cannot write to the output directory {out_dir}: {exc.strerror}; "
-                         "pass a writable directory with --out") from None
+                         "pass a writable directory with --out") from exc
     names = []
 
     def target(name):
@@ -218,7 +218,7 @@ def atomic_outputs(out_dir):
         except OSError as exc:
             # A full disk, or a directory where an output file should go: one line, not a traceback.
             where = exc.filename2 or exc.filename or out_dir
-            raise CosimError(f"cannot write {where}: {exc.strerror}; free the space or pass another --out") from None
+            raise CosimError(f"cannot write {where}: {exc.strerror}; free the space or pass another --out") from exc
     finally:
         for name in os.listdir(staging):
             os.remove(os.path.join(staging, name))

@@ -9,6 +9,13 @@ controller::
     controller.qdot_cmd_{1,2,3}  -> leg.qdot_cmd_{1,2,3}
     leg.q_{1,2,3}                -> controller.q_{1,2,3}
 
+The walking hexapod (:func:`hexapod_system`) is one gait generator, six
+closed-loop controllers and six legs, wired per leg i::
+
+    gait.leg{i}_foot_{x,y,z}_des, gait.leg{i}_foot_v{x,y,z}_des -> controller{i}.foot_{x,y,z}_des, .foot_v{x,y,z}_des
+    leg{i}.q_{1,2,3}, leg{i}.foot_{x,y,z}                       -> controller{i}.q_{1,2,3}, .foot_{x,y,z}
+    controller{i}.qdot_cmd_{1,2,3}                              -> leg{i}.qdot_cmd_{1,2,3}
+
 SSP 1.0 has no element for the communication step size; the file carries
 it the way Ecos and the Open Simulation Platform do, as the annotation
 ``<osp:FixedStepAlgorithm baseStepSize="..."/>`` of the DefaultExperiment.
@@ -26,7 +33,7 @@ from dataclasses import dataclass, field
 from xml.etree import ElementTree as ET
 
 from cosim.errors import CosimError, FMUError
-from cosim.leg import link_lengths
+from cosim.leg import lengths_of
 
 SSD_NAME = "SystemStructure.ssd"
 NS = {
@@ -133,7 +140,11 @@ def write_ssp(path, structure, fmus):
     from cosim.fmu import read_model_description
 
     # One-line FMUError for a missing or broken FMU, SSPError for a connection it cannot take.
-    check_connections(structure, {c.name: read_model_description(fmus[c.name]) for c in structure.components})
+    described = {}
+    for c in structure.components:
+        if fmus[c.name] not in described:
+            described[fmus[c.name]] = read_model_description(fmus[c.name])
+    check_connections(structure, {c.name: described[fmus[c.name]] for c in structure.components})
     out_dir = os.path.dirname(os.path.abspath(path))
     if os.path.isdir(path):
         raise SSPError(f"--out {path} is a directory; pass the .ssp file to write")
@@ -144,8 +155,8 @@ def write_ssp(path, structure, fmus):
         os.close(fd)
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as z:
             z.writestr(SSD_NAME, ssd_xml(structure))
-            for c in structure.components:
-                z.write(fmus[c.name], c.source)
+            for source, fmu in _archive_members(structure, fmus).items():
+                z.write(fmu, source)
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
     except OSError as exc:
@@ -153,6 +164,16 @@ def write_ssp(path, structure, fmus):
     finally:
         if tmp is not None and os.path.exists(tmp):
             os.remove(tmp)
+
+
+def _archive_members(structure, fmus):
+    """Archive path -> FMU file, one entry per source: instances of one FMU share it (13 instances, 3 FMUs)."""
+    members = {}
+    for c in structure.components:
+        fmu = os.path.abspath(fmus[c.name])
+        if members.setdefault(c.source, fmu) != fmu:
+            raise SSPError(f"components sharing {c.source} are given different FMU files ({members[c.source]} and {fmu})")
+    return members
 
 
 def check_connections(structure, model_descriptions):
@@ -318,7 +339,7 @@ def closed_loop(step=1e-3, duration=2.0, q0=None, lengths=None, speed=0.02, stro
     from cosim import kinematics, leg_fmu
 
     q0 = np.asarray(kinematics.STUDY_Q0 if q0 is None else q0, dtype=float)
-    lengths = link_lengths(kinematics.STUDY_LENGTHS if lengths is None else lengths)
+    lengths = lengths_of(kinematics.STUDY_LENGTHS if lengths is None else lengths)
     p0 = kinematics.foot_position(q0, lengths)
     sources = {**DEFAULT_SOURCES, **(sources or {})}
     L = dict(zip(leg_fmu.LENGTHS, map(float, lengths)))
@@ -346,3 +367,121 @@ DEFAULT_SOURCES = {
     "controller": "resources/HexapodLegController.fmu",
     "leg": "resources/HexapodLeg.fmu",
 }
+
+
+#: Archive paths of the hexapod system's three FMUs.
+HEXAPOD_SOURCES = {
+    "gait": "resources/HexapodLegGait.fmu",
+    "controller": "resources/HexapodLegClosedController.fmu",
+    "leg": "resources/HexapodLeg.fmu",
+}
+
+#: Parameters of the closed controller FMU beside the lengths, SI, as its defaults (those of
+#: cosim.controller.resolved_rate: gain 1/s, sigma_0 and lambda_max m/rad, speed limit rad/s).
+CLOSED_CONTROLLER_DEFAULTS = {"K": 25.0, "sigma_0": 0.01, "lambda_max": 0.005, "speed_limit": 5.0}
+
+
+def hexapod_connections(n_legs=6):
+    """The hexapod system's connections, per leg (see the module docstring): 15 per leg."""
+    out = []
+    for i in range(1, n_legs + 1):
+        gait, ctrl, leg = "gait", f"controller{i}", f"leg{i}"
+        out += [(gait, f"leg{i}_foot_{a}_des", ctrl, f"foot_{a}_des") for a in "xyz"]
+        out += [(gait, f"leg{i}_foot_v{a}_des", ctrl, f"foot_v{a}_des") for a in "xyz"]
+        out += [(leg, f"q_{j}", ctrl, f"q_{j}") for j in (1, 2, 3)]
+        out += [(leg, f"foot_{a}", ctrl, f"foot_{a}") for a in "xyz"]
+        out += [(ctrl, f"qdot_cmd_{j}", leg, f"qdot_cmd_{j}") for j in (1, 2, 3)]
+    return tuple(out)
+
+
+def gait_parameters(robot, plan, step):
+    """The gait FMU's parameters (SI) that make it output ``plan``'s foot targets.
+
+    Parameters
+    ----------
+    robot : Robot
+    plan : WalkPlan
+        From :func:`cosim.gait.plan_walk` (its gait and command).
+    step : float
+        The communication step, s: the FMU's chord velocity looks ``h`` ahead.
+
+    Returns
+    -------
+    dict of str to float
+    """
+    g, c = plan.gait, plan.command
+    # With cycles given, the FMU's walk time cycles T is the plan's to the bit.
+    cycles = float(c.cycles) if c.distance is None else plan.walk_time / plan.cycle_time
+    p = {"duty": g.duty, "cycle_time": plan.cycle_time, "cycles": cycles, "speed": c.speed, "heading": c.heading,
+         "yaw_rate": c.yaw_rate, "step_height": c.step_height, "body_height": plan.info["body_height_m"],
+         "shift_x": c.shift[0], "shift_y": c.shift[1], "shift_z": c.shift[2],
+         "roll": c.roll, "pitch": c.pitch, "yaw": c.yaw, "h": step}
+    for i, (off, rl) in enumerate(zip(g.offsets, robot.legs), 1):
+        m = rl.mount
+        p.update({f"leg{i}_offset": off, f"leg{i}_mount_x": m.x, f"leg{i}_mount_y": m.y, f"leg{i}_mount_z": m.z,
+                  f"leg{i}_mount_yaw": m.yaw, f"leg{i}_neutral_x": rl.neutral[0], f"leg{i}_neutral_y": rl.neutral[1]})
+    return {k: float(v) for k, v in p.items()}
+
+
+def hexapod_system(robot, g, command, step=1e-3, controller=None, sources=None, name="HexapodTripod"):
+    """The walking hexapod as a SystemStructure: gait FMU, six closed controllers, six legs (SI units).
+
+    The plan (:func:`cosim.gait.plan_walk`) gives the gait's parameters,
+    each leg's initial angles (its foot on the first target) and the stop
+    time (the last swing landed, a whole number of steps).
+
+    Parameters
+    ----------
+    robot : Robot
+        Six legs: lengths (given to leg and controller), mounts and neutral feet (to the gait).
+    g : Gait
+    command : WalkCommand
+    step : float
+        Communication step, s.
+    controller : dict of str to float, optional
+        Closed controller parameters beside the lengths (:data:`CLOSED_CONTROLLER_DEFAULTS`).
+    sources : dict of str to str, optional
+        "gait", "controller", "leg" -> archive path; default :data:`HEXAPOD_SOURCES`.
+    name : str
+
+    Returns
+    -------
+    SystemStructure, WalkPlan
+    """
+    from cosim import leg_fmu
+    from cosim.gait import plan_walk
+
+    if len(robot.legs) != 6:
+        raise SSPError(f"the hexapod system needs six legs; {robot.source or robot.name} has {len(robot.legs)}")
+    plan = plan_walk(robot, g, command, step)
+    sources = {**HEXAPOD_SOURCES, **(sources or {})}
+    ctrl_params = {**CLOSED_CONTROLLER_DEFAULTS, **(controller or {})}
+    unknown = sorted(set(ctrl_params) - set(CLOSED_CONTROLLER_DEFAULTS))
+    if unknown:
+        raise SSPError(f"unknown closed controller parameter(s) {', '.join(unknown)}; "
+                       f"choose from {', '.join(CLOSED_CONTROLLER_DEFAULTS)}")
+    gait_outputs = {f"leg{i}_foot_{v}{a}_des": "output" for i in range(1, 7) for v in ("", "v") for a in "xyz"}
+    components = [Component("gait", sources["gait"], gait_outputs, gait_parameters(robot, plan, step))]
+    for i, rl in enumerate(robot.legs, 1):
+        L = dict(zip(leg_fmu.LENGTHS, map(float, rl.leg.lengths)))
+        components.append(Component(
+            f"controller{i}", sources["controller"],
+            {**{f"q_{j}": "input" for j in (1, 2, 3)}, **{f"foot_{a}": "input" for a in "xyz"},
+             **{f"foot_{a}_des": "input" for a in "xyz"}, **{f"foot_v{a}_des": "input" for a in "xyz"},
+             **{f"qdot_cmd_{j}": "output" for j in (1, 2, 3)}},
+            {**L, **{k: float(v) for k, v in ctrl_params.items()}}))
+        components.append(Component(
+            f"leg{i}", sources["leg"],
+            {**{f"qdot_cmd_{j}": "input" for j in (1, 2, 3)},
+             **{n: "output" for n in leg_fmu.JOINT_ANGLES + leg_fmu.FOOT}},
+            {**L, **dict(zip(leg_fmu.INITIAL_ANGLES, map(float, plan.q0[i - 1])))}))
+    structure = SystemStructure(
+        name, components, hexapod_connections(), float(step), 0.0, float(plan.time[-1]), "walk",
+        f"The hexapod walking ({g.name} gait, {plan.walk_time / plan.cycle_time:g} cycles of {plan.cycle_time:.4g} s): "
+        "gait -> six closed-loop controllers -> six legs -> controllers")
+    return structure, plan
+
+
+def hexapod_fmus(gait, controller, leg):
+    """Component name -> FMU file for :func:`write_ssp` of a :func:`hexapod_system`."""
+    return {"gait": gait, **{f"controller{i}": controller for i in range(1, 7)}, **{f"leg{i}": leg for i in range(1, 7)}}

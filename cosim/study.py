@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from cosim.symbolic import L, THETA
+from cosim.symbolic import THETA, L
 
 _t1, _t2, _t3 = THETA
 _L1, _L2, _L3 = L

@@ -19,7 +19,7 @@ import numpy as np
 import sympy as sp
 
 from cosim import kinematics
-from cosim.leg import link_lengths
+from cosim.leg import lengths_of
 
 #: Joint angles theta_1, theta_2, theta_3 (rad).
 THETA = sp.symbols("theta_1:4", real=True)
@@ -73,7 +73,8 @@ def symbolic_dh_table():
     tables = [kinematics.dh_table(tuple(p)) for p in probes]
     rows = []
     for i in range(3):
-        def affine(attr):
+        # Both helpers are called at once, inside this iteration: binding i late is what is meant.
+        def affine(attr, i=i):
             v0 = getattr(tables[0][i], attr)
             coeff = [getattr(tables[1 + j][i], attr) - v0 for j in range(3)]
             const = v0 - sum(coeff)
@@ -81,7 +82,7 @@ def symbolic_dh_table():
                 sp.nsimplify(c, tolerance=1e-12) * L[j] for j, c in enumerate(coeff))
             return sp.expand(expr)
 
-        def angle(attr):
+        def angle(attr, i=i):
             values = {getattr(t[i], attr) for t in tables}
             if len(values) != 1:
                 raise ValueError(f"DH row {i + 1}: {attr} depends on the link lengths")
@@ -285,7 +286,7 @@ def singular_families(lengths=kinematics.STUDY_LENGTHS):
         theta_3 = 0 (stretched), theta_3 = pi (folded), foot on the hip axis
         (rank 2), and the rank-1 intersections that exist for these lengths.
     """
-    L1, L2, L3 = link_lengths(lengths)
+    L1, L2, L3 = lengths_of(lengths)
     fams = [
         SingularFamily("leg stretched (knee-ankle-foot aligned)", "θ3 = 0 (mod 2π)", 2, (0.0, 0.3, 0.0)),
         SingularFamily("leg folded back on itself", "θ3 = π (mod 2π)", 2, (0.0, 0.3, np.pi)),
@@ -325,7 +326,7 @@ def hip_axis_theta3(theta2, lengths=kinematics.STUDY_LENGTHS):
     -------
     (plus, minus) : two 1D arrays like ``theta2``, rad
     """
-    L1, L2, L3 = link_lengths(lengths)
+    L1, L2, L3 = lengths_of(lengths)
     theta2 = np.asarray(theta2, dtype=float)
     u = -(L1 + L2 * np.cos(theta2)) / L3
     with np.errstate(invalid="ignore"):
@@ -343,7 +344,7 @@ def hip_axis_theta2_intervals(lengths=kinematics.STUDY_LENGTHS):
     -------
     list of (lo, hi) pairs, rad; empty if the foot can never reach the axis
     """
-    L1, L2, L3 = link_lengths(lengths)
+    L1, L2, L3 = lengths_of(lengths)
     lo_c, hi_c = max((-L3 - L1) / L2, -1.0), min((L3 - L1) / L2, 1.0)
     if lo_c > hi_c:
         return []

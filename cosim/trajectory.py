@@ -36,10 +36,12 @@ class Line:
     label: str = "line"
 
     def position(self, t):
+        """Points at times ``t`` (s, shape (n,)): shape (n, 3), m."""
         u = (t - self.t0) / (self.t1 - self.t0)
         return self.p0 + np.outer(u, self.p1 - self.p0)
 
     def velocity(self, t):
+        """Velocities at times ``t`` (s, shape (n,)): shape (n, 3), m/s."""
         v = (self.p1 - self.p0) / (self.t1 - self.t0)
         return np.broadcast_to(v, (np.size(t), 3)).copy()
 
@@ -67,10 +69,12 @@ class SwingArc:
         return u, du
 
     def position(self, t):
+        """Points at times ``t`` (s, shape (n,)): shape (n, 3), m."""
         u, _ = self._u(t)
         return self.p0 + np.outer(u, self.p1 - self.p0) + np.outer(self.lift * np.sin(np.pi * u), EZ)
 
     def velocity(self, t):
+        """Velocities at times ``t`` (s, shape (n,)): shape (n, 3), m/s."""
         u, du = self._u(t)
         dpdu = (self.p1 - self.p0)[None, :] + np.outer(self.lift * np.pi * np.cos(np.pi * u), EZ)
         return du[:, None] * dpdu
@@ -105,10 +109,12 @@ class Trajectory:
 
     @property
     def start(self):
+        """The first point, shape (3,), m."""
         return np.array(self.segments[0].p0, dtype=float)
 
     @property
     def end(self):
+        """The last point, shape (3,), m."""
         return np.array(self.segments[-1].p1, dtype=float)
 
     def position(self, t):
@@ -303,11 +309,11 @@ def from_toml(path, p0):
     except FileNotFoundError:
         raise ConfigError(f"trajectory file not found: {path}") from None
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"malformed TOML in {path}: {exc}") from None
+        raise ConfigError(f"malformed TOML in {path}: {exc}") from exc
     except UnicodeDecodeError:
         raise ConfigError(f"malformed TOML in {path}: not UTF-8 text; save it as a UTF-8 text file") from None
     except OSError as exc:
-        raise ConfigError(f"cannot read trajectory file {path}: {exc.strerror}") from None
+        raise ConfigError(f"cannot read trajectory file {path}: {exc.strerror}") from exc
 
     known = {"units", "speed", "times", "points", "name"}
     unknown = sorted(set(doc) - known)

@@ -26,6 +26,7 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
+
 #: The dynamic leg's body variables per link i: mass, centre of mass, inertia about it (joint-frame axes).
 def _body_names(i):
     return ([f"m_{i}"] + [f"rc_{i}_{a}" for a in "xyz"]

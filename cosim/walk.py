@@ -438,7 +438,7 @@ def walk_results(robot, plan, channels, legs, fmu_path, step, mass):
     margin = np.array([stability_margin(foot[plan.stance[k], k], com[k]) for k in range(n1)])
     width = len(STANDARD_OUTPUTS)
     outputs, reports = [], []
-    for i, ch in enumerate(channels):
+    for ch in channels:
         out = {name: ch.Y[:, width + j] for j, name in enumerate(ch.outputs[width:])}
         err = np.linalg.norm(ch.Y[:, 3:6] - ch.p_des, axis=1)
         reports.append(ch.controller.report(err, applied=n1 - 1))

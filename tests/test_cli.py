@@ -7,8 +7,8 @@ import zipfile
 import numpy as np
 import pytest
 
-from cosim import kinematics as kin
 from conftest import ROOT, run_cli
+from cosim import kinematics as kin
 
 pytestmark = pytest.mark.fmu  # runs the built FMUs (through the command line or by path)
 

@@ -7,12 +7,16 @@ import json
 import numpy as np
 import pytest
 
+from conftest import run_cli
 from cosim import kinematics as kin
 from cosim import master, results, trajectory
-from cosim.controller import (DEFAULT_JOINT_LIMITS, DEFAULT_SPEED_LIMIT, InverseJacobianController,
-                              ResolvedRateController)
+from cosim.controller import (
+    DEFAULT_JOINT_LIMITS,
+    DEFAULT_SPEED_LIMIT,
+    InverseJacobianController,
+    ResolvedRateController,
+)
 from cosim.errors import ConfigError, UnreachableError
-from conftest import run_cli
 
 P0 = kin.foot_position(kin.STUDY_Q0)
 

@@ -9,12 +9,13 @@ import control
 import numpy as np
 import pytest
 
+from conftest import run_cli
 from cosim import design, master, trajectory
-from cosim import leg_fmu as leg_names
 from cosim import kinematics as kin
+from cosim import leg_fmu as leg_names
 from cosim.controller import DEFAULT_GAIN
 from cosim.linearise import linearise
-from conftest import run_cli
+
 
 @pytest.fixture(scope="module")
 def kinematic_design(leg_fmu):
@@ -221,7 +222,7 @@ def test_design_at_lengths_whose_phase_crosses_at_the_nyquist_frequency(dyn_fmu)
     Ad, Bd, Cd, Dd, _ = cont2discrete((p.A, p.B, p.C, p.D), h, method="zoh")
     M = np.linalg.inv(kin.linear_jacobian(d.q0, d.lengths))
     for i in range(3):
-        def loop(f_hz):
+        def loop(f_hz, i=i):
             z = np.exp(2j * math.pi * f_hz * h)
             return d.gain * ((Cd @ np.linalg.solve(z * np.eye(len(Ad)) - Ad, Bd) + Dd) @ M)[i, i]
 

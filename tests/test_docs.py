@@ -12,9 +12,9 @@ import re
 
 import numpy as np
 import pytest
-from conftest import ROOT
 from fmpy import read_model_description
 
+from conftest import ROOT
 from cosim import design, master, trajectory
 from cosim import kinematics as kin
 from cosim.controller import (

@@ -5,10 +5,10 @@ import pathlib
 import numpy as np
 import pinocchio as pin
 import pytest
-from conftest import run_cli
 from PIL import Image
 from test_dynamics import DYN_FMU, default_parameters, reference_model
 
+from conftest import run_cli
 from cosim import figures, fmu_params, master, results, trajectory
 from cosim.figures import leg as draw
 

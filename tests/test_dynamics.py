@@ -35,9 +35,9 @@ from fmpy.fmi3 import FMU3Model, FMU3Slave
 from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
 
+from conftest import DYN_FMU, LEG_FMU  # test_draw and test_report_dynamics import DYN_FMU from here
 from cosim import kinematics as kin
 from cosim import master, trajectory
-from conftest import DYN_FMU, LEG_FMU  # test_draw and test_report_dynamics import DYN_FMU from here
 
 JOINTS = (1, 2, 3)
 ANGLES = ["hip.phi", "knee.phi", "ankle.phi"]
@@ -442,9 +442,10 @@ def test_a_non_finite_foot_force_fails_the_step_instead_of_returning_numbers(dyn
     """rumoca's FMU flags a non-finite equation value: fmi3DoStep (Co-Simulation) and the derivatives
     (Model Exchange) return fmi3Error, which cosim.fmu turns into an FMICallError naming the call.
     Saying which foot force was bad is the job of the master that sets it."""
+    from fmpy.fmi1 import FMICallException
+
     from cosim.errors import FMICallError
     from cosim.fmu import CoSimulationFMU, fmi_errors
-    from fmpy.fmi1 import FMICallException
 
     with CoSimulationFMU(dyn_fmu) as fmu:
         write, step = fmu.writer(FORCES), fmu.stepper()

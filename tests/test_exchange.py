@@ -18,11 +18,12 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 from lxml import etree
 
-from cosim import ecos, interfaces, kinematics as kin, master, ssp, trajectory
+from conftest import ROOT, run_cli
+from cosim import ecos, interfaces, master, ssp, trajectory
+from cosim import kinematics as kin
 from cosim import leg_fmu as leg_names
 from cosim.controller import InverseJacobianController
 from cosim.fmu import CoSimulationFMU
-from conftest import ROOT, run_cli
 
 pytestmark = pytest.mark.fmu  # runs the built FMUs (through the command line or by path)
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from cosim import cli
 from conftest import run_cli
+from cosim import cli
 
 RNG = np.random.default_rng(1)
 Q = RNG.uniform(-np.pi, np.pi, size=(40, 3))

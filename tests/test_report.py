@@ -20,8 +20,13 @@ pytestmark = pytest.mark.fmu  # runs the built FMUs (through the command line or
 
 FIGURES = ("fig-singularity-map", "fig-leg-initial", "fig-loop", "fig-foot-path-stroke", "fig-time-stroke",
            "fig-foot-path-step", "fig-time-step", "fig-dynamic-1", "fig-dynamic-2", "fig-10-bode", "fig-10-step")
+#: Section 11's figures (the hexapod, issues 11 and 12): drawn from the robot file's legs, not --lengths.
+HEXAPOD_FIGURES = (("fig-11-layout",) + tuple(f"fig-11-gait-{g}" for g in ("tripod", "ripple", "amble", "wave"))
+                   + tuple(f"fig-11-footprints-{g}" for g in ("tripod", "ripple", "amble", "wave"))
+                   + ("fig-11-margins", "fig-11-torques", "fig-11-forces"))
+FIGURES = FIGURES + HEXAPOD_FIGURES
 #: The section (1-based) each of FIGURES is in.
-FIGURE_SECTIONS = [4, 6, 7, 8, 8, 8, 8, 9, 9, 10, 10]
+FIGURE_SECTIONS = [4, 6, 7, 8, 8, 8, 8, 9, 9, 10, 10] + [11] * len(HEXAPOD_FIGURES)
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +61,7 @@ def test_both_files_with_every_section_in_order(reports):
     for d, html, pdf in reports.values():
         assert sorted(p.name for p in d.iterdir()) == ["report.html", "report.pdf"]
         heads = re.findall(r"<h2>(\d+)\. ([^<]+)</h2>", html)
-        assert [int(n) for n, _ in heads] == list(range(1, 11)) and len(SECTIONS) == 10
+        assert [int(n) for n, _ in heads] == list(range(1, 12)) and len(SECTIONS) == 11
         assert [h for _, h in heads] == list(SECTIONS)
         pos = [html.index(f'id="{f}"') for f in FIGURES]
         assert pos == sorted(pos)
@@ -124,10 +129,10 @@ def test_numbers_follow_the_lengths(reports):
     assert "truncated, not rounded (rounds to -64.28)" in a and "truncated, not rounded" not in b
     ia, ib = images(a), images(b)
     for fig in FIGURES:
-        if fig != "fig-loop":  # the loop diagram does not depend on the lengths
+        if fig != "fig-loop" and fig not in HEXAPOD_FIGURES:  # the loop diagram does not depend on the lengths
             assert ia[fig] != ib[fig], fig
-    # Only with other lengths than the FMUs' do sections 9 and 10 say the bodies were not rescaled.
-    assert "are not rescaled" not in a and b.count("are not rescaled") == 2
+    # Only with other lengths than the FMUs' do sections 9 and 10 say how the bodies follow them.
+    assert "link bodies follow the" not in a and b.count("link bodies follow the") == 2
 
 
 def test_sections_9_and_10_follow_the_lengths(reports, leg_fmu):
@@ -172,3 +177,28 @@ def test_bad_lengths_and_missing_fmu_are_one_line_errors(tmp_path, leg_fmu):
         lines = proc.stderr.strip().splitlines()
         assert len(lines) == 1 and lines[0].startswith("error: ") and fragment in lines[0], proc.stderr
         assert not out.exists() or list(out.iterdir()) == []
+
+
+def test_section_11_numbers_are_those_of_walks_run_here(reports, leg_fmu):
+    # The hexapod's walks rerun outside the report (same robot, gaits and commands): their numbers must be in it.
+    from cosim.gait import GAITS
+    from cosim.report.sections_hexapod import COMMAND
+    from cosim.robot import load_robot
+    from cosim.walk import walk
+
+    robot = load_robot()
+    _, html, _ = reports["default"]
+    section = html[html.index('<section id="s11">'):]
+    for name in ("tripod", "wave"):
+        s = walk(robot, GAITS[name], COMMAND, leg_fmu).summary()
+        row = (f'<td class="l">{name}</td><td class="">{s["duty_factor"]:.3f}</td><td class="">'
+               f'{s["cycle_time_s"]:.3f}</td><td class="">{1e3 * s["distance_m"]:.1f}</td><td class="">'
+               f'{s["min_stability_margin_mm"]:.2f}</td><td class="">{1e3 * s["max_stance_slip_mm"]:.4f}</td>')
+        assert row in section, name
+    dyn = walk(robot, GAITS["tripod"], COMMAND, str(DYN_FMU)).summary()
+    w = dyn["weakest_joint"]
+    assert f"at {w['peak_torque_Nm']:.3f} N·m, {100 * w['peak_share_of_stall']:.1f} % of its stall torque" in section
+    assert f"largest foot force is {dyn['max_foot_force_N']:.2f} N" in section
+    # Both reports (any lengths) have the same section 11: the robot file's legs.
+    _, html_l2, _ = reports["L2"]
+    assert f"{w['peak_torque_Nm']:.3f} N·m" in html_l2[html_l2.index('<section id="s11">'):]

@@ -2,10 +2,10 @@
 
 import numpy as np
 import pytest
+from test_dynamics import DYN_FMU
 
 from cosim.report import sections_dynamics as sd
 from cosim.results import Results
-from test_dynamics import DYN_FMU
 
 pytestmark = pytest.mark.fmu  # runs the built FMUs (through the command line or by path)
 

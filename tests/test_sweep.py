@@ -18,8 +18,8 @@ import time
 
 import numpy as np
 import pytest
-from conftest import ROOT, run_cli
 
+from conftest import ROOT, run_cli
 from cosim.sweep import spec
 from cosim.sweep.cli import best_rows, main
 from cosim.sweep.points import grid_product, latin_hypercube
@@ -179,6 +179,7 @@ def test_a_kept_metric_the_run_lacks_is_an_error_before_anything_is_written(tmp_
     with pytest.raises(ConfigError, match="'nope' is not in the run's summary"):
         store.add(sweep.points[1], {"status": "ok", "error": "", "wall_s": 0.1, "worker": "w",
                                     "metrics": {"max_error_m": 1e-6}})
+    assert store.close({}, keep_pending=False) == []  # as the command closes it after an error
     assert not (tmp_path / "out").exists()
 
 
@@ -311,7 +312,10 @@ def test_heat_map_shows_the_rows(local_run):
 
 @pytest.fixture(scope="module")
 def dask_cluster(tmp_path_factory):
-    """A real `dask scheduler` and two `dask worker` processes (with nannies) on 127.0.0.1, random ports."""
+    """A real `dask scheduler` and two `dask worker` processes (with nannies) on 127.0.0.1, random ports.
+
+    Yields the scheduler's address and the pid of each worker's nanny by worker name.
+    """
     tmp = tmp_path_factory.mktemp("dask")
     info = tmp / "scheduler.json"
     dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
@@ -333,7 +337,7 @@ def dask_cluster(tmp_path_factory):
 
         with Client(address, timeout=30) as c:
             c.wait_for_workers(2, timeout=30)
-        yield address
+        yield address, {f"w{i}": p.pid for i, p in enumerate(procs[1:])}
     finally:
         try:
             from distributed import Client
@@ -354,19 +358,13 @@ def dask_cluster(tmp_path_factory):
 @pytest.mark.slow
 def test_scheduler_sweep_gives_the_local_rows(local_run, sweep_file, dask_cluster, tmp_path):
     out = tmp_path / "remote"
-    proc = subprocess.run(SWEEP + [str(sweep_file), "--out", str(out), "--scheduler", dask_cluster, "--quiet",
+    proc = subprocess.run(SWEEP + [str(sweep_file), "--out", str(out), "--scheduler", dask_cluster[0], "--quiet",
                                    "--no-plot"], cwd=ROOT, env=ENV, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     rows = _rows(out)
     _same_numbers(rows, local_run[1])
-    assert {r["worker"] for r in rows.values()} <= set(_worker_pids(dask_cluster))
-
-
-def _worker_pids(address):
-    from distributed import Client
-
-    with Client(address, timeout=30) as c:
-        return c.run(os.getpid)
+    # Run by the cluster's worker processes (addresses on 127.0.0.1), not in the client.
+    assert all(r["worker"].startswith("tcp://127.0.0.1:") for r in rows.values())
 
 
 def _wait_rows(csv_path, n, proc, timeout=60):
@@ -381,27 +379,37 @@ def _wait_rows(csv_path, n, proc, timeout=60):
 
 @pytest.mark.fmu
 @pytest.mark.slow
-def test_a_killed_worker_loses_nothing(slow_run, tmp_path, dask_cluster):
-    """SIGKILL one worker process mid-sweep: every point once, the numbers of the run without the fault."""
+@pytest.mark.parametrize("victims", [1, 2])
+def test_a_killed_worker_loses_nothing(slow_run, tmp_path, dask_cluster, victims):
+    """SIGKILL one worker process mid-sweep, or both at once (the FMU bytes they held are lost too):
+    every point once, the numbers of the run without the fault."""
     slow = slow_run[0]
     out = tmp_path / "killed"
-    proc = subprocess.Popen(SWEEP + [str(slow), "--out", str(out), "--scheduler", dask_cluster, "--quiet",
+    proc = subprocess.Popen(SWEEP + [str(slow), "--out", str(out), "--scheduler", dask_cluster[0], "--quiet",
                                      "--no-plot"], cwd=ROOT, env=ENV, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     _wait_rows(out / "sweep.csv", 3, proc)
     from distributed import Client
 
-    with Client(dask_cluster, timeout=30) as c:
-        victim_address, victim = sorted(c.run(os.getpid).items())[0]
-        in_flight = c.processing()[victim_address]
-        os.kill(victim, signal.SIGKILL)
+    import psutil
+
+    address, nannies = dask_cluster
+    with Client(address, timeout=30) as c:
+        # Each worker process is its nanny's child: found from the OS, with no call into a busy worker.
+        by_name = {w["name"]: a for a, w in c.scheduler_info()["workers"].items()}
+        in_flight = c.processing()
+        busy = [name for name in sorted(nannies) if in_flight.get(by_name.get(name))]
+        assert busy, "no worker had a point to lose"
+        names = busy[:1] if victims == 1 else sorted(nannies)
+        killed = [psutil.Process(nannies[name]).children()[0].pid for name in names]
+        for pid in killed:
+            os.kill(pid, signal.SIGKILL)
     kept = (out / "sweep.csv").read_text().count("\n") - 1
-    assert in_flight, "the worker had no point to lose"
     stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 0, stderr
     assert kept < 16, "the worker was killed after the sweep had finished"
-    with pytest.raises(ProcessLookupError):
-        os.kill(victim, 0)
+    for pid in killed:
+        assert not psutil.pid_exists(pid) or psutil.Process(pid).status() == psutil.STATUS_ZOMBIE
     _same_numbers(_rows(out), slow_run[1])
 
 

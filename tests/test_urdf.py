@@ -4,10 +4,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from conftest import run_cli
 from cosim import kinematics as kin
 from cosim.robot import load_robot
 from cosim.urdf import link_inertials, urdf_text
-from conftest import run_cli
 
 ROBOT = load_robot()
 

@@ -5,13 +5,15 @@ import math
 import numpy as np
 import pytest
 
-from cosim import gait, kinematics as kin, robot as robot_mod, stability
+from conftest import ROOT, run_cli
+from cosim import gait, stability
+from cosim import kinematics as kin
+from cosim import robot as robot_mod
 from cosim.fmu import CoSimulationFMU
 from cosim.gait import GAITS, WalkCommand, plan_walk
 from cosim.leg_fmu import COMMANDS, STANDARD_OUTPUTS, start_values
 from cosim.robot import body_transform, load_robot
 from cosim.walk import walk
-from conftest import ROOT, run_cli
 
 ROBOT = load_robot()
 

@@ -97,4 +97,5 @@ class CallableController(Controller):
         self.name = name or getattr(function, "__name__", type(function).__name__)
 
     def __call__(self, t, q, x, x_d, xdot_d):
+        """The function's command (see :meth:`Controller.__call__`)."""
         return self.function(t, q, x, x_d, xdot_d)

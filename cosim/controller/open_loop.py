@@ -17,7 +17,7 @@ import numpy as np
 from cosim import kinematics
 from cosim.controller.base import Controller
 from cosim.errors import SingularityError
-from cosim.leg import STUDY_LENGTHS, link_lengths
+from cosim.leg import STUDY_LENGTHS, lengths_of
 
 
 @dataclass(frozen=True)
@@ -37,7 +37,7 @@ class OpenParams:
     singular_tol: float = 1e-3
 
     def __post_init__(self):
-        object.__setattr__(self, "lengths", link_lengths(self.lengths))
+        object.__setattr__(self, "lengths", lengths_of(self.lengths))
         object.__setattr__(self, "singular_tol", float(self.singular_tol))
 
     @property
@@ -100,7 +100,7 @@ class InverseJacobianController(Controller):
     name = "open"
 
     def __init__(self, lengths=STUDY_LENGTHS, singular_tol=1e-3):
-        self.params = OpenParams(link_lengths(lengths), singular_tol)
+        self.params = OpenParams(lengths_of(lengths), singular_tol)
         self.lengths = self.params.lengths
         self.singular_tol = self.params.singular_tol
         self._last_det_sign = 0.0
@@ -110,7 +110,7 @@ class InverseJacobianController(Controller):
         self._last_det_sign = 0.0
 
     def normalised_det(self, q):
-        """det J_v / (L2 L3 (L1 + L2 + L3)), dimensionless, at joint angles ``q`` (rad)."""
+        """Det J_v / (L2 L3 (L1 + L2 + L3)), dimensionless, at joint angles ``q`` (rad)."""
         return kinematics.det_linear_jacobian(q, self.lengths) / self.params.det_scale
 
     def __call__(self, t, q, x, x_d, xdot_d):

@@ -53,7 +53,7 @@ from cosim import kinematics
 from cosim.controller.base import Controller
 from cosim.controller.signal_log import SignalLog, intervals
 from cosim.errors import ConfigError
-from cosim.leg import DEFAULT_JOINT_LIMITS, STUDY_LENGTHS, joint_limits, link_lengths
+from cosim.leg import DEFAULT_JOINT_LIMITS, STUDY_LENGTHS, joint_limits, lengths_of
 
 #: Joint speed limit of the servos (rad/s), the same for the three joints: 5 rad/s = 286 deg/s,
 #: a hobby servo's no-load speed (0.2 s per 60 deg) with a margin.
@@ -113,7 +113,7 @@ class ClosedParams:
 
     def __post_init__(self):
         set_ = object.__setattr__  # frozen: normalise once, here
-        set_(self, "lengths", link_lengths(self.lengths))
+        set_(self, "lengths", lengths_of(self.lengths))
         gain = _positive_vector(self.gain, "feedback gain K (1/s)", allow_zero=True)
         step = self.step
         if not (isinstance(step, (int, float)) and math.isfinite(step) and step > 0):

@@ -42,7 +42,7 @@ def gait_figure(res, path):
     fig = new_figure(figsize=(10, 3.6), constrained_layout=True)
     ax = fig.add_subplot(1, 1, 1)
     h = res.meta["step"]
-    for i, name in enumerate(names):
+    for i in range(len(names)):
         for a, b in res.stance_intervals(i):
             ax.broken_barh([(res.time[a], res.time[b] - res.time[a] + h)], (i - 0.35, 0.7),
                            color=LEG_COLOURS[i])

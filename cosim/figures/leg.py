@@ -135,13 +135,13 @@ def _run_points(results):
     return np.stack([np.zeros((n, 3)), results.knee, results.ankle, results.foot], axis=1)
 
 
-def _run_lengths(results):
+def _run_geometry(results):
     return tuple(results.meta.get("lengths_m") or kinematics.STUDY_LENGTHS)
 
 
 def _bounds(results):
     P = MM * _run_points(results).reshape(-1, 3)
-    reach = MM * float(sum(_run_lengths(results)))
+    reach = MM * float(sum(_run_geometry(results)))
     plate = np.array([[-0.3 * reach, -0.25 * reach, 0.0], [0.2 * reach, 0.25 * reach, 0.0]])
     return np.vstack([P, MM * results.foot_des, plate])
 
@@ -173,7 +173,7 @@ def stills_figure(results, path, n=6, com=None, view=(22, -60)):
     view : (elevation, azimuth) in degrees
     """
     com = body_coms(results.meta.get("fmu")) if com is None else com
-    lengths = _run_lengths(results)
+    lengths = _run_geometry(results)
     idx = instants(results, n)
     cols = min(3, len(idx))
     rows = int(np.ceil(len(idx) / cols))
@@ -219,7 +219,7 @@ def animate(results, path, frames=30, fps=8, com=None, view=(22, -60), dpi=90):
     from PIL import Image
 
     com = body_coms(results.meta.get("fmu")) if com is None else com
-    lengths = _run_lengths(results)
+    lengths = _run_geometry(results)
     idx = instants(results, frames)
     pts = _run_points(results)
     fig = new_figure(figsize=(5.2, 5.2), dpi=dpi)

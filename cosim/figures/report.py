@@ -15,7 +15,7 @@ from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
 from cosim import kinematics, symbolic
 from cosim.figures.common import drawn_png, equal_axes_3d, fmu_label, new_figure, png_bytes
 from cosim.figures.foot_path import foot_path_figure
-from cosim.leg import link_lengths
+from cosim.leg import lengths_of
 from cosim.units import mm_list
 
 JOINT_NAMES = ("hip", "knee", "ankle")
@@ -36,7 +36,7 @@ def singularity_map(lengths, q0=None, joint_path=None):
     q0 : 3 floats, rad, optional -- marked
     joint_path : 2D array (N, 3), rad, optional -- a run's joint angles, drawn
     """
-    L1, L2, L3 = link_lengths(lengths)
+    L1, L2, L3 = lengths_of(lengths)
     lim = 2 * np.pi
     fig = new_figure(figsize=(7.6, 6.4), constrained_layout=True)
     ax = fig.add_subplot()

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim import kinematics, study, symbolic
-from cosim.leg import link_lengths
+from cosim.leg import lengths_of
 
 
 @dataclass
@@ -59,7 +59,7 @@ class Analysis:
     links_q0 : tuple of 3 arrays (4, 4) -- T_1^0, T_2^1, T_3^2 at q0 (m)
     J_q0 : array (6, 3) -- Jacobian at q0 (linear rows m/rad)
     entry_checks : list of EntryCheck
-    same_lengths_as_study : bool
+    same_geometry_as_study : bool
     """
 
     lengths: tuple
@@ -73,7 +73,7 @@ class Analysis:
     links_q0: tuple
     J_q0: np.ndarray
     entry_checks: list
-    same_lengths_as_study: bool
+    same_geometry_as_study: bool
 
 
 def analyse(lengths=kinematics.STUDY_LENGTHS, q0=kinematics.STUDY_Q0):
@@ -88,7 +88,7 @@ def analyse(lengths=kinematics.STUDY_LENGTHS, q0=kinematics.STUDY_Q0):
     -------
     Analysis
     """
-    lengths = link_lengths(lengths)
+    lengths = lengths_of(lengths)
     q0 = np.asarray(q0, dtype=float)
     d = symbolic.derive()
     sing = symbolic.singularity_analysis()
@@ -114,7 +114,7 @@ def analyse(lengths=kinematics.STUDY_LENGTHS, q0=kinematics.STUDY_Q0):
         lengths=lengths, q0=q0, derivation=d, singularities=sing,
         families=symbolic.singular_families(lengths), study_checks=checks, det_sign_vs_study=sign,
         frames_q0=kinematics.frame_transforms(q0, lengths), links_q0=kinematics.link_transforms(q0, lengths),
-        J_q0=J, entry_checks=entry_checks(J) if same else [], same_lengths_as_study=same,
+        J_q0=J, entry_checks=entry_checks(J) if same else [], same_geometry_as_study=same,
     )
 
 

@@ -33,8 +33,8 @@ def controller_runs(ideal_fmu, step=1e-3, cycles=100, lengths=None):
     dict
         ``drift``: name -> Results of the step cycles; ``stretch``: name -> Results.
     """
-    default_lengths, q0 = leg_fmu.fmu_defaults(ideal_fmu)
-    lengths = tuple(default_lengths if lengths is None else (float(x) for x in lengths))
+    lengths_fmu, q0 = leg_fmu.fmu_defaults(ideal_fmu)
+    lengths = tuple(lengths_fmu if lengths is None else (float(x) for x in lengths))
     drift = {name: master.simulate(ideal_fmu, lambda p0: trajectory.step_cycle(p0, cycles=cycles), step=step,
                                    lengths=lengths, controller=name) for name in ("open", "closed")}
     path = lambda p0: trajectory.stretched_path(p0, q0, lengths)  # noqa: E731
@@ -46,7 +46,7 @@ def controller_runs(ideal_fmu, step=1e-3, cycles=100, lengths=None):
         # The path is the report's, not the user's: say which lengths to change, not which waypoint.
         mm = ", ".join(f"{1e3 * x:g}" for x in lengths)
         raise UnreachableError(f"the report's path into the stretched leg cannot run at L1, L2, L3 = {mm} mm: "
-                               f"{str(exc).split(';')[0]}; choose other link lengths") from None
+                               f"{str(exc).split(';')[0]}; choose other link lengths") from exc
     return {"drift": drift, "stretch": stretch, "cycles": cycles}
 
 
@@ -87,14 +87,14 @@ def controller_section(ideal_fmu, dynamic_fmu, step=1e-3, cycles=100, figure_num
         "least squares near singular configurations (damping scheduled on the smallest singular value of "
         "J<sub>v</sub>: exact away from them, bounded near them), the servos' speed limit enforced by scaling the "
         "whole command, and joint angle limits that are never crossed.")]
-    default_lengths, _ = leg_fmu.fmu_defaults(d.fmu)
-    if not np.allclose(d.lengths, default_lengths, rtol=0, atol=1e-12):
-        # The dynamic FMU takes any link lengths, but its bodies are parameters of their own: say what was kept.
+    lengths_fmu, _ = leg_fmu.fmu_defaults(d.fmu)
+    if not np.allclose(d.lengths, lengths_fmu, rtol=0, atol=1e-12):
+        # The dynamic FMU takes any link lengths; its bodies follow them by its documented rule.
         out.append(p(
-            f"Lengths: the report's L1, L2, L3 = {mm} mm are set in both FMUs. The dynamic leg's masses, centres "
-            "of mass and inertias are its own parameters, chosen for the default "
-            f"{', '.join(f'{1e3 * x:g}' for x in default_lengths)} mm leg, and are not rescaled: the plant below is "
-            "the default bodies on the new links."))
+            f"Lengths: the report's L1, L2, L3 = {mm} mm are set in both FMUs (their defaults are "
+            f"{', '.join(f'{1e3 * x:g}' for x in lengths_fmu)} mm). The dynamic leg's link bodies follow the "
+            "lengths (tubes scale with their link, servos keep their mass), so the plant below is the leg at "
+            "these lengths."))
 
     out.append(p(
         f"<b>Gain design.</b> The plant is <code>{d.fmu}</code> linearised around its initial configuration "

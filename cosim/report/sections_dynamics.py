@@ -130,14 +130,15 @@ def ideal_vs_dynamic(pairs, figure_number="9"):
         "angle: its integral gain K<sub>i</sub> acts as a position stiffness, so a joint carrying a torque τ "
         "(friction, gravity, inertia) trails its commanded angle by about τ / K<sub>i</sub>.")]
     lengths = dyn0.meta.get("lengths_m")
-    default_lengths, _ = leg_fmu.fmu_defaults(dyn0.meta["fmu"])
-    if lengths is not None and not np.allclose(lengths, default_lengths, rtol=0, atol=1e-12):
-        # Both FMUs take any link lengths; the dynamic leg's bodies are parameters of their own.
+    lengths_fmu, _ = leg_fmu.fmu_defaults(dyn0.meta["fmu"])
+    if lengths is not None and not np.allclose(lengths, lengths_fmu, rtol=0, atol=1e-12):
+        # Both FMUs take any link lengths; the dynamic leg's bodies follow them by its documented rule.
         out.append(p(
-            f"Lengths: both legs run with L1, L2, L3 = {', '.join(f'{1e3 * x:g}' for x in lengths)} mm. The "
-            "dynamic leg's masses, centres of mass and inertias are its own parameters, chosen for the default "
-            f"{', '.join(f'{1e3 * x:g}' for x in default_lengths)} mm leg, and are not rescaled with the links: "
-            "these runs are the default bodies (servos included) on the new links."))
+            f"Lengths: both legs run with L1, L2, L3 = {', '.join(f'{1e3 * x:g}' for x in lengths)} mm (the "
+            f"FMUs' defaults are {', '.join(f'{1e3 * x:g}' for x in lengths_fmu)} mm). The dynamic leg's link "
+            "bodies follow the lengths: each link's tube scales with its length (mass per length, a uniform "
+            "rod), the servo or foot at its end keeps its mass and moves with the joint (see the model's "
+            "Documentation)."))
     n_intro = len(out)  # the table goes after the introduction
     rows = []
     for name, ideal, dyn in pairs:

@@ -54,7 +54,7 @@ def dof_and_dh(a):
             "<code>cosim.symbolic.symbolic_dh_table</code>.")
         + table(["link i", "a_i", "α_i", "d_i", "θ_i"], rows, left_columns=range(5))
         + p(f"Link lengths of this report: L1, L2, L3 = {mm_list(a.lengths)} mm"
-            + ("" if a.same_lengths_as_study else
+            + ("" if a.same_geometry_as_study else
                f" (the study's are {', '.join(map(str, study.LENGTHS_MM))} mm)") + ".")
     )
 
@@ -135,7 +135,7 @@ def _beside_study(a):
             if c and not c.ok:
                 classes[(len(rows), 3)] = "bad"
             rows.append([f"{names[i]} / q̇{j + 1}", f"{v:.4f}", f"{printed:g}", esc(verdict)])
-    head = ("Beside the study's table (its linear rows in mm/rad):" if a.same_lengths_as_study else
+    head = ("Beside the study's table (its linear rows in mm/rad):" if a.same_geometry_as_study else
             "Beside the study's table, which is for L = 50, 100, 100 mm (this report's lengths differ, so the "
             "values differ too):")
     out = p(head) + table(["entry", "computed", "study", "check"], rows, left_columns=(0, 3), cell_classes=classes)

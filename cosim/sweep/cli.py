@@ -21,6 +21,8 @@ from cosim.fmu import first_line
 DEFAULT_OUT = "reports/sweep"
 #: Times a point is submitted again after its input files were lost with the workers holding them.
 MAX_RESUBMIT = 3
+#: Most points in one task.
+MAX_BATCH = 8
 
 
 def add_parser(subparsers):
@@ -69,7 +71,7 @@ def run(args):
     files = {path: _read(path) for path in sweep.file_sha256}
     started = time.time()
     client, cluster = (None, None)
-    interrupted = False
+    interrupted = failed = False
     n_workers = 0
     try:
         if todo:
@@ -78,10 +80,15 @@ def run(args):
             _run_points(client, sweep, todo, files, store, total=len(sweep.points), quiet=args.quiet)
     except KeyboardInterrupt:
         interrupted = True
+    except BaseException:
+        failed = True
+        raise
     finally:
         try:
-            meta = _meta(sweep, store, args, started, n_workers, complete=not interrupted)
-            written = store.close(meta)
+            meta = _meta(sweep, store, args, started, n_workers, complete=not (interrupted or failed))
+            # After an error (an unreachable scheduler, a metric the runs lack) the rows held back
+            # are dropped: the sweep did not run as asked, and nothing new should look as if it had.
+            written = store.close(meta, keep_pending=not failed)
         finally:
             _shutdown(client, cluster)
     if interrupted:
@@ -155,13 +162,31 @@ def connect(scheduler, workers, timeout):
     return Client(cluster), cluster
 
 
-def _run_points(client, sweep, todo, files, store, total, quiet):
-    from distributed import as_completed
+def batch_size(n_points, n_workers):
+    """Points per task: several, so the client's cost per task (a few ms) is shared.
+
+    Yet at least four tasks per worker, so the work stays balanced and rows keep streaming.
+    """
+    return max(1, min(MAX_BATCH, n_points // (4 * max(1, n_workers))))
+
+
+def _batches(points, size):
+    """``points`` in lists of at most ``size``; the points of one list use the same input files."""
+    groups = {}
+    for p in points:
+        groups.setdefault(tuple(sorted(p.files.items())), []).append(p)
+    return [g[i:i + size] for g in groups.values() for i in range(0, len(g), size)]
+
+
+def _run_points(client, sweep, todo, files, store, total, quiet, batch=None):
+    """Run ``todo`` (spec Points) on ``client``'s cluster; hand each row to ``store`` as it arrives."""
+    from distributed import KilledWorker, as_completed
     from tqdm import tqdm
 
-    from cosim.sweep.worker import run_point
+    from cosim.sweep.worker import run_points
 
     data = {}
+    futures = {}
 
     def scatter():
         # hash=False: a key of its own, so a release of an earlier copy of the same bytes
@@ -170,34 +195,42 @@ def _run_points(client, sweep, todo, files, store, total, quiet):
             if path not in data or data[path].status != "finished":
                 data[path] = client.scatter(content, broadcast=True, hash=False)
 
-    def submit(p):
-        names = {dest: (sweep.file_sha256[path], os.path.basename(path)) for dest, path in p.files.items()}
-        fut = client.submit(run_point, sweep.command, p.argv, p.start_values, names,
-                            *(data[path] for path in p.files.values()), pure=False)
-        futures[fut] = p
+    def submit(points):
+        first = points[0]
+        names = {dest: (sweep.file_sha256[path], os.path.basename(path)) for dest, path in first.files.items()}
+        fut = client.submit(run_points, sweep.command, [(p.argv, p.start_values) for p in points], names,
+                            *(data[path] for path in first.files.values()), pure=False)
+        futures[fut] = points
         return fut
 
     scatter()
-    futures = {}
-    for p in todo:
-        submit(p)
+    size = batch or batch_size(len(todo), len(client.scheduler_info()["workers"]))
+    for points in _batches(todo, size):
+        submit(points)
     resubmitted = {}
     bar = tqdm(total=total, initial=total - len(todo), unit="point", file=sys.stderr, disable=quiet,
                leave=False, smoothing=0.1)
     try:
         pending = as_completed(list(futures))
         for fut in pending:
-            point = futures.pop(fut)
-            if fut.status == "cancelled" and resubmitted.get(point.index, 0) < MAX_RESUBMIT:
+            points = futures.pop(fut)
+            key = points[0].index
+            if fut.status == "cancelled" and resubmitted.get(key, 0) < MAX_RESUBMIT:
                 # Its input files were lost with every worker that held them (all died at once):
-                # send them again and run the point again, rather than record a failure that is not its own.
-                resubmitted[point.index] = resubmitted.get(point.index, 0) + 1
+                # send them again and run the points again, rather than record a failure not their own.
+                resubmitted[key] = resubmitted.get(key, 0) + 1
                 scatter()
-                pending.add(submit(point))
+                pending.add(submit(points))
                 continue
-            store.add(point, _result(fut))
+            if fut.status == "error" and len(points) > 1 and isinstance(fut.exception(), KilledWorker):
+                # One point of the batch kills its worker: run them one by one to find which.
+                for p in points:
+                    pending.add(submit([p]))
+                continue
+            for p, row in zip(points, _results(fut, len(points))):
+                store.add(p, row)
             fut.release()
-            bar.update(1)
+            bar.update(len(points))
     finally:
         bar.close()
         if futures:
@@ -207,8 +240,8 @@ def _run_points(client, sweep, todo, files, store, total, quiet):
                 pass  # shutting down after Ctrl-C or an error: the rows on disk are what matters
 
 
-def _result(fut):
-    """A worker's row, or an error row if the point could not run at all (its workers kept dying)."""
+def _results(fut, n):
+    """The workers' rows of a task of ``n`` points, or error rows if it could not run at all."""
     from distributed import KilledWorker
 
     try:
@@ -218,7 +251,7 @@ def _result(fut):
                    "run it alone with python -m cosim to see why")
     except Exception as exc:
         message = f"unexpected {type(exc).__name__}: {first_line(exc)}"
-    return {"status": "error", "error": message, "wall_s": math.nan, "worker": "", "metrics": {}}
+    return [{"status": "error", "error": message, "wall_s": math.nan, "worker": "", "metrics": {}}] * n
 
 
 def _shutdown(client, cluster):

@@ -210,15 +210,16 @@ class SweepStore:
             self._pq.write_table(pa.Table.from_pylist(self._pq_rows, schema=self._schema()))
         self._pq_rows = []
 
-    def close(self, meta):
+    def close(self, meta, keep_pending=True):
         """Finish both tables and write ``sweep.json`` (``meta``, JSON-able); return the paths written.
 
-        A sweep whose every point failed before any row was written still
-        gets its rows: the metric columns are then those of ``keep`` or none.
+        With ``keep_pending``, a sweep whose every point failed before any row
+        was written still gets its rows: the metric columns are then those of
+        ``keep`` or none. Without it those rows are dropped.
         """
         import pyarrow.parquet as pq
 
-        if not self._ready and self._pending:
+        if not self._ready and self._pending and keep_pending:
             # Every point so far failed: the rows still go to disk, with the metrics of keep or none.
             self.metrics = list(self.sweep.keep or ())
             self._ready = True

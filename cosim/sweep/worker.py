@@ -77,6 +77,11 @@ def run_point(command, argv, start_values, file_names, *file_data):
             "worker": worker_name(), "metrics": metrics}
 
 
+def run_points(command, points, file_names, *file_data):
+    """:func:`run_point` for each (argv, start_values) of ``points``, in order; returns their rows."""
+    return [run_point(command, argv, start_values, file_names, *file_data) for argv, start_values in points]
+
+
 def flatten(summary, prefix=""):
     """The numbers of a run's summary, nested dicts as dotted keys, lists of numbers as ``name.1`` ...
 
