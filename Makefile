@@ -10,6 +10,7 @@
 #   make interfaces regenerate fmus/INTERFACES.md from the built FMUs
 #   make walk       the hexapod walking (six leg FMU instances): reports/walk/
 #   make urdf       the hexapod as URDF: reports/hexapod.urdf
+#   make sweep      a design sweep on a local Dask cluster of 2 workers: reports/sweep/
 #   make payload    largest body mass the servos carry, tripod and wave gait: reports/payload/ (~30 s)
 #   make lint       ruff check (pyproject.toml)
 
@@ -51,7 +52,11 @@ WALK_ARGS ?=
 PAYLOAD_GAITS ?= tripod wave
 PAYLOAD_ARGS  ?=
 
-.PHONY: all setup fmu ssp simulate test report design bench interfaces walk urdf payload lint clean distclean
+# make sweep [SWEEP=sweeps/leg_lengths.toml] [SWEEP_ARGS=...]
+SWEEP ?= sweeps/hexapod_lengths.toml
+SWEEP_ARGS ?=
+
+.PHONY: all setup fmu ssp simulate test report design bench interfaces walk urdf payload sweep lint clean distclean
 
 all: simulate
 
@@ -102,6 +107,9 @@ payload: $(STAMP) $(DYN_FMU)
 	  $(PY) -m cosim payload --fmu $(DYN_FMU) --gait $$g --out reports/payload/$$g $(PAYLOAD_ARGS) || exit $$?; \
 	done
 
+sweep: $(STAMP) $(LEG_FMU) $(DYN_FMU)
+	$(PY) -m cosim sweep $(SWEEP) --out reports/sweep --workers 2 $(SWEEP_ARGS)
+
 lint: $(STAMP)
 	$(PY) -m ruff check cosim tests bench fmus
 
@@ -114,6 +122,7 @@ design: $(STAMP) $(DYN_FMU)
 
 bench: $(STAMP) $(LEG_FMU) $(BENCH_C)
 	$(PY) bench/run_bench.py --fmu $(LEG_FMU) --c-loop $(BENCH_C) --out $(BENCH_OUT) $(BENCH_ARGS)
+	$(PY) bench/sweep_bench.py --fmu $(LEG_FMU) --json $(BENCH_OUT)/sweep_bench.json $(filter --quick,$(BENCH_ARGS))
 
 # The C limit of make bench: the master's loop in C, compiled against fmpy's FMI 3 headers.
 $(BENCH_C): bench/c_loop.c | $(STAMP)

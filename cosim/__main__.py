@@ -6,4 +6,5 @@ except KeyboardInterrupt:  # Ctrl-C while the imports load: the same one line as
     print("error: interrupted; no results were written", file=sys.stderr)
     sys.exit(130)
 
-sys.exit(main())
+if __name__ == "__main__":
+    sys.exit(main())

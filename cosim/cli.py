@@ -142,6 +142,8 @@ def build_parser():
     w.add_argument("--gait", default="tripod", help="tripod (default), ripple, amble, wave, or a gait of the robot file")
     w.add_argument("--body-mass", type=_finite("body mass"),
                    help="body mass in kg, without the legs (default: the robot file's)")
+    w.add_argument("--lengths", type=_length_m, nargs=3, metavar=("L1", "L2", "L3"),
+                   help="link lengths of all six legs in m (default: the robot file's)")
     w.add_argument("--speed", type=_finite("speed"), default=30.0, help="body speed, mm/s (default 30)")
     w.add_argument("--heading", type=_finite("heading"), default=0.0,
                    help="direction of travel in the body frame, deg (0 forward, 90 left; default 0)")
@@ -216,6 +218,9 @@ def build_parser():
                    help="link lengths in m (default: the FMU's, 0.05 0.10 0.10)")
     r.add_argument("--out", default="reports", help="output directory (default reports)")
     r.set_defaults(run=_report)
+    from cosim.sweep.cli import add_parser as add_sweep_parser
+
+    add_sweep_parser(sub)
     return p
 
 

@@ -124,6 +124,25 @@ class Robot:
             raise ConfigError(f"the body mass must be a finite number of kg >= 0, got {mass!r}")
         return dataclasses.replace(self, body_mass=float(mass))
 
+    def with_leg_lengths(self, lengths):
+        """A copy whose six legs all have the link lengths ``lengths`` (m), mounts and neutral feet kept.
+
+        Each leg's standing pose is solved again for the new lengths.
+
+        Raises
+        ------
+        ConfigError
+            If a neutral foot is out of the new legs' reach or joint limits.
+        """
+        import dataclasses
+
+        legs = []
+        for rl in self.legs:
+            leg = rl.leg.replace(lengths=lengths)
+            foot = rl.body_to_leg([rl.neutral[0], rl.neutral[1], -self.stance_height])
+            legs.append(RobotLeg(leg.replace(q0=standing_angles(leg, foot)), rl.mount, rl.neutral))
+        return dataclasses.replace(self, legs=tuple(legs))
+
     @property
     def mass(self):
         """Total mass, kg: body and legs."""

@@ -89,6 +89,8 @@ def walk_run(args, pool=None, start_values=None, progress=None):
     r = robot.load_robot(args.robot)
     if getattr(args, "body_mass", None) is not None:
         r = r.with_body_mass(args.body_mass)
+    if getattr(args, "lengths", None) is not None:
+        r = r.with_leg_lengths(args.lengths)
     return walk.walk(r, gait.gait(args.gait, r), walk_command(args), args.fmu, step=args.step,
                      controller=args.controller, progress=progress, start_values=start_values, pool=pool,
                      engine=getattr(args, "engine", "python"))

@@ -81,6 +81,7 @@ class SystemStructure:
     description: str = ""
 
     def component(self, name):
+        """The Component called ``name`` (KeyError if there is none)."""
         for c in self.components:
             if c.name == name:
                 return c
@@ -460,6 +461,15 @@ def hexapod_system(robot, g, command, step=1e-3, controller=None, sources=None, 
     if unknown:
         raise SSPError(f"unknown closed controller parameter(s) {', '.join(unknown)}; "
                        f"choose from {', '.join(CLOSED_CONTROLLER_DEFAULTS)}")
+    bad = [k for k, v in ctrl_params.items() if not (math.isfinite(float(v)) and float(v) >= 0)]
+    if bad or not ctrl_params["lambda_max"] < ctrl_params["sigma_0"] or ctrl_params["speed_limit"] <= 0:
+        raise SSPError(f"closed controller parameters {ctrl_params}: need finite values >= 0, "
+                       "lambda_max < sigma_0 and speed_limit > 0")
+    if ctrl_params["K"] * step >= 1.0:
+        # A Jacobi engine (Ecos) applies each command one step late: e_k+1 = e_k - K h e_k-1, whose
+        # roots z^2 - z + K h = 0 leave the unit circle at K h = 1 (without the delay it would be 2).
+        raise SSPError(f"gain K = {ctrl_params['K']:g} 1/s with a {step:g} s step is unstable with the one-step "
+                       f"delay of a Jacobi engine (K h >= 1); use a gain below {1.0 / step:g} 1/s or a smaller step")
     gait_outputs = {f"leg{i}_foot_{v}{a}_des": "output" for i in range(1, 7) for v in ("", "v") for a in "xyz"}
     components = [Component("gait", sources["gait"], gait_outputs, gait_parameters(robot, plan, step))]
     for i, rl in enumerate(robot.legs, 1):

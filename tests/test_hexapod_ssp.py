@@ -10,7 +10,6 @@ same controllers with Ecos's one-step delay (for the system).
 
 import dataclasses
 import functools
-import math
 import pathlib
 import zipfile
 
@@ -19,12 +18,13 @@ import numpy as np
 import pytest
 from lxml import etree
 
-from cosim import ecos, gait, kinematics as kin, ssp
+from conftest import ROOT, built, run_cli
+from cosim import ecos, gait, ssp
+from cosim import kinematics as kin
 from cosim.controller.resolved_rate import ClosedParams, ResolvedRateController, closed_command
 from cosim.fmu import CoSimulationFMU
 from cosim.robot import Mount, load_robot
 from cosim.walk import walk
-from conftest import ROOT, built, run_cli
 
 pytestmark = pytest.mark.fmu
 
@@ -108,9 +108,6 @@ def test_the_start_rule_case_exercises_both_branches():
     assert not plan.stance[1, 3] and plan.stance[1, 0]
     first_lift = np.flatnonzero(~plan.stance[:, 0])[0]
     assert 0 < plan.time[first_lift] - (1 + g.duty - 0.9) * T <= step * (1 + 1e-9)  # the first point after lift-off
-
-
-GAIT_DEFAULTS = None
 
 
 def gait_samples(params, times=(0.9, 1.7, 3.3, 5.2, 7.95)):
@@ -199,6 +196,26 @@ def test_each_closed_controller_parameter_takes_effect(name, value):
     assert np.abs(got[:3] - base[:3]).max() > 1e-4
 
 
+# -- conformance of the two new FMUs ------------------------------------------------------------------
+
+@pytest.mark.parametrize("path", [GAIT, CLOSED], ids=lambda p: p.stem)
+def test_new_fmus_validate_and_have_scalar_interfaces_with_units_and_descriptions(path):
+    from fmpy.validation import validate_fmu
+
+    path = built(path)
+    schema = etree.XMLSchema(file=str(pathlib.Path(fmpy.__file__).parent / "schema" / "fmi3" / "fmi3ModelDescription.xsd"))
+    assert schema.validate(etree.fromstring(zipfile.ZipFile(path).read("modelDescription.xml"))), schema.error_log
+    assert validate_fmu(path) == []
+    md = fmpy.read_model_description(path)
+    assert md.coSimulation is not None  # rumoca drops it silently when a relation escapes noEvent
+    shown = [v for v in md.modelVariables if v.causality in ("input", "output", "parameter")]
+    assert len(shown) >= 20
+    for v in shown:
+        assert not v.dimensions, f"{v.name} is an array: Ecos reads FMI 3 arrays as 0"
+        assert v.description and len(v.description) > 8, v.name
+        assert v.unit or (v.declaredType is not None and v.declaredType.unit), f"{v.name} has no unit"
+
+
 # -- the system file ----------------------------------------------------------------------------------
 
 def tripod_ssp():
@@ -256,7 +273,7 @@ def to_world(robot, plan, foot_leg):
     return np.stack([np.einsum("kij,kj->ki", R, robot.legs[i].leg_to_body(foot_leg[i])) + t for i in range(6)])
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def master_walk(step, delayed):
     """Our master's walk with the FMU's law (cosim's closed law, angle limits out of reach), Ecos's delay or none."""
     def make(leg, h):
@@ -266,7 +283,7 @@ def master_walk(step, delayed):
     return walk(load_robot(), gait.GAITS["tripod"], gait.WalkCommand(), built(LEG), step=step, controller=make)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def ecos_walk(step):
     """Ecos on the tripod system at ``step``: the built file at 1 ms, else one written for that step."""
     if step == 1e-3:
@@ -334,3 +351,21 @@ def test_cosim_ssp_command_writes_every_connector_of_the_tripod(tmp_path):
     full = ecos_walk(1e-3)
     for name in ("leg4::foot_x", "controller2::qdot_cmd_3", "gait::leg6_foot_vz_des"):
         np.testing.assert_allclose([float(r[name]) for r in rows], full[name][:501], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("args, fragment", [
+    (["--gait", "nope"], "unknown gait 'nope'"),
+    (["--stride", "500"], "cannot reach its foot target"),
+    (["--gain", "1500"], "unstable with the one-step delay"),
+    (["--gait-fmu", "nope.fmu"], "FMU not found"),
+], ids=["gait", "reach", "gain", "fmu"])
+def test_build_ssp_tripod_with_bad_input_gets_one_line_and_writes_nothing(tmp_path, args, fragment):
+    import subprocess
+    import sys
+
+    out = tmp_path / "x.ssp"
+    proc = subprocess.run([sys.executable, str(FMUS / "build_ssp.py"), "--system", "tripod", "--out", str(out), *args],
+                          capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and "error: " in lines[0] and fragment in lines[0], proc.stderr
+    assert list(tmp_path.iterdir()) == []

@@ -14,6 +14,7 @@ import json
 import numpy as np
 import pytest
 
+from conftest import run_cli
 from cosim import kinematics as kin
 from cosim import loads
 from cosim.errors import ConfigError
@@ -21,7 +22,6 @@ from cosim.fmu import CoSimulationFMU
 from cosim.gait import GAITS, WalkCommand, plan_walk
 from cosim.robot import body_transform, load_robot
 from cosim.walk import to_leg_frame, walk
-from conftest import run_cli
 
 pytestmark = pytest.mark.fmu
 

@@ -27,8 +27,8 @@ from cosim.sweep.store import read_table
 from cosim.sweep.worker import flatten, run_point
 
 ENV = dict(os.environ, PYTHONPATH=str(ROOT))
-#: The sweep command on its own entry point (python -m cosim sweep once cosim/cli.py adds it).
-SWEEP = [sys.executable, "-m", "cosim.sweep"]
+#: The sweep command, as a user runs it.
+SWEEP = [sys.executable, "-m", "cosim", "sweep"]
 #: With L3 = 0.02 m the stroke's end is out of the leg's reach: those points fail, as rows.
 L2 = [0.08, 0.10, 0.12, 0.14]
 L3 = [0.02, 0.08, 0.11, 0.14]
@@ -389,9 +389,8 @@ def test_a_killed_worker_loses_nothing(slow_run, tmp_path, dask_cluster, victims
                                      "--no-plot"], cwd=ROOT, env=ENV, stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True)
     _wait_rows(out / "sweep.csv", 3, proc)
-    from distributed import Client
-
     import psutil
+    from distributed import Client
 
     address, nannies = dask_cluster
     with Client(address, timeout=30) as c:
@@ -450,3 +449,33 @@ def test_resume_refuses_a_changed_sweep_file(local_run, sweep_file, tmp_path, ca
     line = _one_line_error(capsys, main([str(changed), "--out", str(out), "--resume"]))
     assert "--resume" in line
     assert sorted(os.listdir(out)) == before
+
+
+@pytest.mark.fmu
+@pytest.mark.slow
+def test_a_hexapod_walk_sweep_row_equals_a_direct_walk(tmp_path, dyn_fmu):
+    """Walk points (six dynamic legs carrying the robot): each row is the direct `python -m cosim walk`."""
+    path = tmp_path / "walk.toml"
+    path.write_text(f'''command = "walk"
+[options]
+fmu = "{dyn_fmu}"
+gait = "tripod"
+cycles = 1.0
+cycle-time = 1.0
+lengths = [0.05, 0.10, 0.10]
+[grid]
+L2 = [0.09, 0.11]
+body-mass = [0.5, 1.5]
+''')
+    out = tmp_path / "out"
+    assert main([str(path), "--out", str(out), "--workers", "2", "--quiet", "--no-plot"]) == 0
+    rows = {r["point"]: r for r in read_table(str(out)).to_pylist()}
+    assert sorted(rows) == [0, 1, 2, 3] and all(r["status"] == "ok" for r in rows.values())
+    sweep = spec.load(str(path))
+    point = sweep.points[3]
+    proc = run_cli(*point.argv, "--out", tmp_path / "direct", "--no-plot", "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    summary = flatten(json.loads((tmp_path / "direct" / "summary.json").read_text())["summary"])
+    assert {k: rows[3][k] for k in summary} == summary
+    # The heavier robot loads its weakest servo more: the swept option reached the run.
+    assert rows[1]["weakest_joint.peak_torque_Nm"] > rows[0]["weakest_joint.peak_torque_Nm"]

@@ -50,8 +50,12 @@ def gait_figure(res, path):
     ax.invert_yaxis()
     ax.set_xlabel("time (s)")
     ax.set_xlim(0, res.time[-1])
-    ax.axvline(res.meta["walk_time_s"], color="k", ls=":", lw=1, label="end of the commanded walk")
-    ax.legend(loc="lower right", fontsize=8)
+    t_walk = res.meta["walk_time_s"]
+    if t_walk < res.time[-1] - h:
+        # After the commanded walk no foot lifts off; the swings under way land.
+        ax.axvline(t_walk, color="k", ls=":", lw=1)
+        ax.annotate("end of the commanded walk", (t_walk, -0.6), xytext=(-4, 0), textcoords="offset points",
+                    ha="right", va="center", fontsize=7, annotation_clip=False)
     ax.set_title(f"Gait diagram (bars: foot on the ground), duty factor {res.meta['gait']['duty']:.3f}, "
                  f"cycle {res.meta['cycle_time_s']:.3f} s\n{_caption(res)}", fontsize=9)
     save(fig, path, dpi=150)

@@ -199,8 +199,8 @@ def hexapod_section(kinematic, dynamic, robot, payloads, inertia, figure_number=
         out.append(table(["gait", "payload (body) [kg]", "robot with legs [kg]", "limiting joint", "walks",
                           "speed [mm/s]"], rows, left_columns=(0, 3)))
     if missing:
-        out.append(p(f"Payload for {', '.join(missing)}: not in <code>{esc(PAYLOAD_DIR)}</code> for this dynamic FMU "
-                     "(SHA-256); run <code>make payload</code> (tripod and wave, about half a minute) or "
-                     "<code>python -m cosim payload --gait GAIT --out reports/payload/GAIT</code>, then the "
-                     "report again."))
+        out.append(p(f"Payload for {', '.join(missing)}: no <code>payload.json</code> made with this dynamic FMU "
+                     f"(SHA-256) under <code>{esc(PAYLOAD_DIR)}</code>; <code>make payload "
+                     f"PAYLOAD_GAITS=\"{' '.join(missing)}\"</code> makes it (about ten one-cycle walks per gait; "
+                     "<code>make payload</code> alone does tripod and wave), then make the report again."))
     return "".join(out)
