@@ -51,6 +51,13 @@ def _length_m(text):
     return v
 
 
+def _engine_option(parser):
+    """The --engine option of the commands that run the co-simulation loop."""
+    parser.add_argument("--engine", choices=("compiled", "python"), default="compiled",
+                        help="compiled (default): the loop in C, calling the FMU's own functions; python: the "
+                             "reference loop (the same laws; a one-line note says when compiled cannot run)")
+
+
 def build_parser():
     p = _Parser(prog="python -m cosim", description="Hexapod-leg FMU co-simulation workbench.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -82,9 +89,7 @@ def build_parser():
                    help="also draw the leg itself: leg_stills.png (poses at several instants) and leg.gif "
                         "(the whole run animated); takes a few seconds")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
-    s.add_argument("--engine", choices=("compiled", "python"), default="compiled",
-                   help="compiled (default): the loop in C, calling the FMU's own functions; python: the "
-                        "reference loop (the same laws; a one-line note says when compiled cannot run)")
+    _engine_option(s)
     s.set_defaults(run=_simulate)
 
     d = sub.add_parser("design", help="design the closed-loop controller's gain K on the linearised FMU",
@@ -167,9 +172,7 @@ def build_parser():
     w.add_argument("--out", default="reports/walk", help="output directory (default reports/walk)")
     w.add_argument("--no-plot", action="store_true", help="write the CSV and summary only")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
-    w.add_argument("--engine", choices=("compiled", "python"), default="compiled",
-                   help="compiled (default): the loop in C, calling the FMU's own functions; python: the "
-                        "reference loop (the same laws; a one-line note says when compiled cannot run)")
+    _engine_option(w)
     w.set_defaults(run=_walk)
 
     pl = sub.add_parser("payload", help="the largest body mass the servos carry: bisection over dynamic walks",

@@ -394,7 +394,7 @@ def plan_walk(robot, g, command, step):
         for t_lift, t_touch in legs:
             # The next foothold: neutral carried to the middle of the coming stance (or to the walk's end).
             target = neutral_world(i, min(t_touch + 0.5 * g.duty * T, T_walk))
-            sel = (time > t_lift) & (time < t_touch)
+            sel = (time >= t_lift) & (time < t_touch)  # stance is [touch-down, lift-off)
             u = (time[sel] - t_lift) / (t_touch - t_lift)
             m = _min_jerk(u)
             foot_world[i, sel, 0:2] = p[0:2] + np.outer(m, target[0:2] - p[0:2])

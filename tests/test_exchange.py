@@ -32,10 +32,12 @@ LEG = FMUS / "HexapodLeg.fmu"
 DYNAMIC = FMUS / "HexapodLegDynamic.fmu"
 CONTROLLER = FMUS / "HexapodLegController.fmu"
 TRAJECTORY = FMUS / "HexapodLegStrokeTrajectory.fmu"
+GAIT = FMUS / "HexapodLegGait.fmu"
+CLOSED_CONTROLLER = FMUS / "HexapodLegClosedController.fmu"
 STROKE_SSP = FMUS / "HexapodLegStroke.ssp"
 INTERFACES_MD = FMUS / "INTERFACES.md"
 
-REQUIRED = [LEG, CONTROLLER, TRAJECTORY, DYNAMIC]  # every FMU `make fmu` builds
+REQUIRED = [LEG, CONTROLLER, TRAJECTORY, DYNAMIC, GAIT, CLOSED_CONTROLLER]  # every FMU `make fmu` builds
 ALL_FMUS = REQUIRED
 COMMANDS = list(leg_names.COMMANDS)
 H = 1e-3

@@ -12,7 +12,7 @@ from conftest import ROOT
 
 PACKAGE = ROOT / "modelica" / "HexapodLeg"
 #: The classes `make fmu` builds (Makefile MODEL.*): each needs experiment(StopTime = ...).
-SIMULATED = ("Leg", "LegDynamic", "Controller", "StrokeTrajectory")
+SIMULATED = ("Leg", "LegDynamic", "Controller", "StrokeTrajectory", "Gait", "ClosedController")
 #: Component types that are classes of the package (their units are their members').
 CLASSES = tuple(p.stem for p in PACKAGE.glob("*.mo") if p.stem != "package")
 HEADER = re.compile(r'^(?:partial\s+)?(model|block|connector|package|record|function|type)\s+(\w+)\s+"([^"]+)"', re.M)

@@ -56,7 +56,10 @@ end-body constituents (read after initialisation, not from the
 modelDescription); the stroke direction's norm; the controller uses
 <code>L1..L3</code> in its equations directly</td>
 <td><code>LegDynamic</code>, <code>StrokeTrajectory</code>,
-<code>Controller</code></td>
+<code>Controller</code>, <code>Gait</code> (the whole walk plan: explicit
+equations on the parameters; written instead as functions with reassigned
+local variables, which rumoca inlines, the generated C grew to gigabytes),
+<code>ClosedController</code></td>
 <td><code>final parameter SI.Mass m_1 = rho_1 * L1 + m_end_1;</code> (a
 calculated parameter, listed with its value in the modelDescription)</td></tr>
 <tr><td>an <code>if</code> on a relation that would generate an event fails
@@ -66,7 +69,11 @@ sampled at communication points, and the switching is continuous in the
 state (a flag, a clipped path)</td>
 <td><code>ServoJoint</code> (<code>saturated</code>),
 <code>StrokeTrajectory</code> (<code>moving</code>,
-<code>travelled</code>)</td>
+<code>travelled</code>), <code>Gait</code> (swing indices, start and stop
+rules), <code>ClosedController</code> (damping, speed limit; there even
+<code>abs</code>, <code>min</code> and <code>max</code> outside
+<code>noEvent</code> make rumoca drop the Co-Simulation interface from the
+FMU without a message)</td>
 <td><code>saturated = if abs(tau_demand) &gt; tau_stall then 1 else 0;</code>
 with state events at the switching</td></tr>
 <tr><td>a top-level <code>output</code> that is also a state is exported as
@@ -94,7 +101,8 @@ or <code>Modelica.Mechanics.MultiBody.Frames</code></td></tr>
 <td>every interface variable a scalar: <code>q_1..q_3</code>,
 <code>foot_x/y/z</code>, <code>f_foot_x/y/z</code>, ...</td>
 <td><code>Leg</code>, <code>LegDynamic</code>, <code>Controller</code>,
-<code>StrokeTrajectory</code></td>
+<code>StrokeTrajectory</code>, <code>Gait</code>,
+<code>ClosedController</code></td>
 <td><code>input SI.Force f_foot[3];</code>, <code>output SI.Angle q[3];</code></td></tr>
 </table>
 <p>Not a workaround but a choice: the package declares its own unit types
