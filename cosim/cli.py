@@ -59,12 +59,14 @@ def _engine_option(parser):
 
 
 def build_parser():
-    p = _Parser(prog="python -m cosim", description="Hexapod-leg FMU co-simulation workbench.")
+    """The ``python -m cosim`` parser: one subcommand per job, each option with its unit."""
+    p = _Parser(prog="python -m cosim", description="Hexapod leg and robot FMU co-simulation workbench.")
     sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     s = sub.add_parser("simulate", help="co-simulate the leg FMU along a foot path",
-                       description="Drive the leg FMU along a foot path with the closed-loop (default) or the study's open-loop controller; "
-                                   "write results.csv, summary.json and foot_path.png/.svg to --out.")
+                       description="Drive the leg FMU along a foot path with the closed-loop (default) or the "
+                                   "study's open-loop controller; write results.csv, summary.json and "
+                                   "foot_path.png/.svg to --out.")
     s.add_argument("--fmu", default=DEFAULT_FMU, help=f"FMI 3.0 Co-Simulation FMU (default {DEFAULT_FMU})")
     s.add_argument("--scenario", choices=("stroke", "step"), default="stroke",
                    help="stroke: the study's strictly forward stroke along x; step: stance stroke + swing arc")
@@ -138,53 +140,50 @@ def build_parser():
     i.add_argument("--check", action="store_true", help="only compare with --out; exit 1 if it differs")
     i.set_defaults(run=_interfaces)
 
-    w = sub.add_parser("walk", help="co-simulate the hexapod walking: six instances of the leg FMU, one gait",
+    # The options of a walk, shared by walk and payload (argparse parents: one definition, never two).
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("--robot", metavar="FILE", help="robot file (TOML; default: the shipped cosim/robots/default.toml)")
+    common.add_argument("--gait", default="tripod", help="tripod (default), ripple, amble, wave, or a gait of the robot file")
+    common.add_argument("--lengths", type=_length_m, nargs=3, metavar=("L1", "L2", "L3"),
+                        help="link lengths of all six legs in m (default: the robot file's)")
+    common.add_argument("--speed", type=_finite("speed"), default=30.0, help="body speed, mm/s (default 30)")
+    common.add_argument("--heading", type=_finite("heading"), default=0.0,
+                        help="direction of travel in the body frame, deg (0 forward, 90 left; default 0)")
+    common.add_argument("--yaw-rate", type=_finite("yaw rate"), default=0.0, help="turning rate, deg/s (default 0)")
+    common.add_argument("--step-height", type=_finite("step height"), default=30.0, help="swing foot lift, mm (default 30)")
+    common.add_argument("--stride", type=_finite("stride"),
+                        help="foot travel relative to the body per stance, mm (default 40; sets the cycle time)")
+    common.add_argument("--cycle-time", type=_finite("cycle time"), help="gait cycle, s (instead of --stride)")
+    common.add_argument("--body-height", type=_finite("body height"),
+                        help="body above the ground, mm (default: the robot's standing height)")
+    common.add_argument("--roll", type=_finite("roll"), default=0.0, help="body roll held during the walk, deg")
+    common.add_argument("--pitch", type=_finite("pitch"), default=0.0, help="body pitch held during the walk, deg")
+    common.add_argument("--yaw", type=_finite("yaw"), default=0.0, help="body yaw offset held during the walk, deg")
+    common.add_argument("--shift", type=_finite("shift"), nargs=3, default=(0.0, 0.0, 0.0), metavar=("X", "Y", "Z"),
+                        help="body shift held during the walk, mm (walking frame: x forward, y left, z up)")
+    common.add_argument("--distance", type=_finite("distance"), help="distance to walk, mm (instead of --cycles)")
+    common.add_argument("--step", type=_finite("step"), default=1e-3, help="communication step in s (default 0.001)")
+    common.add_argument("--controller", choices=("closed", "open"), default="closed",
+                        help="each leg's controller (default closed)")
+    _engine_option(common)
+    w = sub.add_parser("walk", parents=[common], help="co-simulate the hexapod walking: six instances of the leg FMU, one gait",
                        description="Walk the hexapod of a robot file in a standard gait: six instances of the leg "
                                    "FMU, each with its own closed-loop controller, stepped in lockstep; write "
                                    "results.csv, summary.json and the figures to --out.")
-    w.add_argument("--robot", metavar="FILE", help="robot file (TOML; default: the shipped cosim/robots/default.toml)")
     w.add_argument("--fmu", default=DEFAULT_FMU, help=f"the leg FMU, one instance per leg (default {DEFAULT_FMU})")
-    w.add_argument("--gait", default="tripod", help="tripod (default), ripple, amble, wave, or a gait of the robot file")
     w.add_argument("--body-mass", type=_finite("body mass"),
                    help="body mass in kg, without the legs (default: the robot file's)")
-    w.add_argument("--lengths", type=_length_m, nargs=3, metavar=("L1", "L2", "L3"),
-                   help="link lengths of all six legs in m (default: the robot file's)")
-    w.add_argument("--speed", type=_finite("speed"), default=30.0, help="body speed, mm/s (default 30)")
-    w.add_argument("--heading", type=_finite("heading"), default=0.0,
-                   help="direction of travel in the body frame, deg (0 forward, 90 left; default 0)")
-    w.add_argument("--yaw-rate", type=_finite("yaw rate"), default=0.0, help="turning rate, deg/s (default 0)")
-    w.add_argument("--step-height", type=_finite("step height"), default=30.0, help="swing foot lift, mm (default 30)")
-    w.add_argument("--stride", type=_finite("stride"),
-                   help="foot travel relative to the body per stance, mm (default 40; sets the cycle time)")
-    w.add_argument("--cycle-time", type=_finite("cycle time"), help="gait cycle, s (instead of --stride)")
-    w.add_argument("--body-height", type=_finite("body height"),
-                   help="body above the ground, mm (default: the robot's standing height)")
-    w.add_argument("--roll", type=_finite("roll"), default=0.0, help="body roll held during the walk, deg")
-    w.add_argument("--pitch", type=_finite("pitch"), default=0.0, help="body pitch held during the walk, deg")
-    w.add_argument("--yaw", type=_finite("yaw"), default=0.0, help="body yaw offset held during the walk, deg")
-    w.add_argument("--shift", type=_finite("shift"), nargs=3, default=(0.0, 0.0, 0.0), metavar=("X", "Y", "Z"),
-                   help="body shift held during the walk, mm (walking frame: x forward, y left, z up)")
     w.add_argument("--cycles", type=_finite("cycles"), help="gait cycles to walk (default 3)")
-    w.add_argument("--distance", type=_finite("distance"), help="distance to walk, mm (instead of --cycles)")
-    w.add_argument("--step", type=_finite("step"), default=1e-3, help="communication step in s (default 0.001)")
-    w.add_argument("--controller", choices=("closed", "open"), default="closed",
-                   help="each leg's controller (default closed)")
     w.add_argument("--out", default="reports/walk", help="output directory (default reports/walk)")
     w.add_argument("--no-plot", action="store_true", help="write the CSV and summary only")
     w.add_argument("--quiet", action="store_true", help="no progress bar")
-    _engine_option(w)
     w.set_defaults(run=_walk)
 
-    pl = sub.add_parser("payload", help="the largest body mass the servos carry: bisection over dynamic walks",
+    pl = sub.add_parser("payload", parents=[common], help="the largest body mass the servos carry: bisection over dynamic walks",
                         description="Find, by bisection over co-simulated walks with the dynamic leg (each a whole "
                                     "six-leg run, one gait cycle by default), the largest body mass at which no "
                                     "servo saturates; bracket by doubling from the robot's body mass; write "
                                     "payload.json and payload.png to --out.")
-    # The walk's own options, copied from its parser so the two never drift apart.
-    own = {"help", "fmu", "body_mass", "cycles", "out", "no_plot", "quiet"}
-    for action in w._actions:
-        if action.dest not in own:
-            pl._add_action(action)
     pl.add_argument("--fmu", default="fmus/HexapodLegDynamic.fmu",
                     help="the dynamic leg FMU, one instance per leg (default fmus/HexapodLegDynamic.fmu)")
     pl.add_argument("--body-mass", type=_finite("body mass"),
@@ -228,7 +227,6 @@ def build_parser():
 
 
 def _report(args):
-    from cosim import kinematics as kin
     from cosim import report
 
     if args.lengths is not None:
@@ -305,6 +303,7 @@ def _interfaces(args):
 
 
 def main(argv=None):
+    """Run ``python -m cosim`` with ``argv`` (default: the process's); returns the exit status."""
     args = build_parser().parse_args(argv)
     return guarded(args.run, args)
 

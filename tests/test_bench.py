@@ -46,7 +46,22 @@ def test_bench_json_has_every_entry(bench):
             assert _positive(value) and min(entry["samples_s"]) <= value <= max(entry["samples_s"])
         else:
             assert value is None and (entry.get("skipped") or entry.get("failed"))
-    assert sorted(p.name for p in out.iterdir()) == ["bench.json", "bench.txt"]  # nothing half-written
+    # The compiled engine, Ecos and the six-leg loop, measured in the same run; their ratios are the medians'.
+    for key in ("master_compiled_us_per_step", "ecos_us_per_step", "six_legs_us_per_step",
+                "six_legs_compiled_us_per_step"):
+        assert _positive(data[key]), (key, data[key])
+    assert data["ratio_compiled_c"] == pytest.approx(
+        data["master_compiled_us_per_step"] / data["c_limit_us_per_step"], rel=1e-12)
+    assert data["ratio_compiled_ecos"] == pytest.approx(
+        data["master_compiled_us_per_step"] / data["ecos_us_per_step"], rel=1e-12)
+    assert data["ratio_six_legs_one_leg"] == pytest.approx(
+        data["six_legs_us_per_step"] / data["master_us_per_step"], rel=1e-12)
+    assert data["loops"]["compiled_equals_python"] is True
+    # Nothing half-written: the loops' table and figures, and the sweep throughput.
+    assert sorted(p.name for p in out.iterdir()) == ["bench.json", "bench.txt", "sweep_bench.json"]
+    sweep = json.loads((out / "sweep_bench.json").read_text())
+    for key in ("sweep_points_per_s_1", "sweep_points_per_s_2", "sweep_ratio_2_1"):
+        assert _positive(sweep[key]), (key, sweep)
 
 
 def test_bench_medians_come_from_the_repeats(bench):

@@ -107,7 +107,8 @@ def test_the_start_rule_case_exercises_both_branches():
     assert (1 - 0.7) * T >= 0.5 * swing > (1 - 0.9) * T
     assert not plan.stance[1, 3] and plan.stance[1, 0]
     first_lift = np.flatnonzero(~plan.stance[:, 0])[0]
-    assert 0 < plan.time[first_lift] - (1 + g.duty - 0.9) * T <= step * (1 + 1e-9)  # the first point after lift-off
+    # Stance is [touch-down, lift-off): the first swing point is the first at or after lift-off.
+    assert -1e-12 <= plan.time[first_lift] - (1 + g.duty - 0.9) * T < step
 
 
 def gait_samples(params, times=(0.9, 1.7, 3.3, 5.2, 7.95)):

@@ -10,17 +10,17 @@ import time
 import numpy as np
 import pytest
 
+from conftest import DYN_FMU, ROOT, run_cli
 from cosim import design
 from cosim import kinematics as kin
 from cosim.report import SECTIONS, sections_dynamics
 from cosim.results import file_sha256
-from conftest import DYN_FMU, ROOT, run_cli
 
 pytestmark = pytest.mark.fmu  # runs the built FMUs (through the command line or by path)
 
 FIGURES = ("fig-singularity-map", "fig-leg-initial", "fig-loop", "fig-foot-path-stroke", "fig-time-stroke",
            "fig-foot-path-step", "fig-time-step", "fig-dynamic-1", "fig-dynamic-2", "fig-10-bode", "fig-10-step")
-#: Section 11's figures (the hexapod, issues 11 and 12): drawn from the robot file's legs, not --lengths.
+#: Section 11's figures (the hexapod, issues 11 and 12): the robot file's robot with the report's link lengths.
 HEXAPOD_FIGURES = (("fig-11-layout",) + tuple(f"fig-11-gait-{g}" for g in ("tripod", "ripple", "amble", "wave"))
                    + tuple(f"fig-11-footprints-{g}" for g in ("tripod", "ripple", "amble", "wave"))
                    + ("fig-11-margins", "fig-11-torques", "fig-11-forces"))
@@ -58,7 +58,7 @@ def images(html):
 
 
 def test_both_files_with_every_section_in_order(reports):
-    for d, html, pdf in reports.values():
+    for d, html, _pdf in reports.values():
         assert sorted(p.name for p in d.iterdir()) == ["report.html", "report.pdf"]
         heads = re.findall(r"<h2>(\d+)\. ([^<]+)</h2>", html)
         assert [int(n) for n, _ in heads] == list(range(1, 12)) and len(SECTIONS) == 11
@@ -199,6 +199,11 @@ def test_section_11_numbers_are_those_of_walks_run_here(reports, leg_fmu):
     w = dyn["weakest_joint"]
     assert f"at {w['peak_torque_Nm']:.3f} N·m, {100 * w['peak_share_of_stall']:.1f} % of its stall torque" in section
     assert f"largest foot force is {dyn['max_foot_force_N']:.2f} N" in section
-    # Both reports (any lengths) have the same section 11: the robot file's legs.
+    # With L2 = 0.12 m all six legs get the report's lengths: section 11 is that robot's walks.
     _, html_l2, _ = reports["L2"]
-    assert f"{w['peak_torque_Nm']:.3f} N·m" in html_l2[html_l2.index('<section id="s11">'):]
+    section_l2 = html_l2[html_l2.index('<section id="s11">'):]
+    assert "L1, L2, L3 = 50, 120, 100 mm" in section_l2
+    dyn_l2 = walk(robot.with_leg_lengths((0.05, 0.12, 0.10)), GAITS["tripod"], COMMAND, str(DYN_FMU)).summary()
+    w2 = dyn_l2["weakest_joint"]
+    assert f"at {w2['peak_torque_Nm']:.3f} N·m, {100 * w2['peak_share_of_stall']:.1f} % of its stall torque" in section_l2
+    assert w2["peak_torque_Nm"] != w["peak_torque_Nm"]

@@ -77,9 +77,9 @@ def test_stance_feet_stay_put_in_the_plan_and_swing_feet_land_softly():
                 # Vertical speed at touch-down: the swing's last chord is O(h^3) of the step height.
                 vz = (plan.foot_world[i, a, 2] - plan.foot_world[i, a - 1, 2]) / h
                 assert abs(vz) < 1e-3
-        lifting = ~s & np.concatenate([[True], s[:-1]])  # the first sample of a swing: still at z = 0
+        lifting = ~s & np.concatenate([[True], s[:-1]])  # the first sample of a swing: at or just after lift-off
         assert plan.foot_world[i, ~s & ~lifting, 2].min() > 0.0  # a swing foot is above the ground
-        assert np.all(plan.foot_world[i, lifting, 2] == 0.0)
+        assert plan.foot_world[i, lifting, 2].min() >= 0.0 and plan.foot_world[i, lifting, 2].max() < 1e-6
 
 
 def test_stable_and_planted_in_every_gait(leg_fmu):

@@ -117,4 +117,5 @@ def note(html_text):
 
 
 def p(html_text):
+    """A paragraph of ``html_text`` (already escaped where needed)."""
     return f"<p>{html_text}</p>\n"

@@ -120,8 +120,9 @@ def hexapod_section(kinematic, dynamic, robot, payloads, inertia, figure_number=
         f"The study's leg, six times: the robot file <code>{esc(os.path.basename(robot.source))}</code> "
         f"({esc(robot.name)}) mounts six copies of the leg on one body ({robot.body_mass:.2f} kg without the legs), "
         "front and rear legs angled 45°, middle legs sideways; each leg is one instance of the leg FMU with its own "
-        "closed-loop controller, stepped in lockstep by the master. The section's legs are the robot file's "
-        "(50/100/100 mm), whatever lengths the rest of the report uses. The walks below were run when the report "
+        "closed-loop controller, stepped in lockstep by the master. The legs have the report's link lengths, "
+        f"L1, L2, L3 = {', '.join(f'{1e3 * x:g}' for x in robot.legs[0].leg.lengths)} mm; the walks below were run "
+        "when the report "
         f"was made: every gait for one cycle at {1e3 * COMMAND.speed:g} mm/s, stride "
         f"{1e3 * COMMAND.stride:g} mm, step height {1e3 * COMMAND.step_height:g} mm, on the kinematic leg; then "
         "the tripod on the dynamic leg, its stance feet carrying the robot's weight (docs/hexapod.md).")]

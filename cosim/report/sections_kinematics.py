@@ -197,7 +197,7 @@ def singularities(a, joint_path=None):
            "(it is between 1 and 3) and for J (it is always 3)." if rank1 else
            ": for these lengths no such meeting exists, so here the rank of J_v is between 2 and 3, "
            "and that of J is always 3.")))
-    out.append(p(f"The foot reaches the hip axis only for θ2 with |L1 + L2 cos θ2| ≤ L3: "
+    out.append(p("The foot reaches the hip axis only for θ2 with |L1 + L2 cos θ2| ≤ L3: "
                  + (", ".join(f"[{np.rad2deg(lo):.2f}°, {np.rad2deg(hi):.2f}°]"
                               for lo, hi in symbolic.hip_axis_theta2_intervals(a.lengths)) or "never")
                  + " (mod 360°). On it, θ3 = ±arccos(−(L1 + L2 cos θ2)/L3) − θ2."))
