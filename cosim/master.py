@@ -174,18 +174,20 @@ def run_loop(time, step, channels, progress=None, engine="python"):
     laws = [(ch.controller, ch.p_des, ch.v_des, ch.Y, ch.U) for ch in channels]
     names = [ch.fmu.instance_name for ch in channels]
     ys = [read() for read in reads]
+    command_rows = [(write, ch.U) for write, ch in zip(writes, channels)]
+    times = time.tolist()  # Python floats: cheaper to index and to pass on than numpy scalars, the same values
     isfinite = math.isfinite
     bar = progress(n) if progress else None
     try:
         for k in range(n + 1):
-            t = time[k]
+            t = times[k]
             for y, (controller, p_des, v_des, Y, U) in zip(ys, laws):
                 Y[k] = y
                 U[k] = controller(t, y[0:3], y[3:6], p_des[k], v_des[k])
             if k == n:
                 break
-            for write, law in zip(writes, laws):
-                write(law[4][k])
+            for write, U in command_rows:
+                write(U[k])
             for write, values in scheduled:
                 write(values[k])
             for do_step in steps:

@@ -199,8 +199,12 @@ def closed_command(q, x, x_d, xdot_d, params):
 
     # J_v's singular values are |reach| and those of A (R is orthogonal).
     det_a = a * d - b * c
-    sigma_min = min(abs(reach), _smallest_singular_value_2x2(a, b, c, d, det_a))
-    lam = damping(sigma_min, params)
+    # The smallest singular value of A and the damping, written out here (this runs every step):
+    # the arithmetic of _smallest_singular_value_2x2 and damping(), operation for operation.
+    sigma_max_a = 0.5 * (math.hypot(a + d, c - b) + math.hypot(a - d, c + b))
+    sigma_min = min(abs(reach), abs(det_a) / sigma_max_a if sigma_max_a > 0.0 else 0.0)
+    sigma_0 = params.sigma_0
+    lam = 0.0 if sigma_min >= sigma_0 else params.lambda_max * math.sqrt(1.0 - (sigma_min / sigma_0) ** 2)
     mu = lam * lam
     # Damped least squares B^T (B B^T + mu I)^-1 w, block by block: the exact inverse
     # B^-1 w when mu = 0. For A, with its adjugate adj A = [[d, -b], [-c, a]]:
@@ -351,7 +355,14 @@ class ResolvedRateController(Controller):
         measured by the FMU, m) closes the loop.
         """
         qdot, diag = closed_command(q, x, x_d, xdot_d, self.params)
-        self._log.append((math.nan if t is None else float(t),) + diag)
+        log = self._log
+        n = log._n
+        if n < log._rows.shape[0]:
+            # SignalLog.append, written out: this runs every step.
+            log._rows[n] = (math.nan if t is None else float(t),) + diag
+            log._n = n + 1
+        else:
+            log.append((math.nan if t is None else float(t),) + diag)
         return np.array(qdot)
 
     def record(self, t, diagnostics):
