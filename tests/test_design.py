@@ -186,6 +186,7 @@ def test_design_command_writes_figures_and_json(dyn_fmu, tmp_path):
     (["--gain-margin", "-1"], "--gain-margin must be >= 0 dB"),
     (["--phase-margin", "180"], "--phase-margin must be between 0 and 180 deg"),
 ])
+@pytest.mark.fmu
 def test_design_command_bad_input(tmp_path, args, fragment):
     out = tmp_path / "out"
     proc = run_cli("design", "--out", out, *args)

@@ -12,6 +12,8 @@ from conftest import run_cli
 from cosim import figures, fmu_params, master, results, trajectory
 from cosim.figures import leg as draw
 
+pytestmark = pytest.mark.fmu  # draws runs of the built FMUs
+
 
 @pytest.fixture(scope="module")
 def dyn_run():

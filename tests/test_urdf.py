@@ -61,6 +61,7 @@ def test_joints_links_limits_and_masses(model):
     assert pin.computeTotalMass(m) == pytest.approx(legs, rel=1e-12)
 
 
+@pytest.mark.fmu
 def test_urdf_command_writes_the_file(tmp_path):
     out = tmp_path / "hexapod.urdf"
     r = run_cli("urdf", "--out", out)

@@ -136,6 +136,7 @@ def test_stability_margin_is_the_distance_to_the_nearest_edge():
     assert stability.stability_margin(sq[:2], [0.0, 0.0]) == pytest.approx(-1.0)  # two feet: no inside
 
 
+@pytest.mark.fmu
 def test_walk_command_writes_its_files(tmp_path):
     out = tmp_path / "walk"
     r = run_cli("walk", "--gait", "wave", "--cycles", "1", "--out", out, "--quiet")
@@ -154,6 +155,7 @@ def test_walk_command_writes_its_files(tmp_path):
     (["--robot", "ROBOT_BAD_TOML"], "is not valid TOML"),
     (["--robot", "ROBOT_BAD_DUTY", "--gait", "slow"], "duty factor must be in (0, 1)"),
 ])
+@pytest.mark.fmu
 def test_bad_walk_input_gets_one_line_and_writes_nothing(tmp_path, args, message):
     text = (ROOT / "cosim" / "robots" / "default.toml").read_text()
     files = {
