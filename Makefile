@@ -53,7 +53,7 @@ PAYLOAD_GAITS ?= tripod wave
 PAYLOAD_ARGS  ?=
 
 # make sweep [SWEEP=sweeps/leg_lengths.toml] [SWEEP_ARGS=...]
-SWEEP ?= sweeps/hexapod_lengths.toml
+SWEEP ?= sweeps/hexapod_payload.toml
 SWEEP_ARGS ?=
 
 .PHONY: all setup fmu ssp simulate test report design bench interfaces walk urdf payload sweep lint clean distclean

@@ -242,7 +242,7 @@ def search(walk_at, start_kg, tolerance_kg=0.01, tolerance_rel=0.01, report=None
     return Payload(lo.body_mass_kg, hi.body_mass_kg, lo.worst, steps, hi.body_mass_kg - lo.body_mass_kg)
 
 
-def payload_run(args, report=None, pool=None):
+def payload_run(args, report=None, pool=None, start_values=None):
     """The search from the arguments of ``python -m cosim payload`` (those of ``walk``, and the tolerances).
 
     One cycle of walking by default (``--cycles 1``): it holds every phase
@@ -253,6 +253,9 @@ def payload_run(args, report=None, pool=None):
     payload : Payload
     meta : dict
         The gait, commands, robot, FMU (and its SHA-256) and stall torques, for payload.json.
+
+    ``pool`` reuses FMU instances across the walks (and across calls, in a
+    sweep); ``start_values`` go to every instance of every walk (SI).
     """
     import argparse
 
@@ -269,7 +272,7 @@ def payload_run(args, report=None, pool=None):
 
     def walk_at(mass):
         walk_args = argparse.Namespace(**{**vars(args), "body_mass": mass})
-        res = runs.walk_run(walk_args, pool=pool)
+        res = runs.walk_run(walk_args, pool=pool, start_values=start_values)
         last["meta"] = res.meta
         return res
 

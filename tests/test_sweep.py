@@ -479,3 +479,30 @@ body-mass = [0.5, 1.5]
     assert {k: rows[3][k] for k in summary} == summary
     # The heavier robot loads its weakest servo more: the swept option reached the run.
     assert rows[1]["weakest_joint.peak_torque_Nm"] > rows[0]["weakest_joint.peak_torque_Nm"]
+
+
+@pytest.mark.fmu
+@pytest.mark.slow
+def test_a_payload_sweep_row_equals_a_direct_payload_search(tmp_path, dyn_fmu):
+    """Payload points (a bisection over dynamic walks each): the row is `python -m cosim payload` of the point."""
+    path = tmp_path / "payload.toml"
+    path.write_text(f'''command = "payload"
+[options]
+fmu = "{dyn_fmu}"
+gait = "tripod"
+cycle-time = 1.0
+tolerance-rel = 0.05
+lengths = [0.05, 0.10, 0.10]
+[grid]
+L2 = [0.08, 0.12]
+''')
+    out = tmp_path / "out"
+    assert main([str(path), "--out", str(out), "--workers", "2", "--quiet", "--no-plot"]) == 0
+    rows = {r["point"]: r for r in read_table(str(out)).to_pylist()}
+    assert sorted(rows) == [0, 1] and all(r["status"] == "ok" for r in rows.values())
+    point = spec.load(str(path)).points[1]
+    proc = run_cli(*point.argv, "--out", tmp_path / "direct", "--no-plot", "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    direct = json.loads((tmp_path / "direct" / "payload.json").read_text())
+    for key in ("payload_kg", "saturating_kg", "evaluations"):
+        assert rows[1][key] == direct[key], key

@@ -58,6 +58,26 @@ def _run_walk(args, start_values, pool):
     return walk_run(args, pool=pool, start_values=start_values)
 
 
+class PayloadOutcome:
+    """A payload search as a sweep point's result: ``summary()`` is payload.json without its walk list."""
+
+    def __init__(self, data):
+        self.data = data
+
+    def summary(self):
+        """The search's answer (SI units): payload, saturating mass, limiting joint, walks."""
+        return {k: v for k, v in self.data.items() if k != "steps"}
+
+
+def _run_payload(args, start_values, pool):
+    from cosim import payload
+
+    if args.cycles is None and args.distance is None:
+        args.cycles = 1.0  # as the payload command does
+    found, meta = payload.payload_run(args, pool=pool, start_values=start_values)
+    return PayloadOutcome(payload.payload_json(found, meta, 0.0))
+
+
 KINDS = {
     "simulate": PointKind(
         command="simulate",
@@ -74,6 +94,14 @@ KINDS = {
         fmu_option="fmu",
         # Each leg's lengths and initial angles come from the robot file.
         reserved_start_values=(("L1", "--robot"), ("L2", "--robot"), ("L3", "--robot"),
+                               ("hip.phi", "--robot"), ("knee.phi", "--robot"), ("ankle.phi", "--robot")),
+    ),
+    "payload": PointKind(
+        command="payload",
+        run=_run_payload,
+        file_options=("fmu", "robot"),
+        fmu_option="fmu",
+        reserved_start_values=(("L1", "--lengths"), ("L2", "--lengths"), ("L3", "--lengths"),
                                ("hip.phi", "--robot"), ("knee.phi", "--robot"), ("ankle.phi", "--robot")),
     ),
 }
