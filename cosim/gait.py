@@ -386,6 +386,7 @@ def plan_walk(robot, g, command, step):
         nx, ny = robot.legs[i].neutral
         return np.array([x + math.cos(psi) * nx - math.sin(psi) * ny, y + math.sin(psi) * nx + math.cos(psi) * ny, 0.0])
 
+    eps = 1e-9 * step
     stance = np.ones((n + 1, 6), dtype=bool)
     foot_world = np.empty((6, n + 1, 3))
     for i, legs in enumerate(swings):
@@ -394,13 +395,15 @@ def plan_walk(robot, g, command, step):
         for t_lift, t_touch in legs:
             # The next foothold: neutral carried to the middle of the coming stance (or to the walk's end).
             target = neutral_world(i, min(t_touch + 0.5 * g.duty * T, T_walk))
-            sel = (time >= t_lift) & (time < t_touch)  # stance is [touch-down, lift-off)
+            # Stance is [touch-down, lift-off); an event within rounding of a sample is on it (cycle
+            # times are products of T and offsets: 1.9999999999999998 is meant to be 2).
+            sel = (time >= t_lift - eps) & (time < t_touch - eps)
             u = (time[sel] - t_lift) / (t_touch - t_lift)
             m = _min_jerk(u)
             foot_world[i, sel, 0:2] = p[0:2] + np.outer(m, target[0:2] - p[0:2])
             foot_world[i, sel, 2] = command.step_height * 64.0 * u ** 3 * (1.0 - u) ** 3
             stance[sel, i] = False
-            foot_world[i, time >= t_touch] = target
+            foot_world[i, time >= t_touch - eps] = target
             p = target
 
     # Targets in each leg's base frame: (T_wb M_i)^-1 p.

@@ -181,3 +181,11 @@ def test_custom_gait_from_the_robot_file(tmp_path):
     r = robot_mod.load_robot(path)
     g = gait.gait("quad", r)
     assert g.duty == 0.75 and g.offsets[4] == 0.75
+
+
+@pytest.mark.parametrize("name, feet", [("tripod", 3), ("ripple", 4), ("amble", 4), ("wave", 5)])
+def test_never_fewer_feet_down_than_the_gait_keeps(name, feet):
+    # Events that fall on a sample within rounding (t = 2 as 1.9999999999999998) must not drop a foot.
+    for h in (1e-3, 2e-3, 5e-4):
+        plan = plan_walk(ROBOT, GAITS[name], WalkCommand(cycles=3.0), h)
+        assert plan.stance.sum(axis=1).min() == feet, (name, h)
