@@ -11,8 +11,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from cosim import kinematics
-
 
 def _starts(fmu_path):
     """Start values of the FMU's variables by name, or None if it cannot be read."""
@@ -68,6 +66,51 @@ def stall_torques(fmu_path):
         return None
 
 
+#: The dynamic leg's computed body variables of link i: mass, centre of mass, inertia about it.
+def _body_names(i):
+    return ([f"m_{i}"] + [f"rc_{i}_{a}" for a in "xyz"]
+            + [f"I_{i}_{c}" for c in ("xx", "yy", "zz", "xy", "xz", "yz")])
+
+
+def link_bodies(instance):
+    """The three link bodies of a running dynamic leg instance, as it computed them from its parameters.
+
+    Read after initialisation (``fmi3GetFloat64``): the model computes each
+    link's body from its length and parts, so the values are those of the
+    instance's own lengths and start values.
+
+    Parameters
+    ----------
+    instance : cosim.fmu.CoSimulationFMU
+        Initialised, of ``HexapodLeg.LegDynamic``.
+
+    Returns
+    -------
+    masses : 1D array, shape (3,), kg
+    coms : 2D array, shape (3, 3), m
+        Row i: link i+1's centre of mass in its joint frame.
+    inertias : 3D array, shape (3, 3, 3), kg m^2
+        Link i+1's inertia tensor about its centre of mass, joint-frame axes.
+    """
+    v = instance.get([n for i in (1, 2, 3) for n in _body_names(i)]).reshape(3, 10)
+    masses, coms = v[:, 0].copy(), v[:, 1:4].copy()
+    ixx, iyy, izz, ixy, ixz, iyz = v[:, 4:10].T
+    inertias = np.stack([np.stack([ixx, ixy, ixz], -1), np.stack([ixy, iyy, iyz], -1),
+                         np.stack([ixz, iyz, izz], -1)], axis=1)
+    return masses, coms, inertias
+
+
+def instance_stall_torques(instance):
+    """The stall torques ``tau_stall_1..3`` (N m, shape (3,)) of a running instance, or None without them.
+
+    Unlike :func:`stall_torques` (the FMU's declared defaults) these are the
+    values the instance runs with, start values set by a sweep included.
+    """
+    names = [f"tau_stall_{j}" for j in (1, 2, 3)]
+    known = {v.name for v in instance.model_description.modelVariables}
+    return instance.get(names) if all(n in known for n in names) else None
+
+
 def com_positions(q, lengths, coms_local):
     """Centres of mass in the base frame.
 
@@ -84,10 +127,6 @@ def com_positions(q, lengths, coms_local):
     -------
     2D array, shape (3, 3), m
     """
-    frames = kinematics.frame_transforms(q, lengths)
-    out = np.empty((3, 3))
-    for i in range(3):
-        c, s = np.cos(q[i]), np.sin(q[i])
-        rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        out[i] = frames[i][:3, 3] + frames[i][:3, :3] @ rz @ coms_local[i]
-    return out
+    from cosim.loads import link_com_positions
+
+    return link_com_positions(np.asarray(q, dtype=float)[None, :], lengths, coms_local)[0]

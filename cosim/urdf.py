@@ -26,13 +26,6 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-
-#: The dynamic leg's body variables per link i: mass, centre of mass, inertia about it (joint-frame axes).
-def _body_names(i):
-    return ([f"m_{i}"] + [f"rc_{i}_{a}" for a in "xyz"]
-            + [f"I_{i}_{c}" for c in ("xx", "yy", "zz", "xy", "xz", "yz")])
-
-
 #: Link names of a leg, proximal to distal.
 LINK_NAMES = ("coxa", "femur", "tibia")
 #: Joint names of a leg, hip to ankle.
@@ -59,21 +52,16 @@ def link_inertials(dynamic_fmu, robot):
     list of 6 lists of 3 tuples (mass kg, com (3,) m, inertia (3, 3) kg m^2)
     """
     from cosim.fmu import CoSimulationFMU
+    from cosim.fmu_params import link_bodies
     from cosim.leg_fmu import start_values
 
-    names = [n for i in (1, 2, 3) for n in _body_names(i)]
     out, cache = [], {}
     for rl in robot.legs:
         key = rl.leg.lengths
         if key not in cache:
             with CoSimulationFMU(dynamic_fmu, start_values=start_values(rl.leg), instance_name="inertials") as fmu:
-                v = fmu.get(names)
-            links = []
-            for i in range(3):
-                m, cx, cy, cz, ixx, iyy, izz, ixy, ixz, iyz = v[10 * i:10 * i + 10]
-                links.append((float(m), np.array([cx, cy, cz]),
-                              np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])))
-            cache[key] = links
+                masses, coms, inertias = link_bodies(fmu)
+            cache[key] = [(float(masses[i]), coms[i], inertias[i]) for i in range(3)]
         out.append(cache[key])
     return out
 

@@ -20,6 +20,7 @@ import numpy as np
 
 from cosim import master
 from cosim.errors import ConfigError
+from cosim.fmu_params import instance_stall_torques, link_bodies
 from cosim.gait import plan_walk
 from cosim.leg_fmu import STANDARD_OUTPUTS, fmu_defaults
 from cosim.leg_fmu import start_values as leg_start_values
@@ -255,7 +256,7 @@ def walk(robot, g, command, fmu_path, step=1e-3, controller="closed", progress=N
         for i, leg in enumerate(legs):
             start = {**leg_start_values(leg), **dict(start_values or {})}
             fmus.append(stack.enter_context(master.opened(fmu_path, start, f"leg{i + 1}", pool)))
-        mass = leg_masses(robot, fmus[0] if has_inputs(fmus[0], FOOT_FORCE) else None, legs)
+        mass = leg_masses(robot, fmus[0] if has_inputs(fmus[0], FOOT_FORCE) else None, legs, start_values)
         com_plan = robot_com(robot, plan.body_T, plan.q_path, mass)
         forces = stance_forces(plan.foot_world, plan.stance, com_plan, mass.total * mass.g)
         channels = []
@@ -272,11 +273,11 @@ def walk(robot, g, command, fmu_path, step=1e-3, controller="closed", progress=N
             channels.append(master.Channel(fmu, outputs, controllers[i], plan.foot_leg[i], plan.foot_leg_velocity[i],
                                            schedule, values))
         master.run_loop(plan.time, step, channels, progress, engine)
-        stall = stall_torques(fmus[0])
+        stall = instance_stall_torques(fmus[0])
     res = walk_results(robot, plan, channels, legs, fmu_path, step, mass)
     res.forces = forces
     res.meta["mass"] = mass.as_dict()
-    res.meta["stall_torque_Nm"] = stall
+    res.meta["stall_torque_Nm"] = None if stall is None else stall.tolist()
     return res
 
 
@@ -315,20 +316,13 @@ class LegMasses:
                 "links_kg": self.links.tolist(), "g_m_s2": self.g, "legs_from": self.source}
 
 
-def stall_torques(fmu):
-    """The dynamic leg's stall torques ``tau_stall_1..3`` (N m), or None for an FMU without them."""
-    names = [f"tau_stall_{j}" for j in (1, 2, 3)]
-    known = {v.name for v in fmu.model_description.modelVariables}
-    return fmu.get(names).tolist() if all(n in known for n in names) else None
-
-
 def has_inputs(fmu, names):
     """Whether the FMU has every one of the input variables ``names``."""
     inputs = {v.name for v in fmu.model_description.modelVariables if v.causality == "input"}
     return all(n in inputs for n in names)
 
 
-def leg_masses(robot, dynamic_fmu, legs):
+def leg_masses(robot, dynamic_fmu, legs, start_values=None):
     """The legs' link masses and centres of mass: from the dynamic FMU's bodies, else the robot file.
 
     Parameters
@@ -338,6 +332,9 @@ def leg_masses(robot, dynamic_fmu, legs):
         An initialised instance of the dynamic leg: its computed bodies
         (``m_i``, ``rc_i_x/y/z``) for each leg's lengths.
     legs : list of Leg
+    start_values : dict of str to float, optional
+        The run's further start values (a sweep's body parameters): the
+        bodies are read with them, as the run will simulate them.
 
     Returns
     -------
@@ -349,17 +346,15 @@ def leg_masses(robot, dynamic_fmu, legs):
         links = np.tile(np.asarray(robot.leg_link_masses, dtype=float), (len(legs), 1))
         coms = np.array([[[0.5 * L, 0.0, 0.0] for L in leg.lengths] for leg in legs])
         return LegMasses(robot.body_mass, links, coms, G, "robot file (links at mid-length)")
-    names = [f"m_{i}" for i in (1, 2, 3)] + [f"rc_{i}_{a}" for i in (1, 2, 3) for a in "xyz"] + ["g"]
-    values = {}
-    links, coms = [], []
+    bodies = {}
     for leg in legs:
-        if leg.lengths not in values:
-            dynamic_fmu.restart(leg_start_values(leg))
-            values[leg.lengths] = dynamic_fmu.get(names)
-        v = values[leg.lengths]
-        links.append(v[0:3])
-        coms.append(v[3:12].reshape(3, 3))
-    return LegMasses(robot.body_mass, np.array(links), np.array(coms), float(v[12]),
+        if leg.lengths not in bodies:
+            dynamic_fmu.restart({**leg_start_values(leg), **dict(start_values or {})})
+            bodies[leg.lengths] = link_bodies(dynamic_fmu)[:2]
+    g = float(dynamic_fmu.get(["g"])[0])
+    links = np.array([bodies[leg.lengths][0] for leg in legs])
+    coms = np.array([bodies[leg.lengths][1] for leg in legs])
+    return LegMasses(robot.body_mass, links, coms, g,
                      f"dynamic leg FMU ({os.path.basename(dynamic_fmu.path)})")
 
 

@@ -276,3 +276,19 @@ def test_the_docs_table_of_neglected_inertial_forces():
         # The body's peak: the sin^2 ramp's, v pi / T, in closed form.
         assert row.group(2) == f"{100 * COMMAND.speed * np.pi / T / loads.G:.2f}" == f"{100 * share[name][0]:.2f}"
         assert row.group(3) == f"{100 * share[name][1]:.2f}"
+
+
+def test_a_body_parameter_set_for_the_run_is_the_weight_carried(dyn_fmu):
+    """Start values given to the walk (as a sweep gives them) reach the weight the stance feet carry."""
+    from cosim.gait import GAITS, WalkCommand
+    from cosim.robot import load_robot
+    from cosim.walk import walk
+
+    robot = load_robot()
+    command = WalkCommand(cycle_time=1.0, cycles=1.0)
+    base = walk(robot, GAITS["tripod"], command, dyn_fmu)
+    heavy = walk(robot, GAITS["tripod"], command, dyn_fmu, start_values={"m_end_2": 0.1})
+    added = 6 * (0.1 - 0.055)  # the ankle servo of every leg, 55 g by default
+    assert heavy.meta["mass"]["legs_kg"] - base.meta["mass"]["legs_kg"] == pytest.approx(added, rel=1e-12)
+    g = heavy.meta["mass"]["g_m_s2"]
+    np.testing.assert_allclose(heavy.forces[:, :, 2].sum(axis=0), heavy.meta["mass"]["total_kg"] * g, rtol=1e-12)

@@ -451,12 +451,28 @@ def test_resume_refuses_a_changed_sweep_file(local_run, sweep_file, tmp_path, ca
     assert sorted(os.listdir(out)) == before
 
 
+def _hexapod_sweep_and_direct(tmp_path, text, point_index, output):
+    """Run the sweep file ``text`` on 2 workers, then its point ``point_index`` as a user would.
+
+    Returns the rows (by point) and the direct run's ``output`` file (JSON) as a dict.
+    """
+    path = tmp_path / "sweep.toml"
+    path.write_text(text)
+    out = tmp_path / "out"
+    assert main([str(path), "--out", str(out), "--workers", "2", "--quiet", "--no-plot"]) == 0
+    rows = {r["point"]: r for r in read_table(str(out)).to_pylist()}
+    assert all(r["status"] == "ok" for r in rows.values())
+    point = spec.load(str(path)).points[point_index]
+    proc = run_cli(*point.argv, "--out", tmp_path / "direct", "--no-plot", "--quiet")
+    assert proc.returncode == 0, proc.stderr
+    return rows, json.loads((tmp_path / "direct" / output).read_text())
+
+
 @pytest.mark.fmu
 @pytest.mark.slow
 def test_a_hexapod_walk_sweep_row_equals_a_direct_walk(tmp_path, dyn_fmu):
     """Walk points (six dynamic legs carrying the robot): each row is the direct `python -m cosim walk`."""
-    path = tmp_path / "walk.toml"
-    path.write_text(f'''command = "walk"
+    rows, direct = _hexapod_sweep_and_direct(tmp_path, f'''command = "walk"
 [options]
 fmu = "{dyn_fmu}"
 gait = "tripod"
@@ -466,16 +482,9 @@ lengths = [0.05, 0.10, 0.10]
 [grid]
 L2 = [0.09, 0.11]
 body-mass = [0.5, 1.5]
-''')
-    out = tmp_path / "out"
-    assert main([str(path), "--out", str(out), "--workers", "2", "--quiet", "--no-plot"]) == 0
-    rows = {r["point"]: r for r in read_table(str(out)).to_pylist()}
-    assert sorted(rows) == [0, 1, 2, 3] and all(r["status"] == "ok" for r in rows.values())
-    sweep = spec.load(str(path))
-    point = sweep.points[3]
-    proc = run_cli(*point.argv, "--out", tmp_path / "direct", "--no-plot", "--quiet")
-    assert proc.returncode == 0, proc.stderr
-    summary = flatten(json.loads((tmp_path / "direct" / "summary.json").read_text())["summary"])
+''', 3, "summary.json")
+    assert sorted(rows) == [0, 1, 2, 3]
+    summary = flatten(direct["summary"])
     assert {k: rows[3][k] for k in summary} == summary
     # The heavier robot loads its weakest servo more: the swept option reached the run.
     assert rows[1]["weakest_joint.peak_torque_Nm"] > rows[0]["weakest_joint.peak_torque_Nm"]
@@ -485,8 +494,7 @@ body-mass = [0.5, 1.5]
 @pytest.mark.slow
 def test_a_payload_sweep_row_equals_a_direct_payload_search(tmp_path, dyn_fmu):
     """Payload points (a bisection over dynamic walks each): the row is `python -m cosim payload` of the point."""
-    path = tmp_path / "payload.toml"
-    path.write_text(f'''command = "payload"
+    rows, direct = _hexapod_sweep_and_direct(tmp_path, f'''command = "payload"
 [options]
 fmu = "{dyn_fmu}"
 gait = "tripod"
@@ -495,14 +503,7 @@ tolerance-rel = 0.05
 lengths = [0.05, 0.10, 0.10]
 [grid]
 L2 = [0.08, 0.12]
-''')
-    out = tmp_path / "out"
-    assert main([str(path), "--out", str(out), "--workers", "2", "--quiet", "--no-plot"]) == 0
-    rows = {r["point"]: r for r in read_table(str(out)).to_pylist()}
-    assert sorted(rows) == [0, 1] and all(r["status"] == "ok" for r in rows.values())
-    point = spec.load(str(path)).points[1]
-    proc = run_cli(*point.argv, "--out", tmp_path / "direct", "--no-plot", "--quiet")
-    assert proc.returncode == 0, proc.stderr
-    direct = json.loads((tmp_path / "direct" / "payload.json").read_text())
+''', 1, "payload.json")
+    assert sorted(rows) == [0, 1]
     for key in ("payload_kg", "saturating_kg", "evaluations"):
         assert rows[1][key] == direct[key], key

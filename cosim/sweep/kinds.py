@@ -78,6 +78,10 @@ def _run_payload(args, start_values, pool):
     return PayloadOutcome(payload.payload_json(found, meta, 0.0))
 
 
+#: What the hexapod commands set in every leg instance themselves: the robot file (and --lengths) does.
+_HEXAPOD_RESERVED = (("L1", "--lengths"), ("L2", "--lengths"), ("L3", "--lengths"),
+                     ("hip.phi", "--robot"), ("knee.phi", "--robot"), ("ankle.phi", "--robot"))
+
 KINDS = {
     "simulate": PointKind(
         command="simulate",
@@ -92,16 +96,13 @@ KINDS = {
         run=_run_walk,
         file_options=("fmu", "robot"),
         fmu_option="fmu",
-        # Each leg's lengths and initial angles come from the robot file.
-        reserved_start_values=(("L1", "--robot"), ("L2", "--robot"), ("L3", "--robot"),
-                               ("hip.phi", "--robot"), ("knee.phi", "--robot"), ("ankle.phi", "--robot")),
+        reserved_start_values=_HEXAPOD_RESERVED,
     ),
     "payload": PointKind(
         command="payload",
         run=_run_payload,
         file_options=("fmu", "robot"),
         fmu_option="fmu",
-        reserved_start_values=(("L1", "--lengths"), ("L2", "--lengths"), ("L3", "--lengths"),
-                               ("hip.phi", "--robot"), ("knee.phi", "--robot"), ("ankle.phi", "--robot")),
+        reserved_start_values=_HEXAPOD_RESERVED,
     ),
 }
