@@ -82,11 +82,11 @@ $(FMUS): $(MODELICA_SRC) fmus/build_fmu.py | $(STAMP)
 
 ssp: $(STROKE_SSP) $(TRIPOD_SSP)
 
-$(STROKE_SSP): $(LEG_FMU) $(CONTROLLER_FMU) $(TRAJECTORY_FMU) fmus/build_ssp.py cosim/ssp.py cosim/kinematics.py
+$(STROKE_SSP): $(LEG_FMU) $(CONTROLLER_FMU) $(TRAJECTORY_FMU) fmus/build_ssp.py cosim/exchange/ssp.py cosim/leg/kinematics.py
 	$(PY) fmus/build_ssp.py --out $@
 
 # The walking hexapod as one system: gait -> six controllers -> six legs -> controllers.
-$(TRIPOD_SSP): $(LEG_FMU) $(GAIT_FMU) $(CLOSED_FMU) fmus/build_ssp.py cosim/ssp.py cosim/gait.py cosim/robot.py cosim/robots/default.toml
+$(TRIPOD_SSP): $(LEG_FMU) $(GAIT_FMU) $(CLOSED_FMU) fmus/build_ssp.py cosim/exchange/ssp.py cosim/hexapod/gait.py cosim/hexapod/robot.py cosim/hexapod/robots/default.toml
 	$(PY) fmus/build_ssp.py --system tripod --out $@
 
 simulate: $(STAMP) $(SIM_FMU)

@@ -1,7 +1,7 @@
 """Where the master's per-step time goes: each call of its loop timed alone, and a profile.
 
 :func:`call_costs` opens the FMU the way the master does (reader, writer and
-stepper closures of :class:`cosim.fmu.CoSimulationFMU`) and times, call by
+stepper closures of :class:`cosim.fmi.fmu.CoSimulationFMU`) and times, call by
 call, every operation of one communication step: the three FMI calls through
 fmpy, the controller and its parts (Jacobian, determinant and solve), and
 the loop's own bookkeeping (storing rows, the finiteness check). The C
@@ -23,8 +23,10 @@ import time
 import loops
 import numpy as np
 
-from cosim import kinematics, leg_fmu, master
-from cosim.fmu import CoSimulationFMU, value_references
+from cosim.engine import master
+from cosim.fmi import leg_fmu
+from cosim.fmi.fmu import CoSimulationFMU, value_references
+from cosim.leg import kinematics
 
 
 def _per_call_us(fn, n, *args):

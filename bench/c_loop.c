@@ -4,12 +4,12 @@
  *
  * It dlopens the FMU's binary, instantiates it for Co-Simulation through the
  * FMI 3 C API and runs, per communication step k (t_k = k h, never
- * accumulated), exactly what cosim/master.py does with the default open-loop
- * controller (cosim/controller.py, InverseJacobianController):
+ * accumulated), exactly what cosim/engine/master.py does with the default open-loop
+ * controller (cosim/control/, InverseJacobianController):
  *
  *   y = fmi3GetFloat64(outputs)          q = y[0..2], foot = y[3..5], ...
  *   Y[k] = y                             results kept in a preallocated array
- *   Jv = J_v(q)                          closed form (cosim/kinematics.py)
+ *   Jv = J_v(q)                          closed form (cosim/leg/kinematics.py)
  *   det = det(Jv) by LU with partial pivoting, normalised by L2 L3 (L1+L2+L3);
  *       |det| < tol, a sign change or a non-finite value stops the run
  *   U[k] = solve(Jv, v_des[k] + K (p_des[k] - foot))   LU with partial pivoting

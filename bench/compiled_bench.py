@@ -6,7 +6,7 @@
 On one FMU, one step (1 ms) and one scenario (make bench's step cycles), per
 repeat and interleaved, so machine load hits them alike:
 
-* ``master_compiled_us_per_step``: cosim.master.simulate(engine="compiled")
+* ``master_compiled_us_per_step``: cosim.engine.master.simulate(engine="compiled")
   with the closed controller (damping, speed and joint limits included),
   its loop only (timed by the progress hook around it);
 * ``master_us_per_step``: the same with engine="python";
@@ -38,9 +38,9 @@ sys.path.insert(0, HERE)
 import loops  # noqa: E402
 import numpy as np  # noqa: E402
 
-from cosim import compiled, master  # noqa: E402
+from cosim.engine import compiled, master
 from cosim.errors import CosimError  # noqa: E402
-from cosim.leg_fmu import (  # noqa: E402
+from cosim.fmi.leg_fmu import (  # noqa: E402
     COMMANDS,
     JOINT_ANGLES,
     fmu_defaults,
@@ -50,7 +50,7 @@ from cosim.leg_fmu import (  # noqa: E402
 
 
 def time_master(fmu_path, step, duration, engine):
-    """cosim.master.simulate of the bench scenario, closed controller: (us per step of its loop, Results).
+    """cosim.engine.master.simulate of the bench scenario, closed controller: (us per step of its loop, Results).
 
     The loop is timed by the progress hook, which both engines call right before and after their loop.
     """
@@ -62,7 +62,7 @@ def time_master(fmu_path, step, duration, engine):
 
 def time_ecos(fmu_path, step, n, u_const):
     """Ecos stepping the FMU n steps open-loop (commands held at ``u_const``) in one step(n) call: us per step."""
-    from cosim.ecos import ecospy, quiet_stdio
+    from cosim.exchange.ecos import ecospy, quiet_stdio
 
     mod = ecospy()
     lengths, q0, start = _start(fmu_path)

@@ -16,8 +16,9 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from cosim import master, trajectory  # noqa: E402
+from cosim.engine import master
 from cosim.errors import CosimError  # noqa: E402
+from cosim.leg import trajectory
 
 
 def main():

@@ -1,6 +1,6 @@
 """The three timed loops of ``make bench``, each on the same FMU, step and duration.
 
-1. :func:`time_master` -- :func:`cosim.master.simulate`, controller included;
+1. :func:`time_master` -- :func:`cosim.engine.master.simulate`, controller included;
 2. :func:`time_fmpy` -- :func:`fmpy.simulate_fmu` with a constant input, no controller;
 3. :func:`time_c_loop` -- ``bench/c_loop.c``: the master's loop in C through the FMI 3 C API.
 
@@ -25,8 +25,10 @@ import zipfile
 
 import numpy as np
 
-from cosim import leg_fmu, master, trajectory
-from cosim.fmu import read_model_description, value_references
+from cosim.engine import master
+from cosim.fmi import leg_fmu
+from cosim.fmi.fmu import read_model_description, value_references
+from cosim.leg import trajectory
 
 #: The benchmark scenario: the study's step cycle (40 mm stance stroke at
 #: 20 mm/s, 20 mm swing lift in 1 s), repeated to fill the duration, so the
@@ -53,7 +55,7 @@ def output_names(md):
 
 
 class _LoopClock:
-    """A progress display for :func:`cosim.master.simulate` that only reads the clock.
+    """A progress display for :func:`cosim.engine.master.simulate` that only reads the clock.
 
     The master calls it with the step count right before its loop and calls
     ``close()`` right after (in a ``finally``), so t1 - t0 is the loop's time.
@@ -76,13 +78,13 @@ def time_master(fmu_path, step, duration, controller=None):
     Parameters
     ----------
     controller : callable, optional
-        As for :func:`cosim.master.simulate`; None runs the master's default.
+        As for :func:`cosim.engine.master.simulate`; None runs the master's default.
 
     Returns
     -------
     timing : dict
         ``loop_us_per_step`` (us), ``total_s`` (s), ``n_steps``, ``controller`` (its name).
-    results : cosim.results.Results
+    results : cosim.engine.results.Results
     """
     clock = _LoopClock()
     t0 = time.perf_counter()
@@ -106,9 +108,9 @@ def time_walk(fmu_path, step, duration, engine="python"):
     dict
         ``loop_us_per_step`` (us per step of all six), ``total_s`` (s), ``n_steps``.
     """
-    from cosim.gait import GAITS, WalkCommand
-    from cosim.robot import load_robot
-    from cosim.walk import walk
+    from cosim.hexapod.gait import GAITS, WalkCommand
+    from cosim.hexapod.robot import load_robot
+    from cosim.hexapod.walk import walk
 
     clock = _LoopClock()
     t0 = time.perf_counter()

@@ -24,7 +24,8 @@ sys.path.insert(0, ROOT)
 import loops  # noqa: E402
 import numpy as np  # noqa: E402
 
-from cosim import leg_fmu, master  # noqa: E402
+from cosim.engine import master
+from cosim.fmi import leg_fmu
 
 
 def _proc_status_kib(field):

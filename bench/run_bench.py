@@ -4,7 +4,7 @@
 
 On one FMU, with one communication step and one duration, it measures
 
-1. the master (cosim.master.simulate) with its default controller, and the
+1. the master (cosim.engine.master.simulate) with its default controller, and the
    open InverseJacobianController too if that is not the default: us per step;
 2. fmpy.simulate_fmu with a constant input and no controller: us per step;
 3. bench/c_loop.c, the master's loop in C through the FMI 3 C API: us per step;
@@ -41,11 +41,12 @@ import compiled_bench  # noqa: E402
 import loops  # noqa: E402
 import numpy as np  # noqa: E402
 
-from cosim import leg_fmu, master  # noqa: E402
-from cosim.cli import guarded  # noqa: E402
-from cosim.controller import InverseJacobianController  # noqa: E402
+from cosim.app.cli import guarded  # noqa: E402
+from cosim.control import InverseJacobianController  # noqa: E402
+from cosim.engine import master
+from cosim.engine.results import atomic_outputs, check_out_dir, file_sha256  # noqa: E402
 from cosim.errors import CosimError  # noqa: E402
-from cosim.results import atomic_outputs, check_out_dir, file_sha256  # noqa: E402
+from cosim.fmi import leg_fmu
 
 #: Settings of a full run and of --quick.
 FULL = {"duration": 6.0, "repeats": 7, "command_repeats": 3, "memory_duration": 60.0, "calls": 5000}

@@ -1,7 +1,7 @@
 import sys
 
 try:
-    from cosim.cli import main
+    from cosim.app.cli import main
 except KeyboardInterrupt:  # Ctrl-C while the imports load: the same one line as during a run
     print("error: interrupted; no results were written", file=sys.stderr)
     sys.exit(130)

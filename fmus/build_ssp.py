@@ -6,7 +6,7 @@
 stroke: trajectory -> controller -> leg -> controller, the study's stroke
 (three FMUs). tripod: the gait generator, six closed-loop controllers and
 six legs (13 instances of three FMUs), every parameter from the robot file
-and the walk plan (cosim.gait.plan_walk), stopping when the last swing has
+and the walk plan (cosim.hexapod.gait.plan_walk), stopping when the last swing has
 landed. The archive holds SystemStructure.ssd (wiring, parameters, step size
 and stop time) and the FMUs `make fmu` builds, under resources/, each once.
 Any FMI tool that reads SSP 1.0 runs it; the tests run it in Ecos. The file
@@ -25,8 +25,8 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, ROOT)
 
-from cosim import ssp  # noqa: E402  (needs ROOT on the path)
 from cosim.errors import CosimError  # noqa: E402
+from cosim.exchange import ssp  # noqa: E402
 
 
 def stroke(args):
@@ -40,8 +40,8 @@ def stroke(args):
 
 
 def tripod(args):
-    from cosim import gait
-    from cosim.robot import load_robot
+    from cosim.hexapod import gait
+    from cosim.hexapod.robot import load_robot
 
     robot = load_robot(args.robot)
     g = gait.gait(args.gait, robot)
@@ -70,7 +70,7 @@ def main(argv=None):
     walk_args.add_argument("--gait-fmu", default=os.path.join(HERE, "HexapodLegGait.fmu"), help="gait FMU")
     walk_args.add_argument("--closed-controller", default=os.path.join(HERE, "HexapodLegClosedController.fmu"),
                            help="closed-loop controller FMU")
-    walk_args.add_argument("--robot", default=None, help="robot file (default cosim/robots/default.toml)")
+    walk_args.add_argument("--robot", default=None, help="robot file (default cosim/hexapod/robots/default.toml)")
     walk_args.add_argument("--gait", default="tripod", help="gait (default tripod)")
     walk_args.add_argument("--stride", type=float, default=40.0, help="stride, mm (default 40)")
     walk_args.add_argument("--cycles", type=float, default=3.0, help="gait cycles of walking (default 3)")

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import ROOT, run_cli
-from cosim import kinematics as kin
+from cosim.leg import kinematics as kin
 
 pytestmark = pytest.mark.fmu  # runs the built FMUs (through the command line or by path)
 
@@ -157,7 +157,7 @@ def test_kinematics_command_json(tmp_path):
 
 
 def test_make_simulate_output_dir_is_reports_simulate():
-    from cosim.cli import DEFAULT_OUT
+    from cosim.app.cli import DEFAULT_OUT
 
     assert os.path.normpath(DEFAULT_OUT) == os.path.join("reports", "simulate")
     assert (ROOT / "Makefile").read_text().count("reports/simulate") >= 1

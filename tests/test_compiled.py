@@ -1,4 +1,4 @@
-"""The compiled engine (cosim/compiled.py, cosim/native/): its command functions against the Python
+"""The compiled engine (cosim/engine/compiled.py, cosim/engine/native/): its command functions against the Python
 controllers, and its loop on the real FMU against a Python loop driving the same FMU with the Python
 controllers, one instance and many, plus its failure statuses and its build cache."""
 
@@ -8,10 +8,7 @@ import os
 import numpy as np
 import pytest
 
-from cosim import compiled, master, trajectory
-from cosim import kinematics as kin
-from cosim import leg_fmu as iface
-from cosim.controller import (
+from cosim.control import (
     DEFAULT_JOINT_LIMITS,
     InverseJacobianController,
     OpenParams,
@@ -19,8 +16,12 @@ from cosim.controller import (
     closed_command,
     open_command,
 )
+from cosim.engine import compiled, master
 from cosim.errors import FMICallError, SingularityError
-from cosim.fmu import CoSimulationFMU
+from cosim.fmi import leg_fmu as iface
+from cosim.fmi.fmu import CoSimulationFMU
+from cosim.leg import kinematics as kin
+from cosim.leg import trajectory
 
 H = 1e-3
 TOL = 1e-12
@@ -118,7 +119,7 @@ def test_closed_command_at_the_singular_configurations_and_limits_exactly():
 
 
 def python_open(q, v, lengths, tol, det_sign):
-    """The Python open law (cosim.controller.open_command) and the controller's singularity test."""
+    """The Python open law (cosim.control.open_command) and the controller's singularity test."""
     qdot, det = open_command(np.asarray(q, float), np.asarray(v, float), OpenParams(lengths, tol))
     sign = 1.0 if det > 0 else (-1.0 if det < 0 else det)
     singular = abs(det) < tol or (det_sign != 0 and sign != det_sign) or not math.isfinite(det)
@@ -507,7 +508,7 @@ def test_a_python_only_controller_falls_back_with_one_note(leg_fmu):
     def law(t, q, x, x_d, xdot_d):
         return np.zeros(3)
 
-    from cosim.controller import CallableController
+    from cosim.control import CallableController
     ch = master.Channel(None, leg_fmu_outputs(), CallableController(law), np.zeros((3, 3)), np.zeros((3, 3)))
     assert compiled.run_channels(np.arange(3) * H, H, [ch], note=notes.append) is False
     assert len(notes) == 1 and "no compiled version" in notes[0] and "\n" not in notes[0]
@@ -518,9 +519,9 @@ def leg_fmu_outputs():
 
 
 def test_tripod_walk_compiled_equals_python(leg_fmu, compiled_calls):
-    from cosim.gait import GAITS, WalkCommand
-    from cosim.robot import load_robot
-    from cosim.walk import walk
+    from cosim.hexapod.gait import GAITS, WalkCommand
+    from cosim.hexapod.robot import load_robot
+    from cosim.hexapod.walk import walk
 
     robot = load_robot()
     runs = {e: walk(robot, GAITS["tripod"], WalkCommand(cycles=1.0), leg_fmu, engine=e) for e in ("python", "compiled")}

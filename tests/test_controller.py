@@ -8,15 +8,16 @@ import numpy as np
 import pytest
 
 from conftest import run_cli
-from cosim import kinematics as kin
-from cosim import master, results, trajectory
-from cosim.controller import (
+from cosim.control import (
     DEFAULT_JOINT_LIMITS,
     DEFAULT_SPEED_LIMIT,
     InverseJacobianController,
     ResolvedRateController,
 )
+from cosim.engine import master, results
 from cosim.errors import ConfigError, UnreachableError
+from cosim.leg import kinematics as kin
+from cosim.leg import trajectory
 
 P0 = kin.foot_position(kin.STUDY_Q0)
 

@@ -10,11 +10,13 @@ import numpy as np
 import pytest
 
 from conftest import run_cli
-from cosim import design, master, trajectory
-from cosim import kinematics as kin
-from cosim import leg_fmu as leg_names
-from cosim.controller import DEFAULT_GAIN
-from cosim.linearise import linearise
+from cosim.control import DEFAULT_GAIN
+from cosim.design import gain as design
+from cosim.engine import master
+from cosim.fmi import leg_fmu as leg_names
+from cosim.fmi.linearise import linearise
+from cosim.leg import kinematics as kin
+from cosim.leg import trajectory
 
 
 @pytest.fixture(scope="module")
@@ -144,7 +146,7 @@ def test_predicted_step_matches_the_cosimulated_one(which, kinematic_design, dyn
 @pytest.mark.ecos
 def test_one_step_delay_of_a_jacobi_engine_is_modelled(dyn_fmu):
     # The loop as Ecos or the SSP run closes it: the command of t_k-1 applied over [t_k, t_k+1]
-    # (cosim.ecos.OneStepDelay in our master). A 20 Hz crossover makes the delay show; a 0.05 mm
+    # (cosim.exchange.ecos.OneStepDelay in our master). A 20 Hz crossover makes the delay show; a 0.05 mm
     # step keeps the joints below their speed limit (linear). Such an engine applies u_0 over the
     # first two steps where the z^-1 model applies 0 over the first, so the curves differ early
     # (by ~9 % of the step); rise time and overshoot agree.

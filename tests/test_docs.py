@@ -15,15 +15,17 @@ import pytest
 from fmpy import read_model_description
 
 from conftest import ROOT
-from cosim import design, master, trajectory
-from cosim import kinematics as kin
-from cosim.controller import (
+from cosim.control import (
     DEFAULT_GAIN,
     DEFAULT_JOINT_LIMITS,
     DEFAULT_SPEED_LIMIT,
     InverseJacobianController,
     ResolvedRateController,
 )
+from cosim.design import gain as design
+from cosim.engine import master
+from cosim.leg import kinematics as kin
+from cosim.leg import trajectory
 
 DOCS = ROOT / "docs"
 PAGES = ("README.md", "usage.md", "models.md", "controllers.md", "exchange.md", "verification.md",
@@ -160,7 +162,7 @@ def test_drift_figures(leg_fmu):
 
 @pytest.mark.fmu
 def test_stretched_path_figures(leg_fmu):
-    from cosim.trajectory import stretched_path
+    from cosim.leg.trajectory import stretched_path
 
     def path(p0):
         return stretched_path(p0, kin.STUDY_Q0, kin.STUDY_LENGTHS)
@@ -221,7 +223,7 @@ def test_design_table(leg_fmu, dyn_fmu):
 
 @pytest.mark.fmu
 def test_delay_figures(leg_fmu):
-    from cosim.ecos import OneStepDelay
+    from cosim.exchange.ecos import OneStepDelay
 
     def run(controller):
         return master.simulate(leg_fmu, lambda p0: trajectory.stroke(p0, 0.04, 0.02), step=1e-3,

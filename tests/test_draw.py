@@ -9,8 +9,11 @@ from PIL import Image
 from test_dynamics import DYN_FMU, default_parameters, reference_model
 
 from conftest import run_cli
-from cosim import figures, fmu_params, master, results, trajectory
+from cosim import figures
+from cosim.engine import master, results
 from cosim.figures import leg as draw
+from cosim.fmi import params as fmu_params
+from cosim.leg import trajectory
 
 pytestmark = pytest.mark.fmu  # draws runs of the built FMUs
 

@@ -36,8 +36,9 @@ from fmpy.validation import validate_fmu
 from scipy.integrate import solve_ivp
 
 from conftest import DYN_FMU, LEG_FMU  # test_draw and test_report_dynamics import DYN_FMU from here
-from cosim import kinematics as kin
-from cosim import master, trajectory
+from cosim.engine import master
+from cosim.leg import kinematics as kin
+from cosim.leg import trajectory
 
 JOINTS = (1, 2, 3)
 ANGLES = ["hip.phi", "knee.phi", "ankle.phi"]
@@ -85,7 +86,7 @@ def default_parameters(md, fmu=DYN_FMU):
     parameters, so they are read from an initialised instance of ``fmu`` (the
     FMU ``md`` describes).
     """
-    from cosim.fmu import CoSimulationFMU
+    from cosim.fmi.fmu import CoSimulationFMU
 
     P = {v.name: float(v.start) for v in md.modelVariables if v.causality == "parameter"}
     with CoSimulationFMU(fmu) as instance:
@@ -440,12 +441,12 @@ def test_link_bodies_follow_the_link_lengths_by_the_documented_rule(dyn_fmu, md,
 @pytest.mark.parametrize("bad", [np.nan, np.inf], ids=["nan", "inf"])
 def test_a_non_finite_foot_force_fails_the_step_instead_of_returning_numbers(dyn_fmu, md, bad):
     """rumoca's FMU flags a non-finite equation value: fmi3DoStep (Co-Simulation) and the derivatives
-    (Model Exchange) return fmi3Error, which cosim.fmu turns into an FMICallError naming the call.
+    (Model Exchange) return fmi3Error, which cosim.fmi.fmu turns into an FMICallError naming the call.
     Saying which foot force was bad is the job of the master that sets it."""
     from fmpy.fmi1 import FMICallException
 
     from cosim.errors import FMICallError
-    from cosim.fmu import CoSimulationFMU, fmi_errors
+    from cosim.fmi.fmu import CoSimulationFMU, fmi_errors
 
     with CoSimulationFMU(dyn_fmu) as fmu:
         write, step = fmu.writer(FORCES), fmu.stepper()
@@ -521,7 +522,7 @@ def test_two_second_cosimulation_matches_integrated_pinocchio_dynamics(dyn_fmu, 
 
 def short_run(path, start):
     """0.3 s of Co-Simulation under a partly saturating command; the final states and torques."""
-    from cosim.fmu import CoSimulationFMU
+    from cosim.fmi.fmu import CoSimulationFMU
 
     with CoSimulationFMU(path, start_values=start) as fmu:
         write, step = fmu.writer(COMMANDS), fmu.stepper()
@@ -605,7 +606,7 @@ def test_a_command_beyond_the_servo_saturates_and_reports_the_tracking_error(dyn
 def test_the_ideal_and_dynamic_leg_agree_on_kinematics(dyn_fmu):
     """Same angles in, same frames out: the dynamic FMU's positions follow the Python kinematics."""
     q = np.deg2rad([20.0, -30.0, 70.0])
-    from cosim.fmu import CoSimulationFMU
+    from cosim.fmi.fmu import CoSimulationFMU
 
     with CoSimulationFMU(dyn_fmu, start_values=dict(zip(ANGLES, q))) as fmu:
         y = fmu.get(LEG_OUTPUTS)

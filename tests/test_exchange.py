@@ -1,7 +1,7 @@
 """The FMUs outside our master: in Ecos (an independent C++ engine), as an SSP, and against the FMI 3 schema.
 
 Everything runs the real FMUs built by `make fmu` / `make ssp` through real
-importers: fmpy (our driver cosim.fmu and fmpy's own simulate_fmu) and Ecos
+importers: fmpy (our driver cosim.fmi.fmu and fmpy's own simulate_fmu) and Ecos
 (ecospy, its own FMI 3 loader and fixed-step master). Each comparison is with
 an independent computation: another engine, the Python master, numpy's
 linear solve, or an exact integral.
@@ -19,11 +19,14 @@ from fmpy.validation import validate_fmu
 from lxml import etree
 
 from conftest import ROOT, run_cli
-from cosim import ecos, interfaces, master, ssp, trajectory
-from cosim import kinematics as kin
-from cosim import leg_fmu as leg_names
-from cosim.controller import InverseJacobianController
-from cosim.fmu import CoSimulationFMU
+from cosim.control import InverseJacobianController
+from cosim.engine import master
+from cosim.exchange import ecos, ssp
+from cosim.fmi import interfaces
+from cosim.fmi import leg_fmu as leg_names
+from cosim.fmi.fmu import CoSimulationFMU
+from cosim.leg import kinematics as kin
+from cosim.leg import trajectory
 
 pytestmark = pytest.mark.fmu  # runs the built FMUs (through the command line or by path)
 

@@ -10,8 +10,8 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
-from cosim import kinematics as kin
-from cosim.fmu import CoSimulationFMU
+from cosim.fmi.fmu import CoSimulationFMU
+from cosim.leg import kinematics as kin
 
 INPUTS = ["qdot_cmd_1", "qdot_cmd_2", "qdot_cmd_3"]
 OUTPUTS = ["q_1", "q_2", "q_3", "foot_x", "foot_y", "foot_z",

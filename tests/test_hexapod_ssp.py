@@ -1,9 +1,9 @@
 """The walking hexapod as one SSP 1.0 system (issue 15): the gait and closed-controller FMUs, the .ssp, Ecos.
 
 The real FMUs built by `make fmu` and the .ssp `make ssp` writes, run through
-real importers: fmpy (cosim.fmu) for the single FMUs, Ecos (ecospy, its own
+real importers: fmpy (cosim.fmi.fmu) for the single FMUs, Ecos (ecospy, its own
 FMI 3 loader and master) for the system. The independent computations: the
-walk plan of cosim.gait (for the gait FMU), cosim's resolved-rate law and
+walk plan of cosim.hexapod.gait (for the gait FMU), cosim's resolved-rate law and
 numpy's linear algebra (for the controller FMU), and our master's walk of the
 same controllers with Ecos's one-step delay (for the system).
 """
@@ -19,12 +19,13 @@ import pytest
 from lxml import etree
 
 from conftest import ROOT, built, run_cli
-from cosim import ecos, gait, ssp
-from cosim import kinematics as kin
-from cosim.controller.resolved_rate import ClosedParams, ResolvedRateController, closed_command
-from cosim.fmu import CoSimulationFMU
-from cosim.robot import Mount, load_robot
-from cosim.walk import walk
+from cosim.control.resolved_rate import ClosedParams, ResolvedRateController, closed_command
+from cosim.exchange import ecos, ssp
+from cosim.fmi.fmu import CoSimulationFMU
+from cosim.hexapod import gait
+from cosim.hexapod.robot import Mount, load_robot
+from cosim.hexapod.walk import walk
+from cosim.leg import kinematics as kin
 
 pytestmark = pytest.mark.fmu
 
@@ -264,7 +265,7 @@ def test_tripod_ssp_carries_step_stop_time_and_every_parameter():
 # -- Ecos runs the file alone; our master with Ecos's delay draws the same feet ------------------------
 
 def feet_and_angles(run):
-    """Ecos's feet (world, via the plan's body pose, as cosim.walk does) and angles: shapes (6, n+1, 3)."""
+    """Ecos's feet (world, via the plan's body pose, as cosim.hexapod.walk does) and angles: shapes (6, n+1, 3)."""
     return (np.stack([run.stack([f"leg{i}::foot_{a}" for a in "xyz"]) for i in range(1, 7)]),
             np.stack([run.stack([f"leg{i}::q_{j}" for j in (1, 2, 3)]) for i in range(1, 7)]))
 

@@ -4,7 +4,7 @@ finite differences of forward kinematics, and the study's printed numbers."""
 import numpy as np
 import pytest
 
-from cosim import kinematics as kin
+from cosim.leg import kinematics as kin
 
 RNG = np.random.default_rng(20221020)
 RANDOM_Q = RNG.uniform(-np.pi, np.pi, size=(50, 3))

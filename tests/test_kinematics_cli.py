@@ -9,7 +9,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from conftest import run_cli
-from cosim import cli
+from cosim.app import cli
 
 RNG = np.random.default_rng(1)
 Q = RNG.uniform(-np.pi, np.pi, size=(40, 3))

@@ -1,9 +1,9 @@
-"""The robot's weight on the stance feet (cosim.loads, cosim.walk) and the payload search (cosim.payload).
+"""The robot's weight on the stance feet (cosim.hexapod.loads, cosim.hexapod.walk) and the payload search (cosim.hexapod.payload).
 
 Every walk here runs the real dynamic leg FMU (six instances through fmpy).
 The forces are checked against a centre of mass and a total mass computed
-here from the DH frames (cosim.kinematics.frame_transforms) and the FMU's
-own body parameters, not from cosim.loads; the servo torques against the
+here from the DH frames (cosim.leg.kinematics.frame_transforms) and the FMU's
+own body parameters, not from cosim.hexapod.loads; the servo torques against the
 static balance g(q) + b qdot - J_v^T f with gravity and speeds read from the
 FMU and J_v from the kinematics.
 """
@@ -15,13 +15,13 @@ import numpy as np
 import pytest
 
 from conftest import run_cli
-from cosim import kinematics as kin
-from cosim import loads
 from cosim.errors import ConfigError
-from cosim.fmu import CoSimulationFMU
-from cosim.gait import GAITS, WalkCommand, plan_walk
-from cosim.robot import body_transform, load_robot
-from cosim.walk import to_leg_frame, walk
+from cosim.fmi.fmu import CoSimulationFMU
+from cosim.hexapod import loads
+from cosim.hexapod.gait import GAITS, WalkCommand, plan_walk
+from cosim.hexapod.robot import body_transform, load_robot
+from cosim.hexapod.walk import to_leg_frame, walk
+from cosim.leg import kinematics as kin
 
 pytestmark = pytest.mark.fmu
 
@@ -50,7 +50,7 @@ def planned_com(name, command, dyn_fmu):
     """The robot's centre of mass along the plan (world, shape (N, 3)) and its total mass, computed here.
 
     Each link's centre of mass is carried from its joint frame (frame i-1 turned by theta_i)
-    with the DH frames of cosim.kinematics.frame_transforms, then by mount and body pose.
+    with the DH frames of cosim.leg.kinematics.frame_transforms, then by mount and body pose.
     """
     m, rc, _, _ = fmu_bodies(dyn_fmu)
     plan = plan_walk(ROBOT, GAITS[name], command, STEP)
@@ -116,7 +116,7 @@ def test_a_swing_foot_carries_nothing(walks, name):
 
 
 def test_the_fmu_gets_the_force_in_its_leg_frame(walks, tmp_path):
-    from cosim.results import write_results
+    from cosim.engine.results import write_results
 
     res, _ = walks["tripod"]
     write_results(res, tmp_path)
@@ -140,7 +140,7 @@ def test_link_centres_of_mass_against_the_dh_frames():
         lengths = tuple(rng.uniform(0.03, 0.15, 3))
         rc = rng.uniform(-0.05, 0.05, (3, 3))
         Q = rng.uniform(-np.pi, np.pi, (20, 3))
-        P = loads.link_com_positions(Q, lengths, rc)
+        P = kin.link_com_positions(Q, lengths, rc)
         rows = kin.dh_table(lengths)
         for k, q in enumerate(Q):
             frames = kin.frame_transforms(q, lengths)
@@ -280,9 +280,9 @@ def test_the_docs_table_of_neglected_inertial_forces():
 
 def test_a_body_parameter_set_for_the_run_is_the_weight_carried(dyn_fmu):
     """Start values given to the walk (as a sweep gives them) reach the weight the stance feet carry."""
-    from cosim.gait import GAITS, WalkCommand
-    from cosim.robot import load_robot
-    from cosim.walk import walk
+    from cosim.hexapod.gait import GAITS, WalkCommand
+    from cosim.hexapod.robot import load_robot
+    from cosim.hexapod.walk import walk
 
     robot = load_robot()
     command = WalkCommand(cycle_time=1.0, cycles=1.0)

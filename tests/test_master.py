@@ -3,10 +3,12 @@
 import numpy as np
 import pytest
 
-from cosim import figures, master, results, trajectory
-from cosim import kinematics as kin
-from cosim.controller import InverseJacobianController
+from cosim import figures
+from cosim.control import InverseJacobianController
+from cosim.engine import master, results
 from cosim.errors import SingularityError, UnreachableError
+from cosim.leg import kinematics as kin
+from cosim.leg import trajectory
 
 
 def stroke(p0):

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from conftest import DYN_FMU, ROOT, run_cli
-from cosim import design
-from cosim import kinematics as kin
+from cosim.design import gain as design
+from cosim.engine.results import file_sha256
+from cosim.leg import kinematics as kin
 from cosim.report import SECTIONS, sections_dynamics
-from cosim.results import file_sha256
 
 pytestmark = pytest.mark.fmu  # runs the built FMUs (through the command line or by path)
 
@@ -181,10 +181,10 @@ def test_bad_lengths_and_missing_fmu_are_one_line_errors(tmp_path, leg_fmu):
 
 def test_section_11_numbers_are_those_of_walks_run_here(reports, leg_fmu):
     # The hexapod's walks rerun outside the report (same robot, gaits and commands): their numbers must be in it.
-    from cosim.gait import GAITS
+    from cosim.hexapod.gait import GAITS
+    from cosim.hexapod.robot import load_robot
+    from cosim.hexapod.walk import walk
     from cosim.report.sections_hexapod import COMMAND
-    from cosim.robot import load_robot
-    from cosim.walk import walk
 
     robot = load_robot()
     _, html, _ = reports["default"]

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from test_dynamics import DYN_FMU
 
+from cosim.engine.results import Results
 from cosim.report import sections_dynamics as sd
-from cosim.results import Results
 
 pytestmark = pytest.mark.fmu  # runs the built FMUs (through the command line or by path)
 
@@ -39,7 +39,7 @@ def pairs(leg_fmu):
 
 
 def test_servos_started_holding_keep_the_leg_still(pairs):
-    from cosim.fmu import CoSimulationFMU
+    from cosim.fmi.fmu import CoSimulationFMU
 
     assert pairs[0][2].meta["servo_start"] == "holding g(q0)"
     held = sd.holding_start_values(str(DYN_FMU))

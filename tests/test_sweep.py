@@ -254,7 +254,7 @@ def test_local_sweep_rows_and_files(local_run):
     assert len(rows) == 16
     bad = [r for r in rows.values() if r["status"] == "error"]
     assert sorted(r["L2"] for r in bad) == L2 and {r["L3"] for r in bad} == {0.02}, bad
-    from cosim.kinematics import forward_kinematics
+    from cosim.leg.kinematics import forward_kinematics
 
     for r in bad:
         # Out of reach indeed: the stroke's end (100 mm along x from the initial foot) is farther
@@ -267,7 +267,7 @@ def test_local_sweep_rows_and_files(local_run):
     for name in ("sweep.csv", "sweep.parquet", "sweep.json"):
         assert (out / name).is_file()
     meta = json.loads((out / "sweep.json").read_text())
-    from cosim.results import file_sha256
+    from cosim.engine.results import file_sha256
 
     assert meta["complete"] and meta["points"] == 16
     assert list(meta["fmu_sha256"].values()) == [file_sha256(str(ROOT / "fmus" / "HexapodLeg.fmu"))]

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from cosim import kinematics as kin
-from cosim import study, symbolic
+from cosim.leg import kinematics as kin
+from cosim.leg import study, symbolic
 from cosim.report import analysis
 
 t1, t2, t3 = symbolic.THETA

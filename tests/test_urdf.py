@@ -5,9 +5,9 @@ import pinocchio as pin
 import pytest
 
 from conftest import run_cli
-from cosim import kinematics as kin
-from cosim.robot import load_robot
-from cosim.urdf import link_inertials, urdf_text
+from cosim.hexapod.robot import load_robot
+from cosim.hexapod.urdf import link_inertials, urdf_text
+from cosim.leg import kinematics as kin
 
 ROBOT = load_robot()
 

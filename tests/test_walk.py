@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 
 from conftest import ROOT, run_cli
-from cosim import gait, stability
-from cosim import kinematics as kin
-from cosim import robot as robot_mod
-from cosim.fmu import CoSimulationFMU
-from cosim.gait import GAITS, WalkCommand, plan_walk
-from cosim.leg_fmu import COMMANDS, STANDARD_OUTPUTS, start_values
-from cosim.robot import body_transform, load_robot
-from cosim.walk import walk
+from cosim.fmi.fmu import CoSimulationFMU
+from cosim.fmi.leg_fmu import COMMANDS, STANDARD_OUTPUTS, start_values
+from cosim.hexapod import gait, stability
+from cosim.hexapod import robot as robot_mod
+from cosim.hexapod.gait import GAITS, WalkCommand, plan_walk
+from cosim.hexapod.robot import body_transform, load_robot
+from cosim.hexapod.walk import walk
+from cosim.leg import kinematics as kin
 
 ROBOT = load_robot()
 
@@ -40,7 +40,7 @@ def test_every_foot_is_the_pose_the_mount_and_the_kinematics_of_its_angles(tripo
 
 
 def test_the_csv_columns_carry_the_same_numbers(tripod, tmp_path):
-    from cosim.results import write_results
+    from cosim.engine.results import write_results
 
     write_results(tripod, tmp_path)
     data = np.genfromtxt(tmp_path / "results.csv", delimiter=",", names=True)
@@ -157,7 +157,7 @@ def test_walk_command_writes_its_files(tmp_path):
 ])
 @pytest.mark.fmu
 def test_bad_walk_input_gets_one_line_and_writes_nothing(tmp_path, args, message):
-    text = (ROOT / "cosim" / "robots" / "default.toml").read_text()
+    text = (ROOT / "cosim" / "hexapod" / "robots" / "default.toml").read_text()
     files = {
         "ROBOT_NO_MOUNT": text.replace('mount = { x = 0.0, y = 0.095, z = 0.0, yaw = 0.0 }', ""),
         "ROBOT_BAD_TOML": text + "\n[[legs\n",
@@ -175,7 +175,7 @@ def test_bad_walk_input_gets_one_line_and_writes_nothing(tmp_path, args, message
 
 
 def test_custom_gait_from_the_robot_file(tmp_path):
-    text = (ROOT / "cosim" / "robots" / "default.toml").read_text()
+    text = (ROOT / "cosim" / "hexapod" / "robots" / "default.toml").read_text()
     path = tmp_path / "r.toml"
     path.write_text(text + "\n[gaits.quad]\nduty = 0.75\noffsets = [0.0, 0.25, 0.5, 0.5, 0.75, 0.0]\n")
     r = robot_mod.load_robot(path)

@@ -7,7 +7,7 @@
 * :mod:`cosim.figures.gain` -- the gain design's Bode plot and target step;
 * :mod:`cosim.figures.report` -- the report's figures, as PNG bytes.
 
-The writers below are what :func:`cosim.results.write_results` calls: each
+The writers below are what :func:`cosim.engine.results.write_results` calls: each
 is ``writer(results, target) -> list of file names``, writing through
 ``target(name) -> path`` into the same atomic output as the data, so a
 figure that fails leaves no output at all. The submodules are imported
@@ -29,7 +29,7 @@ def foot_path_writer(results, target):
 
 def torque_writer(results, target):
     """torques.png for a run with actuator torques (a dynamic leg); nothing for any other run."""
-    from cosim.results import has_torques
+    from cosim.engine.results import has_torques
 
     if not has_torques(results):
         return []
@@ -54,6 +54,6 @@ def run_writers(plot=True, draw_leg=False):
     Returns
     -------
     tuple of callables
-        For :func:`cosim.results.write_results`.
+        For :func:`cosim.engine.results.write_results`.
     """
     return ((foot_path_writer, torque_writer) if plot else ()) + ((leg_writer,) if draw_leg else ())

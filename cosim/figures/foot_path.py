@@ -12,7 +12,7 @@ def foot_path_figure(results, path):
 
     Parameters
     ----------
-    results : cosim.results.Results
+    results : cosim.engine.results.Results
     path : str
         Output file; the format follows its extension (.png, .svg, .pdf).
     """

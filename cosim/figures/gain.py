@@ -1,4 +1,4 @@
-"""Figures of the gain design (:mod:`cosim.design`): the sampled loop's Bode plot and the target step."""
+"""Figures of the gain design (:mod:`cosim.design.gain`): the sampled loop's Bode plot and the target step."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ def bode_figure(design, path):
 
     Parameters
     ----------
-    design : cosim.design.Design
+    design : cosim.design.gain.Design
     path : str or binary file
         Output; the format follows the extension (a file object: PNG).
     """
@@ -59,9 +59,9 @@ def step_figure(design, comparison, path):
 
     Parameters
     ----------
-    design : cosim.design.Design
+    design : cosim.design.gain.Design
     comparison : dict
-        From :func:`cosim.design.compare_step` (with its arrays ``t``, ``y_predicted``, ``y_cosimulated``, m).
+        From :func:`cosim.design.gain.compare_step` (with its arrays ``t``, ``y_predicted``, ``y_cosimulated``, m).
     path : str or binary file
         Output; the format follows the extension (a file object: PNG).
     """

@@ -1,4 +1,4 @@
-"""Figures of a hexapod walk (:class:`cosim.walk.WalkResults`), drawn from the FMUs' outputs.
+"""Figures of a hexapod walk (:class:`cosim.hexapod.walk.WalkResults`), drawn from the FMUs' outputs.
 
 * :func:`gait_figure` -- the gait diagram: stance bars per leg over time;
 * :func:`footprint_figure` -- from above: footprints, body and centre-of-mass
@@ -16,7 +16,7 @@ import os
 import numpy as np
 
 from cosim.figures.common import new_figure, save
-from cosim.stability import support_polygon
+from cosim.hexapod.stability import support_polygon
 
 MM = 1e3
 #: One colour per leg, in robot-file order.

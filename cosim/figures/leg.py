@@ -6,9 +6,9 @@ axes, the centres of mass of a dynamic leg, the DH frames 0..3 as small
 triads (x red, y green, z blue), the body (base) and the foot path.
 
 Positions come from the FMU's own outputs where a run provides them (knee,
-ankle and foot origins in :class:`~cosim.results.Results`); the frame
+ankle and foot origins in :class:`~cosim.engine.results.Results`); the frame
 orientations and centres of mass follow from the sensed joint angles by
-:mod:`cosim.kinematics` and :mod:`cosim.fmu_params`. Lengths are in m
+:mod:`cosim.leg.kinematics` and :mod:`cosim.fmi.params`. Lengths are in m
 inside; the axes are labelled in mm.
 
 * :func:`draw_leg` -- one leg pose into a 3D axes;
@@ -23,9 +23,9 @@ import os
 import numpy as np
 from matplotlib.ticker import MaxNLocator
 
-from cosim import kinematics
 from cosim.figures.common import equal_axes_3d, new_figure, run_caption, save
-from cosim.fmu_params import body_coms, com_positions
+from cosim.fmi.params import body_coms, com_positions
+from cosim.leg import kinematics
 
 MM = 1e3
 #: Colours of the triad axes x, y, z.
@@ -68,10 +68,10 @@ def draw_leg(ax, q, lengths, frames=True, com=None, points=None, alpha=1.0, tria
         Draw the DH frames 0..3 as small triads.
     com : 2D array, shape (3, 3), optional
         Centres of mass of the links in their joint frames (m), e.g. from
-        :func:`cosim.fmu_params.body_coms`; drawn as black-and-white markers.
+        :func:`cosim.fmi.params.body_coms`; drawn as black-and-white markers.
     points : 2D array, shape (4, 3), optional
         Origins of frames 0..3 (m) as the FMU reported them (hip, knee,
-        ankle, foot); default: from :mod:`cosim.kinematics`.
+        ankle, foot); default: from :mod:`cosim.leg.kinematics`.
     alpha : float
         Opacity of the links (0..1), e.g. lower for a ghost pose.
     triad : float, optional
@@ -162,14 +162,14 @@ def stills_figure(results, path, n=6, com=None, view=(22, -60)):
 
     Parameters
     ----------
-    results : cosim.results.Results
+    results : cosim.engine.results.Results
     path : str
         Output file; the format follows its extension.
     n : int
         Number of instants (evenly spaced, first and last included).
     com : 2D array, shape (3, 3), optional
         Centres of mass in the links' joint frames (m); default: read from
-        the run's FMU (:func:`cosim.fmu_params.body_coms`), none for the kinematic leg.
+        the run's FMU (:func:`cosim.fmi.params.body_coms`), none for the kinematic leg.
     view : (elevation, azimuth) in degrees
     """
     com = body_coms(results.meta.get("fmu")) if com is None else com
@@ -206,7 +206,7 @@ def animate(results, path, frames=30, fps=8, com=None, view=(22, -60), dpi=90):
 
     Parameters
     ----------
-    results : cosim.results.Results
+    results : cosim.engine.results.Results
     path : str
         Output ``.gif``.
     frames : int

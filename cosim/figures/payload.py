@@ -1,6 +1,6 @@
 """The payload search's figure: each joint's peak torque against the body mass, with the stall torque.
 
-Drawn from ``payload.json`` content (:func:`cosim.payload.payload_json`):
+Drawn from ``payload.json`` content (:func:`cosim.hexapod.payload.payload_json`):
 one panel per joint (hip, knee, ankle), one line per leg through the
 walked masses, the stall torque, and the payload found.
 """

@@ -12,10 +12,10 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
 
-from cosim import kinematics, symbolic
 from cosim.figures.common import drawn_png, equal_axes_3d, fmu_label, new_figure, png_bytes
 from cosim.figures.foot_path import foot_path_figure
-from cosim.leg import lengths_of
+from cosim.leg import kinematics, symbolic
+from cosim.leg.description import lengths_of
 from cosim.units import mm_list
 
 JOINT_NAMES = ("hip", "knee", "ankle")
@@ -24,7 +24,7 @@ JOINT_NAMES = ("hip", "knee", "ankle")
 def singularity_map(lengths, q0=None, joint_path=None):
     """The determinant det J_v over theta_2, theta_3 in [-360, 360] deg with every singular family drawn exactly.
 
-    The families are solved analytically (see :mod:`cosim.symbolic`):
+    The families are solved analytically (see :mod:`cosim.leg.symbolic`):
     theta_3 = k pi lines, the foot-on-hip-axis curve
     theta_3 = +/- arccos(-(L1 + L2 cos theta_2) / L3) - theta_2 + 2 pi n, and
     the rank-1 points where both meet. The background is the normalised
@@ -183,12 +183,12 @@ def loop_diagram(step, fmu_name):
                 fontsize=8.2, color="navy")
 
     box(2, 30, 24, 17, "Desired path",
-        ["cosim/trajectory.py", "x_d(t_k) [m], chord velocity", "ẋ_d = (x_d(t_k+1) − x_d(t_k)) / h"], "#e8f1fb")
+        ["cosim/leg/trajectory.py", "x_d(t_k) [m], chord velocity", "ẋ_d = (x_d(t_k+1) − x_d(t_k)) / h"], "#e8f1fb")
     box(37, 30, 25, 17, "Controller",
-        ["cosim/controller/", "solve J_v(q_k) q̇_k = ẋ_d,k (LU)", "stop if |det J_v| small"], "#eaf7e8")
+        ["cosim/control/", "solve J_v(q_k) q̇_k = ẋ_d,k (LU)", "stop if |det J_v| small"], "#eaf7e8")
     box(75, 30, 23, 17, "FMU (FMI 3.0 CS)", [fmu_name, "joints: θ̇_i = q̇_cmd,i", "rumoca RK45 inside each step"],
         "#fdf0e2")
-    box(30, 3, 40, 14, "Master (cosim/master.py)", [f"t_k = k·h, h = {1e3 * step:g} ms (never accumulated)",
+    box(30, 3, 40, 14, "Master (cosim/engine/master.py)", [f"t_k = k·h, h = {1e3 * step:g} ms (never accumulated)",
                                                     "reads y_k, calls controller, writes u_k, fmi3DoStep(t_k, h)",
                                                     "inputs held over [t_k, t_k+1] (zero-order hold)"], "#f2f2f2")
     arrow((26.8, 38.5), (36.2, 38.5), "x_d, ẋ_d\n[m, m/s]", offset=(0, 1.4))
@@ -248,10 +248,10 @@ def comparison_figure(name, ideal, dyn, stall):
     ----------
     name : str
         The scenario, for the titles.
-    ideal, dyn : cosim.results.Results
+    ideal, dyn : cosim.engine.results.Results
         The kinematic and the dynamic leg's runs (``dyn.outputs`` has ``tau_1..3``, N.m).
     stall : 1D array, shape (3,), N.m, or None
-        The servos' stall torques (:func:`cosim.fmu_params.stall_torques`).
+        The servos' stall torques (:func:`cosim.fmi.params.stall_torques`).
     """
     fig = new_figure(figsize=(9.5, 3.8), constrained_layout=True)  # ~0.75 scale on A4: 7 pt labels
     axes = fig.subplots(1, 2)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from cosim.figures.common import new_figure, run_caption, save
-from cosim.fmu_params import stall_torques
+from cosim.fmi.params import stall_torques
 
 JOINT_NAMES = ("hip", "knee", "ankle")
 
@@ -15,7 +15,7 @@ def torque_figure(results, path, stall=None):
 
     Parameters
     ----------
-    results : cosim.results.Results
+    results : cosim.engine.results.Results
         A run of a dynamic leg FMU (outputs tau_i; qd_i, sat_i, tau_grav_i if present).
     path : str
         Output file; the format follows its extension.

@@ -14,8 +14,11 @@ import datetime
 import os
 import time
 
-from cosim import leg_fmu, master, trajectory
-from cosim.leg import lengths_of
+from cosim.engine import master
+from cosim.engine.results import atomic_outputs, file_sha256
+from cosim.fmi import leg_fmu
+from cosim.leg import trajectory
+from cosim.leg.description import lengths_of
 from cosim.report import (
     analysis,
     html,
@@ -26,7 +29,6 @@ from cosim.report import (
     sections_kinematics,
     sections_simulation,
 )
-from cosim.results import atomic_outputs, file_sha256
 
 #: Section titles, in the study's order.
 SECTIONS = (
@@ -48,7 +50,7 @@ SECTIONS = (
 #: The dynamic leg FMU (issue 4, ``make fmu``) of sections 9 and 10.
 DYNAMIC_FMU = "fmus/HexapodLegDynamic.fmu"
 
-#: The study's open-loop inverse-Jacobian controller (cosim.controller.InverseJacobianController).
+#: The study's open-loop inverse-Jacobian controller (cosim.control.InverseJacobianController).
 CONTROLLER = "open"
 
 
@@ -57,7 +59,7 @@ def simulate_runs(fmu, lengths, step=1e-3):
 
     Returns
     -------
-    list of cosim.results.Results
+    list of cosim.engine.results.Results
     """
     # The study's controller (open-loop J_v^-1 xdot_d), which sections 7 and 8 describe.
     stroke = master.simulate(fmu, lambda p0: trajectory.stroke(p0, 0.04, 0.02), step=step, lengths=lengths,
@@ -119,7 +121,7 @@ def hexapod_section(fmu, dynamic_fmu, step=1e-3, lengths=None):
     """
     import numpy as np
 
-    from cosim.robot import load_robot
+    from cosim.hexapod.robot import load_robot
 
     robot = load_robot()
     payloads = sections_hexapod.read_payloads(dynamic_fmu)

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cosim import kinematics, study, symbolic
-from cosim.leg import lengths_of
+from cosim.leg import kinematics, study, symbolic
+from cosim.leg.description import lengths_of
 
 
 @dataclass
@@ -48,9 +48,9 @@ class Analysis:
     ----------
     lengths : tuple of 3 floats, m
     q0 : 1D array (3,), rad
-    derivation : cosim.symbolic.Derivation
-    singularities : cosim.symbolic.Singularities
-    families : list of cosim.symbolic.SingularFamily
+    derivation : cosim.leg.symbolic.Derivation
+    singularities : cosim.leg.symbolic.Singularities
+    families : list of cosim.leg.symbolic.SingularFamily
     study_checks : list of (str, bool, str)
         (what, equal to the study's expression?, remark).
     det_sign_vs_study : int

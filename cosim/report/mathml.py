@@ -11,7 +11,7 @@ import html
 
 import sympy as sp
 
-from cosim.symbolic import THETA
+from cosim.leg.symbolic import THETA
 
 _t1, _t2, _t3 = THETA
 

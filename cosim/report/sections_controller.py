@@ -14,13 +14,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from cosim import design, leg_fmu, master, trajectory
-from cosim.controller import DEFAULT_GAIN, DEFAULT_SPEED_LIMIT, InverseJacobianController
+from cosim.control import DEFAULT_GAIN, DEFAULT_SPEED_LIMIT, InverseJacobianController
+from cosim.design import gain as design
+from cosim.engine import master
+from cosim.engine.results import file_sha256
 from cosim.errors import UnreachableError
 from cosim.figures import gain
 from cosim.figures.common import drawn_png
+from cosim.fmi import leg_fmu
+from cosim.leg import trajectory
 from cosim.report.html import esc, figure, p, table
-from cosim.results import file_sha256
 
 
 def controller_runs(ideal_fmu, step=1e-3, cycles=100, lengths=None):

@@ -14,9 +14,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from cosim import leg_fmu, master, trajectory
+from cosim.engine import master
 from cosim.figures.report import comparison_figure
-from cosim.fmu_params import stall_torques
+from cosim.fmi import leg_fmu
+from cosim.fmi.params import stall_torques
+from cosim.leg import trajectory
 from cosim.report.html import esc, figure, p, table
 
 JOINTS = ("hip", "knee", "ankle")
@@ -41,7 +43,7 @@ def holding_start_values(dynamic_fmu, lengths=None):
     dict of str to float
         ``hip_servo.tau_i``, ``knee_servo.tau_i``, ``ankle_servo.tau_i`` (N·m).
     """
-    from cosim.fmu import CoSimulationFMU
+    from cosim.fmi.fmu import CoSimulationFMU
 
     start = {} if lengths is None else dict(zip(leg_fmu.LENGTHS, lengths))
     with CoSimulationFMU(dynamic_fmu, start_values=start) as fmu:

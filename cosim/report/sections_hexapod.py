@@ -19,10 +19,10 @@ import os
 
 import numpy as np
 
+from cosim.engine.results import file_sha256
 from cosim.figures.common import png_bytes
-from cosim.gait import GAITS, WalkCommand, plan_walk
+from cosim.hexapod.gait import GAITS, WalkCommand, plan_walk
 from cosim.report.html import esc, figure, p, table
-from cosim.results import file_sha256
 
 #: Where ``make payload`` writes each gait's answer.
 PAYLOAD_DIR = os.path.join("reports", "payload")
@@ -39,8 +39,8 @@ def hexapod_walks(fmu, dynamic_fmu, robot=None, step=1e-3, command=COMMAND):
     kinematic : dict of str to WalkResults
     dynamic : WalkResults
     """
-    from cosim.robot import load_robot
-    from cosim.walk import walk
+    from cosim.hexapod.robot import load_robot
+    from cosim.hexapod.walk import walk
 
     r = load_robot() if robot is None else robot
     kinematic = {name: walk(r, g, command, fmu, step=step) for name, g in GAITS.items()}
@@ -58,8 +58,8 @@ def inertial_share(robot, command=COMMAND, step=1e-3):
     -------
     dict of str to (body share, centre-of-mass share), each ``max |a| / g``
     """
-    from cosim.loads import G
-    from cosim.walk import leg_masses, robot_com
+    from cosim.hexapod.loads import G
+    from cosim.hexapod.walk import leg_masses, robot_com
 
     mass = leg_masses(robot, None, [rl.leg for rl in robot.legs])
     out = {}

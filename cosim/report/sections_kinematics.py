@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from cosim import kinematics, study, symbolic
 from cosim.figures import report as figures
+from cosim.leg import kinematics, study, symbolic
 from cosim.report import analysis as an
 from cosim.report import mathml as mm
 from cosim.report.html import esc, figure, note, p, table
@@ -49,9 +49,9 @@ def dof_and_dh(a):
                "right, but those are the <i>joints</i> (the actuated DOF of the leg); the controlled DOF of the "
                "foot are the three translations they produce, through the Jacobian of section 3.")
         + p("Body still and aligned with the ground frame; frames placed by the DH convention "
-            "(study, Figure 1; drawn in section 6). The table below is <code>cosim.kinematics.dh_table</code>, "
+            "(study, Figure 1; drawn in section 6). The table below is <code>cosim.leg.kinematics.dh_table</code>, "
             "the one place that defines the geometry; the symbolic column is read from it by "
-            "<code>cosim.symbolic.symbolic_dh_table</code>.")
+            "<code>cosim.leg.symbolic.symbolic_dh_table</code>.")
         + table(["link i", "a_i", "α_i", "d_i", "θ_i"], rows, left_columns=range(5))
         + p(f"Link lengths of this report: L1, L2, L3 = {mm_list(a.lengths)} mm"
             + ("" if a.same_geometry_as_study else
@@ -67,7 +67,7 @@ def transforms(a):
     factor_subs = ("z,θ{}", "z,d{}", "x,a{}", "x,α{}")
     out = [p("Each link transform is the product A_i = Rot<sub>z,θi</sub> Trans<sub>z,di</sub> "
              "Trans<sub>x,ai</sub> Rot<sub>x,αi</sub> of four elementary motions, multiplied out by sympy "
-             "(<code>cosim.symbolic.derive</code>). Notation: c<sub>i</sub> = cos θ<sub>i</sub>, "
+             "(<code>cosim.leg.symbolic.derive</code>). Notation: c<sub>i</sub> = cos θ<sub>i</sub>, "
              "s<sub>i</sub> = sin θ<sub>i</sub>, c<sub>23</sub> = cos(θ2+θ3), s<sub>23</sub> = sin(θ2+θ3). "
              f"Numeric values at the initial configuration q0 = ({_deg(a.q0)})° with translations in mm.")]
     for i in range(3):
@@ -115,7 +115,7 @@ def jacobian(a):
     out.append(_study_check_table(a, ("z_1 = z_2 = z_3", "t_1, t_2, t_3", "J (6×3)")))
     out.append(f"<h3>At q0 = ({_deg(a.q0)})°</h3>")
     out.append(p("Linear rows in mm/rad (mm/s of foot speed per rad/s of joint speed), angular rows dimensionless; "
-                 "<code>cosim.kinematics.geometric_jacobian</code>:"))
+                 "<code>cosim.leg.kinematics.geometric_jacobian</code>:"))
     out.append(mm.equation("J", "(", "q0", ")", "=", mm.number_matrix(_mm_J(a.J_q0), "{:.3f}")))
     out.append(_beside_study(a))
     return "".join(out)
@@ -205,7 +205,7 @@ def singularities(a, joint_path=None):
     out.append(figure(png, (
         "<b>Figure 2</b> (study's Figure 2, redone): singular configurations of J<sub>v</sub> over θ2, θ3 ∈ "
         f"[−360°, 360°], for L1, L2, L3 = {mm_list(a.lengths)} mm (any θ1). Curves solved analytically "
-        "(<code>cosim.symbolic.hip_axis_theta3</code>), not a scatter of near-zero grid points; the "
+        "(<code>cosim.leg.symbolic.hip_axis_theta3</code>), not a scatter of near-zero grid points; the "
         "background is det J<sub>v</sub>/(L2 L3 (L1+L2+L3)) on a 361×361 grid, for orientation only"
         + ("; the green line is the simulated stroke of section 8 in joint space." if joint_path is not None
            else ".")), "fig-singularity-map"))
@@ -218,7 +218,7 @@ def forward_step(a, stroke=None):
     Parameters
     ----------
     a : Analysis
-    stroke : cosim.results.Results, optional
+    stroke : cosim.engine.results.Results, optional
         The simulated stroke, for the joint motion along a finite straight step.
     """
     J = a.J_q0

@@ -6,8 +6,8 @@ import os
 
 import numpy as np
 
-from cosim import kinematics
 from cosim.figures import report as figures
+from cosim.leg import kinematics
 from cosim.report import mathml as mm
 from cosim.report import modelica_structure
 from cosim.report.html import esc, figure, p, table
@@ -58,7 +58,7 @@ def model(a, stroke, model_path=None):
         f"<b>Figure 6</b>: the leg in its initial configuration q0 = "
         f"({', '.join(f'{x:g}' for x in np.rad2deg(a.q0))})°, L1, L2, L3 = "
         f"{', '.join(f'{1e3 * x:g}' for x in a.lengths)} mm, with the DH frames 0–3 as triads (x red, y green, "
-        "z blue); computed by <code>cosim.kinematics.frame_transforms</code> from the DH table "
+        "z blue); computed by <code>cosim.leg.kinematics.frame_transforms</code> from the DH table "
         "(the study's Figures 1, 3 and 4)." + check), "fig-leg-initial"))
     return "".join(out)
 
@@ -80,7 +80,7 @@ def controller(a, step, fmu_name):
     out = [p("The study's Simulink loop (its Figures 5–7: a MATLAB function computing inv(J)·dX from the sensed "
              "joint angles) becomes a fixed-step co-simulation: the Python master calls the controller and the "
              "FMU once per communication step. The report runs the study's open-loop controller "
-             "(<code>cosim.controller.InverseJacobianController</code>, <code>controller=\"open\"</code>); the "
+             "(<code>cosim.control.InverseJacobianController</code>, <code>controller=\"open\"</code>); the "
              "project's default closed-loop controller is not what the study did."),
            figure(figures.loop_diagram(step, fmu_name), (
                f"<b>Figure 7</b>: one communication step (h = {1e3 * step:g} ms, FMU <code>{esc(fmu_name)}</code>). "
@@ -101,7 +101,7 @@ def controller(a, step, fmu_name):
 
 def foot_path(runs):
     """Section 8: each co-simulation run: foot path, error, joints, |det J_v| (the study's Figure 8)."""
-    out = [p("Co-simulation of the FMU with the controller of section 7 (<code>cosim.master.simulate</code>), "
+    out = [p("Co-simulation of the FMU with the controller of section 7 (<code>cosim.engine.master.simulate</code>), "
              "run when the report is made, with the report's link lengths.")]
     rows = []
     for res in runs:

@@ -16,7 +16,7 @@ import sys
 import time
 
 from cosim.errors import CosimError
-from cosim.fmu import first_line
+from cosim.fmi.fmu import first_line
 
 DEFAULT_OUT = "reports/sweep"
 #: Times a point is submitted again after its input files were lost with the workers holding them.
@@ -50,7 +50,7 @@ def add_parser(subparsers):
 
 def run(args):
     """The ``sweep`` command: returns its exit status (0, 130 on Ctrl-C); CosimError on bad input."""
-    from cosim.results import check_out_dir
+    from cosim.engine.results import check_out_dir
     from cosim.sweep import spec
     from cosim.sweep.store import CSV_NAME, SweepStore
 
@@ -327,7 +327,7 @@ def best_rows(rows, objective, goal, k):
 def _best_and_figures(rows, sweep, metrics, out_dir, plot):
     import csv
 
-    from cosim.results import atomic_outputs
+    from cosim.engine.results import atomic_outputs
 
     params = [p.name for p in sweep.parameters]
     best = []
@@ -373,7 +373,7 @@ def _utc(t):
 
 def main(argv=None):
     """``python -m cosim.sweep ARGS``: the sweep command on its own, until ``python -m cosim sweep`` has it."""
-    from cosim.cli import _Parser, guarded
+    from cosim.app.cli import _Parser, guarded
 
     parser = _Parser(prog="python -m cosim")
     add_parser(parser.add_subparsers(dest="command", required=True, parser_class=_Parser))

@@ -210,7 +210,7 @@ def write_figures(rows, params, metrics, target, objective=None, goal="min", bes
     """Write ``metric_NAME.png`` for every metric that varies, and ``best.png``; return the names written.
 
     ``target(name)`` gives the path to write ``name`` to (see
-    :func:`cosim.results.atomic_outputs`).
+    :func:`cosim.engine.results.atomic_outputs`).
     """
     written = []
     ok = [r for r in rows if r["status"] == "ok"]

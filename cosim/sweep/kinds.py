@@ -3,7 +3,7 @@
 A point is a command line (``simulate --fmu ... --speed 30 ...``) parsed by
 the workbench's own parser, so a point accepts and rejects exactly what the
 command does; its run function does the command's work without writing
-files and returns an object with ``summary()`` (a :class:`cosim.results.Results`).
+files and returns an object with ``summary()`` (a :class:`cosim.engine.results.Results`).
 The hexapod commands (``walk``, ``payload``) add an entry to :data:`KINDS`.
 """
 
@@ -47,13 +47,13 @@ class PointKind:
 
 
 def _run_simulate(args, start_values, pool):
-    from cosim.runs import simulate_run
+    from cosim.jobs.runs import simulate_run
 
     return simulate_run(args, pool=pool, start_values=start_values)
 
 
 def _run_walk(args, start_values, pool):
-    from cosim.runs import walk_run
+    from cosim.jobs.runs import walk_run
 
     return walk_run(args, pool=pool, start_values=start_values)
 
@@ -70,7 +70,7 @@ class PayloadOutcome:
 
 
 def _run_payload(args, start_values, pool):
-    from cosim import payload
+    from cosim.hexapod import payload
 
     if args.cycles is None and args.distance is None:
         args.cycles = 1.0  # as the payload command does

@@ -183,7 +183,7 @@ def from_dict(data, path="<sweep>"):
     command = data.get("command")
     if command not in KINDS:
         raise ConfigError(f"{where}: command must be one of {', '.join(map(repr, KINDS))}, got {command!r}")
-    from cosim.cli import build_parser
+    from cosim.app.cli import build_parser
 
     parser = _subparser(build_parser(), command)
     actions = _actions(parser)
@@ -285,8 +285,8 @@ def point_key(point, file_sha):
 
 
 def parse_point(argv):
-    """``cosim.cli.build_parser().parse_args(argv)``, with the parser's one-line error as a ConfigError."""
-    from cosim.cli import build_parser
+    """``cosim.app.cli.build_parser().parse_args(argv)``, with the parser's one-line error as a ConfigError."""
+    from cosim.app.cli import build_parser
 
     return _parse(build_parser(), argv)
 
@@ -481,8 +481,8 @@ def _parse(parser, argv):
 
 def _check_files(points, kind, base_start, params):
     """SHA-256 of every input file; every FMU variable set as a start value checked in its FMU."""
-    from cosim.fmu import read_model_description
-    from cosim.results import file_sha256
+    from cosim.engine.results import file_sha256
+    from cosim.fmi.fmu import read_model_description
 
     sha = {}
     fmus = set()

@@ -15,21 +15,21 @@ import time
 import numpy as np
 
 from cosim.errors import ConfigError, CosimError
-from cosim.fmu import first_line
+from cosim.fmi.fmu import first_line
 
 _parser = None
 _pool = None
 
 
 def fmu_pool():
-    """The :class:`cosim.fmu.FMUPool` of this process: one instance per FMU, reused across points with fmi3Reset.
+    """The :class:`cosim.fmi.fmu.FMUPool` of this process: one instance per FMU, reused across points with fmi3Reset.
 
     The one place that decides reuse: return None here for a fresh
     instance per point.
     """
     global _pool
     if _pool is None:
-        from cosim.fmu import FMUPool
+        from cosim.fmi.fmu import FMUPool
 
         _pool = FMUPool()
     return _pool
@@ -154,7 +154,7 @@ def _parse(argv):
     from cosim.sweep.spec import _parse as parse_with
 
     if _parser is None:
-        from cosim.cli import build_parser
+        from cosim.app.cli import build_parser
 
         _parser = build_parser()
     return parse_with(_parser, argv)

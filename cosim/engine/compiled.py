@@ -1,0 +1,728 @@
+"""The compiled co-simulation step: the controllers and the stepping loop in C, loaded with ctypes.
+
+The C sources are in ``cosim/engine/native/``: ``controllers.c`` repeats the
+command functions of :mod:`cosim.control` (the tested Python reference)
+operation for operation, ``loop.c`` is the master's per-step sequence for
+any number of FMU instances, calling each FMU binary's own
+``fmi3GetFloat64`` / ``fmi3SetFloat64`` / ``fmi3DoStep`` with no Python per
+step. They are compiled on first use with ``cc -O2 -shared -fPIC`` into a
+cache directory, under a name made of the SHA-256 of the sources, the FMI
+headers and the flags, so a changed source compiles once and an unchanged
+one never again:
+
+* ``$COSIM_NATIVE_CACHE`` if set;
+* else ``<venv>/cosim-native/`` when Python runs in a virtual environment
+  (the project's ``.venv``);
+* else ``~/.cache/hexapod-cosim/``.
+
+Two levels of use; the FMUs are loaded, instantiated and initialised
+through fmpy as usual, the loop only gets, sets and steps them:
+
+* :func:`run_channels` -- what :func:`cosim.engine.master.run_loop` calls for
+  ``engine="compiled"``: the master's channels in, their Y and U filled and
+  the closed controllers' logs recorded, or False (and one line on stderr
+  saying why) when the compiled loop cannot run them;
+* :func:`run_loop` on a :class:`Plan` of :class:`Instance` s -- the loop
+  itself, on arrays the caller allocates::
+
+    ok, reason = compiled.available()          # (False, "no C compiler ...") when it cannot build
+    kind, params = compiled.controller_spec(controller)
+    inst = compiled.Instance(slave=fmu.slave, out_refs=..., cmd_refs=..., kind=kind, params=params,
+                             p_des=P, v_des=V, Y=Y, U=U, D=D)
+    outcome = compiled.run_loop(compiled.Plan(n_steps=n, step=h, instances=[inst]))
+    if not outcome.ok:
+        raise outcome.error(h)
+
+:func:`closed_command` and :func:`open_command` call the C laws once, for tests.
+
+Units are SI: angles rad, lengths m, speeds rad/s and m/s, times s.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import functools
+import hashlib
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import tempfile
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cosim.errors import CosimError, FMICallError, FMUError, SingularityError
+
+#: The C sources, in cosim/engine/native/, in the order they are compiled (the header first: it is hashed, not compiled).
+NATIVE_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "native")
+HEADER = "cosim_native.h"
+SOURCES = ("controllers.c", "loop.c")
+#: Compiler flags. -ffp-contract=off: no fused multiply-add, so the C arithmetic is Python's.
+CFLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off", "-std=c99", "-Wall")
+#: Must equal COSIM_ABI_VERSION in cosim_native.h (the structs below mirror it).
+ABI_VERSION = 1
+
+#: Number of diagnostics per command (the columns of :attr:`Instance.D`).
+N_DIAG = 5
+#: Names of the closed controller's diagnostics, the columns of D (SI; limit_blocked is a count).
+CLOSED_DIAGNOSTICS = ("sigma_min", "damping", "speed_scale", "limit_blocked", "velocity_deficit")
+#: The open controller's diagnostics: D[:, 0] is the normalised det J_v, the rest (0, 1, 0, 0).
+OPEN_DIAGNOSTICS = ("normalised_det", "damping", "speed_scale", "limit_blocked", "velocity_deficit")
+#: Length of the parameter vectors.
+N_CLOSED_PARAMS = 18
+N_OPEN_PARAMS = 4
+KINDS = {"open": 0, "closed": 1}
+
+# Loop status codes (cosim_native.h) and FMI functions by code.
+OK, FMI_ERROR, TERMINATE, NON_FINITE, SINGULAR, BAD_PLAN = range(6)
+STATUS_NAMES = ("ok", "fmi_error", "terminate", "non_finite", "singular", "bad_plan")
+FUNCTIONS = (None, "fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep")
+FMI_STATUS = ("fmi3OK", "fmi3Warning", "fmi3Discard", "fmi3Error", "fmi3Fatal")
+
+
+class NativeError(CosimError):
+    """The compiled path cannot be used here (no compiler, a failed build) or was given an unusable plan."""
+
+
+# -- building and loading ------------------------------------------------------------------
+
+def cache_dir():
+    """Directory of the compiled libraries (see the module docstring); not created here."""
+    env = os.environ.get("COSIM_NATIVE_CACHE")
+    if env:
+        return env
+    if sys.prefix != sys.base_prefix:
+        return os.path.join(sys.prefix, "cosim-native")
+    return os.path.join(os.path.expanduser("~"), ".cache", "hexapod-cosim")
+
+
+def fmi_include_dir():
+    """The directory of fmpy's copy of the FMI 3.0 C headers (fmi3FunctionTypes.h), which loop.c includes."""
+    import importlib.util
+
+    # Located, not imported: importing fmpy costs ~50 ms, and the master may not have needed it yet.
+    spec = importlib.util.find_spec("fmpy")
+    if spec is None or spec.origin is None:
+        raise NativeError("fmpy is not installed in this Python (its FMI 3 headers are needed); run 'make setup'")
+    return os.path.join(os.path.dirname(spec.origin), "c-code")
+
+
+def build_key():
+    """SHA-256 (hex) of the C sources, the FMI headers, the flags and the machine: the cache key."""
+    digest = hashlib.sha256()
+    digest.update(repr((CFLAGS, platform.machine(), sys.platform)).encode())
+    inc = fmi_include_dir()
+    files = [os.path.join(NATIVE_DIR, f) for f in (HEADER,) + SOURCES]
+    files += [os.path.join(inc, f) for f in ("fmi3FunctionTypes.h", "fmi3PlatformTypes.h")]
+    for path in files:
+        with open(path, "rb") as fh:
+            digest.update(os.path.basename(path).encode() + b"\0" + fh.read() + b"\0")
+    return digest.hexdigest()
+
+
+def library_path():
+    """Where the library for the current sources is (or will be) cached."""
+    return os.path.join(cache_dir(), f"cosim-native-{build_key()[:20]}.so")
+
+
+def compile_library(out_path):
+    """Compile cosim/engine/native/ into the shared library ``out_path``, atomically (temporary name, then rename).
+
+    Raises
+    ------
+    NativeError
+        No C compiler, or the compiler failed (its first error line).
+    """
+    cc = shutil.which(os.environ.get("CC", "cc"))
+    if cc is None:
+        raise NativeError("no C compiler (cc) on PATH for the compiled engine; "
+                          "install one (apt-get install gcc) or use --engine python")
+    directory = os.path.dirname(out_path)
+    try:
+        os.makedirs(directory, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=".build-", suffix=".so", dir=directory)
+        os.close(fd)
+    except OSError as exc:
+        raise NativeError(f"cannot write the compiled engine to {directory} ({exc.strerror}); "
+                          "set COSIM_NATIVE_CACHE to a writable directory or use --engine python") from exc
+    cmd = [cc, *CFLAGS, "-I", NATIVE_DIR, "-I", fmi_include_dir(), "-o", tmp,
+           *(os.path.join(NATIVE_DIR, s) for s in SOURCES), "-lm"]
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+        if proc.returncode != 0:
+            lines = [ln for ln in proc.stderr.splitlines() if "error" in ln] or proc.stderr.splitlines() or [""]
+            raise NativeError(f"compiling the compiled engine failed: {lines[0].strip()} "
+                              "(fix cosim/engine/native/ or use --engine python)")
+        os.replace(tmp, out_path)
+        _prune(directory, keep=out_path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def _prune(directory, keep):
+    """Remove the libraries of older sources from the cache (best effort; a loaded one stays mapped)."""
+    for name in os.listdir(directory):
+        path = os.path.join(directory, name)
+        if name.startswith("cosim-native-") and name.endswith(".so") and path != keep:
+            try:
+                os.unlink(path)
+            except OSError:
+                pass
+
+
+@functools.cache
+def _load(path):
+    if not os.path.isfile(path):
+        compile_library(path)
+    try:
+        lib = ctypes.CDLL(path)
+    except OSError as exc:
+        raise NativeError(f"cannot load the compiled engine {path}: {exc} (delete it to rebuild)") from exc
+    if lib.cosim_abi_version() != ABI_VERSION:
+        raise NativeError(f"the compiled engine {path} has ABI {lib.cosim_abi_version()}, not {ABI_VERSION}; "
+                          "delete it to rebuild")
+    d3 = ctypes.POINTER(ctypes.c_double)
+    lib.cosim_closed_command.argtypes = [d3, d3, d3, d3, d3, d3, d3]
+    lib.cosim_closed_command.restype = None
+    lib.cosim_open_command.argtypes = [d3, d3, d3, d3, d3, d3]
+    lib.cosim_open_command.restype = ctypes.c_int
+    lib.cosim_run.argtypes = [ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, ctypes.c_double,
+                              ctypes.POINTER(_CInstance), ctypes.c_int64, ctypes.POINTER(_CStatus)]
+    lib.cosim_run.restype = ctypes.c_int64
+    return lib
+
+
+def load():
+    """The compiled library (ctypes.CDLL), compiling it first if the cache has none for these sources.
+
+    Raises
+    ------
+    NativeError
+        With a one-line reason (no compiler, build failure, unloadable library).
+    """
+    return _load(library_path())
+
+
+def available():
+    """Whether the compiled engine can be used here.
+
+    Returns
+    -------
+    ok : bool
+    reason : str
+        Empty if ``ok``; else one line saying why not and what to do.
+    """
+    try:
+        load()
+    except NativeError as exc:
+        return False, str(exc)
+    except (ImportError, OSError) as exc:
+        return False, f"the compiled engine cannot be built: {exc} (use --engine python)"
+    return True, ""
+
+
+# -- the command functions ------------------------------------------------------------------
+
+def closed_params(lengths, gain, step, speed_limit, joint_limits, sigma_0, lambda_max):
+    """The closed controller's parameter vector, shape (18,), as cosim_native.h orders it.
+
+    Parameters
+    ----------
+    lengths : sequence of 3 floats
+        L1, L2, L3 in m.
+    gain : float or sequence of 3 floats
+        Feedback gain K per foot axis, 1/s.
+    step : float
+        Look-ahead step h of the angle limits, s.
+    speed_limit : float or sequence of 3 floats
+        Joint speed limits, rad/s.
+    joint_limits : 2D array_like, shape (3, 2)
+        (lower, upper) joint angles, rad.
+    sigma_0, lambda_max : float
+        Damping threshold and maximum damping, m/rad.
+    """
+    limits = np.asarray(joint_limits, dtype=float).reshape(3, 2)
+    return np.concatenate([np.asarray(lengths, dtype=float).reshape(3), np.broadcast_to(np.asarray(gain, float), 3),
+                           [float(step)], np.broadcast_to(np.asarray(speed_limit, float), 3),
+                           limits[:, 0], limits[:, 1], [float(sigma_0), float(lambda_max)]])
+
+
+def open_params(lengths, singular_tol):
+    """The open controller's parameter vector, shape (4,): L1, L2, L3 (m), singular_tol."""
+    return np.concatenate([np.asarray(lengths, dtype=float).reshape(3), [float(singular_tol)]])
+
+
+def controller_spec(controller):
+    """(kind, params vector) of a controller the compiled loop can run, or NativeError.
+
+    Parameters
+    ----------
+    controller : ResolvedRateController, InverseJacobianController, ClosedParams or OpenParams
+        Exactly these classes (a subclass may change the law, so it runs on the Python path).
+
+    Returns
+    -------
+    kind : str
+        ``"closed"`` or ``"open"``.
+    params : 1D array
+        :func:`closed_params` (18) or :func:`open_params` (4).
+    """
+    from cosim.control import ClosedParams, InverseJacobianController, OpenParams, ResolvedRateController
+
+    p = controller.params if type(controller) in (ResolvedRateController, InverseJacobianController) else controller
+    if type(p) is ClosedParams:
+        return "closed", closed_params(p.lengths, p.gain, p.step, p.speed_limit, p.joint_limits, p.sigma_0,
+                                       p.lambda_max)
+    if type(p) is OpenParams:
+        return "open", open_params(p.lengths, p.singular_tol)
+    name = getattr(controller, "name", type(controller).__name__)
+    raise NativeError(f"the controller {name!r} has no compiled version; it runs on the Python path")
+
+
+def _vec(a, n, what):
+    v = np.ascontiguousarray(a, dtype=np.float64)
+    if v.shape != (n,):
+        raise NativeError(f"{what} must have shape ({n},), got {v.shape}")
+    return v
+
+
+def _ptr(a):
+    return a.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+
+
+def closed_command(q, x, x_d, xdot_d, params):
+    """The compiled closed controller's command at one point (a thin wrapper, for tests).
+
+    Parameters
+    ----------
+    q : 1D array_like, shape (3,)
+        Joint angles, rad.
+    x, x_d : 1D array_like, shape (3,)
+        Measured and desired foot positions, m.
+    xdot_d : 1D array_like, shape (3,)
+        Desired foot velocity, m/s.
+    params : 1D array_like, shape (18,)
+        :func:`closed_params`.
+
+    Returns
+    -------
+    qdot : 1D array, shape (3,)
+        Joint speeds, rad/s.
+    diag : 1D array, shape (5,)
+        :data:`CLOSED_DIAGNOSTICS`.
+    """
+    lib = load()
+    args = [_vec(q, 3, "q"), _vec(x, 3, "x"), _vec(x_d, 3, "x_d"), _vec(xdot_d, 3, "xdot_d"),
+            _vec(params, N_CLOSED_PARAMS, "closed params")]
+    qdot, diag = np.empty(3), np.empty(N_DIAG)
+    lib.cosim_closed_command(*map(_ptr, args), _ptr(qdot), _ptr(diag))
+    return qdot, diag
+
+
+def open_command(q, xdot_d, params, det_sign=0.0):
+    """The compiled open controller's command ``J_v(q)^-1 xdot_d`` (a thin wrapper, for tests).
+
+    Parameters
+    ----------
+    q : 1D array_like, shape (3,)
+        Joint angles, rad.
+    xdot_d : 1D array_like, shape (3,)
+        Desired foot velocity, m/s.
+    params : 1D array_like, shape (4,)
+        :func:`open_params`.
+    det_sign : float
+        Sign of the previous call's det J_v (0: no previous call).
+
+    Returns
+    -------
+    qdot : 1D array, shape (3,)
+        rad/s (computed even when singular).
+    diag : 1D array, shape (5,)
+        :data:`OPEN_DIAGNOSTICS`; ``diag[0]`` is det J_v / (L2 L3 (L1 + L2 + L3)).
+    singular : bool
+        At or across a singular configuration (|normalised det| < singular_tol, a sign
+        change against ``det_sign``, or not finite).
+    det_sign : float
+        The sign to pass to the next call (unchanged when singular).
+    """
+    lib = load()
+    qdot, diag = np.empty(3), np.empty(N_DIAG)
+    sign = ctypes.c_double(det_sign)
+    singular = lib.cosim_open_command(_ptr(_vec(q, 3, "q")), _ptr(_vec(xdot_d, 3, "xdot_d")),
+                                      _ptr(_vec(params, N_OPEN_PARAMS, "open params")), ctypes.byref(sign),
+                                      _ptr(qdot), _ptr(diag))
+    return qdot, diag, bool(singular), sign.value
+
+
+# -- the loop -------------------------------------------------------------------------------
+
+class _CInstance(ctypes.Structure):
+    _fields_ = [
+        ("instance", ctypes.c_void_p), ("get", ctypes.c_void_p), ("set", ctypes.c_void_p),
+        ("do_step", ctypes.c_void_p),
+        ("out_refs", ctypes.POINTER(ctypes.c_uint32)), ("in_refs", ctypes.POINTER(ctypes.c_uint32)),
+        ("n_out", ctypes.c_int64), ("n_sched", ctypes.c_int64), ("kind", ctypes.c_int64),
+        ("params", ctypes.POINTER(ctypes.c_double)),
+        ("p_des", ctypes.POINTER(ctypes.c_double)), ("p_stride", ctypes.c_int64),
+        ("v_des", ctypes.POINTER(ctypes.c_double)), ("v_stride", ctypes.c_int64),
+        ("S", ctypes.POINTER(ctypes.c_double)), ("s_stride", ctypes.c_int64),
+        ("Y", ctypes.POINTER(ctypes.c_double)), ("y_stride", ctypes.c_int64),
+        ("U", ctypes.POINTER(ctypes.c_double)), ("u_stride", ctypes.c_int64),
+        ("D", ctypes.POINTER(ctypes.c_double)), ("d_stride", ctypes.c_int64),
+        ("det_sign", ctypes.c_double),
+        ("in_buffer", ctypes.POINTER(ctypes.c_double)),
+    ]
+
+
+class _CStatus(ctypes.Structure):
+    _fields_ = [("code", ctypes.c_int64), ("instance", ctypes.c_int64), ("k", ctypes.c_int64),
+                ("function", ctypes.c_int64), ("fmi_status", ctypes.c_int64), ("value", ctypes.c_double)]
+
+
+@dataclass
+class Instance:
+    """One FMU instance of a compiled run, with its controller and its (caller-allocated) arrays.
+
+    Row k of every array belongs to communication point t_k = k h, k = 0..n.
+    Arrays are float64 with contiguous rows; a row stride is free, so
+    ``Y3[:, i, :]`` of a caller's ``Y3`` of shape (n+1, instances, m) is a
+    valid ``Y``.
+
+    Attributes
+    ----------
+    slave : fmpy.fmi3.FMU3Slave
+        Instantiated and initialised (the loop only gets, sets and steps).
+    out_refs : sequence of int, length m >= 6
+        Value references of the outputs read into Y; 0..2 must be the joint
+        angles q (rad), 3..5 the foot position x (m).
+    cmd_refs : sequence of 3 int
+        Value references of the joint speed commands (rad/s).
+    kind : str
+        ``"closed"`` or ``"open"``.
+    params : 1D array_like
+        :func:`closed_params` (18) or :func:`open_params` (4).
+    p_des, v_des : 2D array, shape (n+1, 3)
+        Desired foot position (m) and velocity (m/s) at t_k.
+    Y : 2D array, shape (n+1, m), written
+        Outputs read at t_k (before the step from t_k).
+    U : 2D array, shape (n+1, 3), written
+        Commands computed at t_k, applied over [t_k, t_k+1] (row n is computed, never applied).
+    D : 2D array, shape (n+1, 5), written
+        Diagnostics of each command, :data:`CLOSED_DIAGNOSTICS` or :data:`OPEN_DIAGNOSTICS`.
+    sched_refs : sequence of int, length s (may be 0)
+        Value references of further inputs set with the commands (e.g. foot forces).
+    S : 2D array, shape (n, s) or (n+1, s), optional
+        Their values over step k (row k is written before the step from t_k).
+    det_sign : float
+        Open controller: the sign of det J_v at the previous call (0: none); updated by the run.
+    """
+
+    slave: object
+    out_refs: Sequence[int]
+    cmd_refs: Sequence[int]
+    kind: str
+    params: object
+    p_des: np.ndarray
+    v_des: np.ndarray
+    Y: np.ndarray
+    U: np.ndarray
+    D: np.ndarray
+    sched_refs: Sequence[int] = ()
+    S: np.ndarray | None = None
+    det_sign: float = 0.0
+
+
+@dataclass
+class Plan:
+    """A compiled run: ``n_steps`` steps of ``step`` s (t_k = k step) of every instance, in lock step.
+
+    Per communication point k = 0..n: every instance's outputs are read
+    (into Y[k]; from k = 1 on checked finite), then every instance's command
+    is computed (U[k], D[k]); for k < n the commands and scheduled inputs
+    are written and every instance steps from t_k by ``step``, in list order.
+    """
+
+    n_steps: int
+    step: float
+    instances: list = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How a compiled run ended.
+
+    Attributes
+    ----------
+    status : str
+        ``"ok"``, ``"fmi_error"``, ``"terminate"`` (fmi3DoStep asked to),
+        ``"non_finite"`` (an output read at point k), ``"singular"`` (the open
+        controller at point k; U[k], D[k] hold the rejected command).
+    instance : int
+        Index in Plan.instances of the instance concerned (-1 if none).
+    k : int
+        Communication point index concerned: for FMI errors and terminate, the
+        step from t_k; for ``ok``, n + 1 (every point done).
+    function : str or None
+        The FMI function that failed.
+    fmi_status : int
+        The status it returned (0..4: OK, Warning, Discard, Error, Fatal).
+    value : float
+        ``singular``: the normalised det J_v; ``non_finite``: the value read;
+        ``terminate``: the FMU's last successful time (s).
+    """
+
+    status: str
+    instance: int
+    k: int
+    function: str | None
+    fmi_status: int
+    value: float
+
+    @property
+    def ok(self):
+        """Whether every communication point was done."""
+        return self.status == "ok"
+
+    def error(self, step):
+        """The exception a master raises for this outcome (None if ok); ``step`` in s gives the times."""
+        if self.ok:
+            return None
+        t = self.k * step
+        who = f"instance {self.instance}" if self.instance >= 0 else "the run"
+        if self.status == "fmi_error":
+            name = FMI_STATUS[self.fmi_status] if 0 <= self.fmi_status < len(FMI_STATUS) else str(self.fmi_status)
+            return FMICallError(f"FMI call {self.function} of {who} failed with status {name} at t = {t:.6g} s; "
+                                "the FMU may be broken or given values it rejects",
+                                function=self.function, status=self.fmi_status)
+        if self.status == "terminate":
+            return FMICallError(f"the FMU ({who}) asked to terminate at t = {self.value:.6g} s",
+                                function="fmi3DoStep", status="terminate")
+        if self.status == "non_finite":
+            return FMUError(f"the FMU ({who}) returned non-finite outputs at t = {t:.6g} s")
+        if self.status == "singular":
+            return SingularityError(f"the path of {who} runs into a singular configuration at t = {t:.3f} s: "
+                                    f"normalised det J_v = {self.value:.2e}; keep the foot off the hip axis and "
+                                    "the leg from stretching or folding flat (theta_3 = 0 or 180 deg)")
+        return NativeError(f"the compiled loop rejected the plan of {who} ({self.status})")
+
+
+def _rows(a, n_rows, width, what, writable=False):
+    """Check a 2D float64 array with contiguous rows; return (pointer, row stride in doubles)."""
+    if not isinstance(a, np.ndarray) or a.dtype != np.float64 or a.ndim != 2:
+        raise NativeError(f"{what} must be a 2D float64 array")
+    if a.shape[0] < n_rows or a.shape[1] != width:
+        raise NativeError(f"{what} must have shape ({n_rows}, {width}), got {a.shape}")
+    if width > 1 and a.strides[1] != 8 or a.strides[0] % 8 or a.strides[0] < 0:
+        raise NativeError(f"{what} must have contiguous rows (a view such as Y[:, i, :] is fine)")
+    if writable and not a.flags.writeable:
+        raise NativeError(f"{what} must be writable")
+    return _ptr(a), a.strides[0] // 8
+
+
+def _function(slave, name):
+    try:
+        return ctypes.cast(getattr(slave.dll, name), ctypes.c_void_p).value
+    except AttributeError:
+        raise NativeError(f"the FMU binary has no {name}; the compiled engine needs FMI 3.0 Co-Simulation "
+                          "(use --engine python)") from None
+
+
+def _c_instance(inst, n, keep):
+    """The C struct of one Instance; ``keep`` collects what must stay alive during the run."""
+    kind = KINDS.get(inst.kind)
+    if kind is None:
+        raise NativeError(f"controller kind must be one of {', '.join(KINDS)}, got {inst.kind!r}")
+    params = _vec(inst.params, N_CLOSED_PARAMS if kind else N_OPEN_PARAMS, f"{inst.kind} params")
+    out_refs = (ctypes.c_uint32 * len(inst.out_refs))(*inst.out_refs)
+    if len(inst.cmd_refs) != 3:
+        raise NativeError(f"cmd_refs must be 3 value references, got {len(inst.cmd_refs)}")
+    sched = list(inst.sched_refs)
+    in_refs = (ctypes.c_uint32 * (3 + len(sched)))(*inst.cmd_refs, *sched)
+    buffer = (ctypes.c_double * (3 + len(sched)))()
+    m = len(inst.out_refs)
+    if m < 6:
+        raise NativeError(f"out_refs must list at least 6 outputs (q, then the foot), got {m}")
+    c = _CInstance()
+    c.instance = ctypes.cast(inst.slave.component, ctypes.c_void_p).value
+    c.get, c.set, c.do_step = (_function(inst.slave, f) for f in ("fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep"))
+    c.out_refs, c.in_refs, c.in_buffer = out_refs, in_refs, buffer
+    c.n_out, c.n_sched, c.kind = m, len(sched), kind
+    c.params = _ptr(params)
+    c.p_des, c.p_stride = _rows(inst.p_des, n + 1, 3, "p_des")
+    c.v_des, c.v_stride = _rows(inst.v_des, n + 1, 3, "v_des")
+    c.Y, c.y_stride = _rows(inst.Y, n + 1, m, "Y", writable=True)
+    c.U, c.u_stride = _rows(inst.U, n + 1, 3, "U", writable=True)
+    c.D, c.d_stride = _rows(inst.D, n + 1, N_DIAG, "D", writable=True)
+    if sched:
+        if inst.S is None:
+            raise NativeError("sched_refs given without S")
+        c.S, c.s_stride = _rows(inst.S, n, len(sched), "S")
+    c.det_sign = float(inst.det_sign)
+    keep.extend([params, out_refs, in_refs, buffer, inst])
+    return c
+
+
+def run_loop(plan, update: Callable[[int], None] | None = None, chunk=65536):
+    """Run a :class:`Plan` in the compiled loop; the arrays of its instances are filled in place.
+
+    Parameters
+    ----------
+    plan : Plan
+    update : callable (k) -> None, optional
+        Called after every ``chunk`` communication points with the next k
+        (a progress display; Ctrl-C is handled there too, between chunks).
+    chunk : int
+        Communication points per call into C.
+
+    Returns
+    -------
+    Outcome
+        ``ok`` or where and why the run stopped; rows after that point are unset.
+
+    Raises
+    ------
+    NativeError
+        For a plan the loop cannot run (shapes, kinds, an FMU that is not FMI 3), or no engine.
+    """
+    lib = load()
+    n = int(plan.n_steps)
+    h = float(plan.step)
+    if n < 1 or not (h > 0.0 and np.isfinite(h)):
+        raise NativeError(f"a compiled run needs n_steps >= 1 and a positive step, got {n}, {h!r}")
+    keep = []
+    structs = (_CInstance * len(plan.instances))(*(_c_instance(i, n, keep) for i in plan.instances))
+    status = _CStatus()
+    k = 0
+    while k <= n:
+        end = min(k + int(chunk), n + 1)
+        code = lib.cosim_run(k, end, n, h, structs, len(structs), ctypes.byref(status))
+        if code != OK:
+            break
+        k = end
+        if update is not None:
+            update(k)
+    for inst, c in zip(plan.instances, structs):
+        inst.det_sign = c.det_sign
+    function = FUNCTIONS[status.function] if 0 <= status.function < len(FUNCTIONS) else None
+    return Outcome(STATUS_NAMES[status.code], int(status.instance), int(status.k), function,
+                   int(status.fmi_status), float(status.value))
+
+
+# -- the master's channels ------------------------------------------------------------------
+
+_noted = set()
+
+
+def note_once(reason):
+    """Say on stderr, once per reason and process, that the Python loop runs instead."""
+    if reason not in _noted:
+        _noted.add(reason)
+        print(f"note: {reason}; running the Python loop", file=sys.stderr)
+
+
+def unsupported(channels):
+    """Why the compiled loop cannot run these :class:`cosim.engine.master.Channel` s (one line), or None."""
+    ok, reason = available()
+    if not ok:
+        return reason
+    for ch in channels:
+        try:
+            controller_spec(ch.controller)
+        except NativeError as exc:
+            return str(exc)
+        slave = getattr(ch.fmu, "slave", None)
+        if slave is None or not hasattr(getattr(slave, "dll", None), "fmi3DoStep"):
+            return f"the FMU {getattr(ch.fmu, 'path', '?')} is not a running FMI 3.0 instance for the compiled engine"
+    return None
+
+
+def run_channels(time, step, channels, progress=None, note=note_once):
+    """The master's loop (:func:`cosim.engine.master.run_loop`) over ``channels``, compiled.
+
+    Fills each channel's preallocated ``Y`` and ``U`` in place and logs the
+    closed controllers' diagnostics with their ``record``, as the Python
+    loop's calls would.
+
+    Parameters
+    ----------
+    time : 1D array, shape (n+1,)
+        Communication points k h, s.
+    step : float
+        h, s.
+    channels : sequence of cosim.engine.master.Channel
+        After the master's reset of their controllers and allocation of Y, U.
+    progress : callable (n_steps) -> object with update(k) and close(), optional
+    note : callable (reason) -> None
+        Told why, when the compiled loop cannot run (default: one line on stderr, once).
+
+    Returns
+    -------
+    bool
+        False (nothing run) if the compiled loop cannot run these channels: the caller runs the Python loop.
+
+    Raises
+    ------
+    FMUError, FMICallError, SingularityError
+        As the Python loop would, with its messages.
+    """
+    from cosim.fmi.fmu import value_references
+    from cosim.fmi.leg_fmu import COMMANDS
+
+    reason = unsupported(channels)
+    if reason is not None:
+        if note is not None:
+            note(reason)
+        return False
+    n = len(time) - 1
+    instances = []
+    for ch in channels:
+        md = ch.fmu.model_description
+        kind, params = controller_spec(ch.controller)
+        sched = tuple(ch.schedule or ())
+        instances.append(Instance(
+            slave=ch.fmu.slave, out_refs=value_references(md, ch.outputs), cmd_refs=value_references(md, COMMANDS),
+            kind=kind, params=params, p_des=np.ascontiguousarray(ch.p_des, dtype=float),
+            v_des=np.ascontiguousarray(ch.v_des, dtype=float), Y=ch.Y, U=ch.U, D=np.empty((n + 1, N_DIAG)),
+            sched_refs=value_references(md, sched) if sched else (),
+            S=np.ascontiguousarray(ch.schedule_values, dtype=float) if sched else None))
+    bar = progress(n) if progress else None
+    try:
+        outcome = run_loop(Plan(n_steps=n, step=float(step), instances=instances),
+                           update=(lambda k: bar.update(min(k, n))) if bar is not None else None)
+    finally:
+        if bar is not None:
+            bar.close()
+    # Calls completed for every instance: all points on success, those before point k otherwise.
+    done = n + 1 if outcome.ok else outcome.k
+    for ch, inst in zip(channels, instances):
+        if inst.kind == "closed":
+            ch.controller.record(time[:done], inst.D[:done])
+    if not outcome.ok:
+        raise _channel_error(outcome, time, channels, instances)
+    return True
+
+
+def _channel_error(outcome, time, channels, instances):
+    """The exception of a failed compiled run, with the Python loop's message where it has one."""
+    ch, inst = channels[outcome.instance], instances[outcome.instance]
+    name = ch.fmu.instance_name
+    k = outcome.k
+    if outcome.status == "singular":
+        from cosim.control.open_loop import singular_error
+
+        return singular_error(float(time[k]), inst.Y[k, 0:3], outcome.value, ch.controller.singular_tol)
+    if outcome.status == "non_finite":
+        return FMUError(f"the FMU instance {name!r} returned non-finite outputs at t = {time[k]:.6g} s")
+    if outcome.status == "terminate":
+        return FMICallError(f"the FMU {ch.fmu.path} asked to terminate at t = {outcome.value:.6g} s",
+                            function="fmi3DoStep", status="terminate")
+    if outcome.status == "fmi_error":
+        status = FMI_STATUS[outcome.fmi_status] if 0 <= outcome.fmi_status < len(FMI_STATUS) else outcome.fmi_status
+        return FMICallError(f"FMI call {outcome.function} of {ch.fmu.path} (instance {name!r}) failed with status "
+                            f"{status} at t = {time[k]:.6g} s; the FMU may be broken or given values it rejects",
+                            function=outcome.function, status=outcome.fmi_status)
+    return NativeError(f"the compiled loop rejected the plan of instance {name!r} ({outcome.status})")

@@ -1,0 +1,485 @@
+"""Gaits and the walk plan: where the body goes and where every foot is, at every communication point.
+
+A gait is a duty factor beta (the fraction of a cycle a foot is on the
+ground) and a phase offset per leg. Leg i's phase is
+``phi_i(t) = frac(t / T + offset_i)``: it is in stance for ``phi < beta`` and
+in swing for the rest of the cycle of period T. The four patterns
+(:data:`GAITS`) are the standard ones for hexapods (Song and Waldron,
+*Machines That Walk*, MIT Press 1989, ch. 2; the same four as CSIRO's OpenSHC
+``gait.yaml``); legs are numbered as in the robot file, whose default order is
+left front, left middle, left rear, right front, right middle, right rear.
+
+The plan (:func:`plan_walk`) is kinematic and made before the run:
+
+* the walking frame G(t) moves on the ground with the commanded body
+  velocity (speed and heading in the body frame) and turning rate, scaled by
+  a ramp that rises over the first half cycle and falls over the last
+  (``sin^2``: zero acceleration at start and stop), in closed form
+  (:func:`walking_frame`); the body frame is G(t)
+  raised to the body height and posed by the held offsets (shift, yaw,
+  pitch, roll);
+* a stance foot stays where it touched down, fixed in the world;
+* a swing foot leaves from where it stood and lands on its next foothold:
+  the neutral position, carried by G to the middle of the coming stance
+  (so it is half a stride ahead of neutral at touch-down, and turned with
+  the body when turning). Horizontally it follows a minimum-jerk profile,
+  vertically ``H 64 u^3 (1 - u)^3`` for u in [0, 1] over the swing: it lifts
+  and sets down with zero velocity and acceleration;
+* the walk starts and ends standing: every foot starts at its neutral
+  position; after the commanded walk no foot lifts off again, and the run
+  lasts until the swings under way have landed.
+
+Units: m, rad, s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cosim.errors import ConfigError, UnreachableError
+from cosim.hexapod.frames import body_transform
+from cosim.leg import kinematics
+
+
+@dataclass(frozen=True)
+class Gait:
+    """A periodic gait: duty factor and one phase offset per leg.
+
+    Attributes
+    ----------
+    name : str
+    duty : float
+        Fraction of the cycle each foot is on the ground, in (0, 1).
+    offsets : tuple of 6 floats
+        Phase offset of each leg (robot-file order), in cycles, in [0, 1).
+    """
+
+    name: str
+    duty: float
+    offsets: tuple
+
+    def __post_init__(self):
+        if not (isinstance(self.duty, (int, float)) and 0.0 < self.duty < 1.0):
+            raise ConfigError(f"gait {self.name!r}: the duty factor must be in (0, 1), got {self.duty!r}")
+        if len(self.offsets) != 6 or not all(0.0 <= float(o) < 1.0 for o in self.offsets):
+            raise ConfigError(f"gait {self.name!r}: needs six phase offsets in [0, 1), got {list(self.offsets)}")
+
+    def phase(self, t, T):
+        """Phase of every leg at times ``t`` (s, shape (n,)) for a cycle ``T`` (s): shape (n, 6), in [0, 1)."""
+        return np.mod(np.asarray(t, dtype=float)[:, None] / T + np.asarray(self.offsets)[None, :], 1.0)
+
+
+#: The four standard gaits. Offsets in robot-file order (L1, L2, L3, R1, R2, R3: left/right, front to rear):
+#: tripod: {L1, L3, R2} and {R1, R3, L2} alternate, 3 feet always down;
+#: ripple: each side a back-to-front wave a third of a cycle apart, the sides half a cycle apart;
+#: amble: the diagonal pairs {L1, R2}, {R1, L3}, {L2, R3} swing in turn, 4 feet always down;
+#: wave: one leg at a time, rear to front, right side then left (R3, R2, R1, L3, L2, L1), 5 feet down.
+GAITS = {
+    "tripod": Gait("tripod", 1.0 / 2.0, (0.0, 0.5, 0.0, 0.5, 0.0, 0.5)),
+    "ripple": Gait("ripple", 2.0 / 3.0, (2.0 / 3.0, 1.0 / 3.0, 0.0, 1.0 / 6.0, 5.0 / 6.0, 1.0 / 2.0)),
+    "amble": Gait("amble", 2.0 / 3.0, (0.0, 2.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0, 0.0, 2.0 / 3.0)),
+    "wave": Gait("wave", 5.0 / 6.0, (0.0, 1.0 / 6.0, 2.0 / 6.0, 3.0 / 6.0, 4.0 / 6.0, 5.0 / 6.0)),
+}
+
+
+def gait(name, robot=None):
+    """The gait called ``name``: one of :data:`GAITS` or of the robot file's ``[gaits.NAME]`` tables.
+
+    Raises
+    ------
+    ConfigError
+        Naming the choices, for an unknown name.
+    """
+    known = {**GAITS, **((robot.gaits or {}) if robot is not None else {})}
+    try:
+        return known[name]
+    except KeyError:
+        raise ConfigError(f"unknown gait {name!r}; choose one of {', '.join(known)}") from None
+
+
+@dataclass(frozen=True)
+class WalkCommand:
+    """What the robot is asked to do, SI units.
+
+    Attributes
+    ----------
+    speed : float
+        Body speed over the ground, m/s (>= 0).
+    heading : float
+        Direction of travel in the body frame, rad (0 forward, pi/2 to the left).
+    yaw_rate : float
+        Turning rate, rad/s.
+    step_height : float
+        Swing foot lift, m.
+    stride : float or None
+        Foot travel relative to the body during a stance, m; the cycle time
+        follows: ``T = stride / (speed * duty)``.
+    cycle_time : float or None
+        Instead of ``stride``: the gait cycle T, s.
+    body_height : float or None
+        Body frame above the ground, m; None: the robot's standing height.
+    roll, pitch, yaw : float
+        Body pose offsets held during the walk, rad.
+    shift : tuple of 3 floats
+        Body shift held during the walk, m, walking frame (x forward, y left, z up).
+    cycles : float or None
+        Gait cycles of walking (not counting the final landing).
+    distance : float or None
+        Instead of ``cycles``: the distance to walk, m.
+    """
+
+    speed: float = 0.03
+    heading: float = 0.0
+    yaw_rate: float = 0.0
+    step_height: float = 0.03
+    stride: float = 0.04
+    cycle_time: float = None
+    body_height: float = None
+    roll: float = 0.0
+    pitch: float = 0.0
+    yaw: float = 0.0
+    shift: tuple = (0.0, 0.0, 0.0)
+    cycles: float = 3.0
+    distance: float = None
+
+    def as_dict(self):
+        """For summary.json."""
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
+
+
+@dataclass
+class WalkPlan:
+    """The planned walk, sampled at the communication points.
+
+    Attributes
+    ----------
+    time : 1D array, shape (n+1,), s
+    cycle_time : float, s
+    walk_time : float
+        When the commanded walking ends (then the last swings land), s.
+    body : 2D array, shape (n+1, 6)
+        Body pose x, y, z (m), roll, pitch, yaw (rad), world.
+    body_T : 3D array, shape (n+1, 4, 4)
+        The same as transforms.
+    stance : 2D bool array, shape (n+1, 6)
+        Whether each foot is on the ground.
+    foot_world : 3D array, shape (6, n+1, 3)
+        Desired foot positions, m, world.
+    foot_leg : 3D array, shape (6, n+1, 3)
+        The same in each leg's base frame.
+    foot_leg_velocity : 3D array, shape (6, n+1, 3)
+        Desired foot velocity over each step, m/s, leg base frame (the
+        chord to the next point, as for one leg).
+    q0 : 2D array, shape (6, 3)
+        Initial joint angles of each leg (its foot target at t = 0), rad.
+    q_path : 3D array, shape (6, n+1, 3)
+        The joint angles that put each foot on its target (inverse
+        kinematics on the standing pose's branch), rad: the planned configuration.
+    """
+
+    time: np.ndarray
+    cycle_time: float
+    walk_time: float
+    body: np.ndarray
+    body_T: np.ndarray
+    stance: np.ndarray
+    foot_world: np.ndarray
+    foot_leg: np.ndarray
+    foot_leg_velocity: np.ndarray
+    q0: np.ndarray
+    q_path: np.ndarray = None
+    gait: Gait = None
+    command: WalkCommand = None
+    info: dict = field(default_factory=dict)
+
+
+def cycle_time(g, command, robot):
+    """The gait cycle T (s) for gait ``g`` under ``command``.
+
+    With ``stride``, T is the time in which the fastest-moving neutral foot
+    point (body speed plus turning, relative to the body) covers the stride
+    in one stance: ``T = stride / (v_max duty)``.
+    """
+    if command.cycle_time is not None:
+        T = float(command.cycle_time)
+        if not (math.isfinite(T) and T > 0):
+            raise ConfigError(f"--cycle-time must be a positive number of s, got {command.cycle_time!r}")
+        return T
+    stride = float(command.stride)
+    if not (math.isfinite(stride) and stride > 0):
+        raise ConfigError(f"--stride must be a positive number of mm, got {1e3 * stride:g}")
+    speed = foot_speed(command, robot)
+    if speed <= 0:
+        raise ConfigError("with no body motion (--speed 0 and --yaw-rate 0) the cycle follows from "
+                          "--cycle-time, not --stride; give --cycle-time S")
+    return stride / (speed * g.duty)
+
+
+def foot_speed(command, robot):
+    """Fastest speed of a stance foot at its neutral position relative to the body, m/s.
+
+    ``|v + omega z x n_i|`` over the legs' neutral points n_i (body frame),
+    v the commanded body velocity and omega the turning rate.
+    """
+    vx = command.speed * math.cos(command.heading)
+    vy = command.speed * math.sin(command.heading)
+    w = command.yaw_rate
+    return max(math.hypot(vx - w * ny, vy + w * nx) for nx, ny in (rl.neutral for rl in robot.legs))
+
+
+def ramp_integral(t, T_walk, T):
+    """``S(t)``, the integral of the speed scale s from 0 to ``t`` (s), in closed form.
+
+    ``s`` rises as ``sin^2(pi t / T)`` over the first half cycle, is 1, falls
+    as ``sin^2(pi (T_walk - t) / T)`` over the last half cycle and is 0 after
+    ``T_walk``; ``int sin^2(pi u / T) du = u/2 - T sin(2 pi u / T) / (4 pi)``.
+
+    Parameters
+    ----------
+    t : 1D array_like, s
+    T_walk : float
+        End of the walk, s (>= T, so the ramps do not overlap).
+    T : float
+        Gait cycle, s.
+
+    Returns
+    -------
+    1D array, s
+    """
+    t = np.asarray(t, dtype=float)
+    half = 0.5 * T
+
+    def rise(u):
+        return 0.5 * u - T / (4.0 * np.pi) * np.sin(2.0 * np.pi * u / T)
+
+    total = T_walk - half
+    return np.where(t < half, rise(t),
+                    np.where(t <= T_walk - half, 0.25 * T + (t - half),
+                             np.where(t < T_walk, total - rise(np.clip(T_walk - t, 0.0, None)), total)))
+
+
+def walking_frame(t, command, T_walk, T):
+    """Planar pose (x, y, psi) of the walking frame at times ``t``, in closed form.
+
+    The frame moves with the body velocity (speed along ``heading``) and the
+    turning rate, both scaled by the ramp s(t): with ``S = int s dt``,
+    ``psi = omega S`` and the position is ``speed (sin(psi + h) - sin h, cos h - cos(psi + h)) / omega``
+    (``speed S (cos h, sin h)`` for omega = 0), h the heading.
+
+    Returns
+    -------
+    x, y, psi : 1D arrays, m, m, rad
+    """
+    S = ramp_integral(t, T_walk, T)
+    v, h, w = command.speed, command.heading, command.yaw_rate
+    psi = w * S
+    if w == 0.0:
+        return v * S * math.cos(h), v * S * math.sin(h), psi
+    return v * (np.sin(psi + h) - math.sin(h)) / w, v * (math.cos(h) - np.cos(psi + h)) / w, psi
+
+
+def _min_jerk(u):
+    return u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
+
+
+def plan_walk(robot, g, command, step):
+    """Plan a walk of ``robot`` in gait ``g`` under ``command``, sampled every ``step`` s.
+
+    Parameters
+    ----------
+    robot : Robot
+    g : Gait
+    command : WalkCommand
+    step : float
+        Communication step, s.
+
+    Returns
+    -------
+    WalkPlan
+
+    Raises
+    ------
+    ConfigError
+        On a malformed command.
+    UnreachableError
+        If a foot target of any leg leaves its reach or joint limits (the
+        first failure names the leg, the time and the limit).
+    """
+    from cosim.engine.master import check_step, check_step_count
+
+    check_step(step)
+    for name, v in (("speed", command.speed), ("heading", command.heading), ("yaw rate", command.yaw_rate),
+                    ("step height", command.step_height), ("roll", command.roll), ("pitch", command.pitch),
+                    ("yaw", command.yaw)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v)):
+            raise ConfigError(f"{name} must be a finite number, got {v!r}")
+    if command.speed < 0:
+        raise ConfigError(f"--speed must be >= 0 mm/s (use --heading 180 to walk backwards), got {1e3 * command.speed:g}")
+    if command.step_height <= 0:
+        raise ConfigError(f"--step-height must be > 0 mm, got {1e3 * command.step_height:g}")
+    height = robot.stance_height if command.body_height is None else float(command.body_height)
+    if not (math.isfinite(height) and height > 0):
+        raise ConfigError(f"--body-height must be a positive number of mm, got {1e3 * height:g}")
+    T = cycle_time(g, command, robot)
+    if command.distance is not None:
+        d = float(command.distance)
+        if not (math.isfinite(d) and d > 0):
+            raise ConfigError(f"--distance must be a positive number of mm, got {1e3 * d:g}")
+        if command.speed <= 0:
+            raise ConfigError("--distance needs a --speed above 0")
+        # The two sin^2 ramps together lose half a cycle of full-speed travel.
+        T_walk = d / command.speed + 0.5 * T
+        if T_walk < T:
+            raise ConfigError(f"--distance {1e3 * d:g} mm is shorter than the start and stop ramps take "
+                              f"({1e3 * 0.5 * command.speed * T:.1f} mm at this speed and cycle); walk farther")
+    else:
+        cycles = float(command.cycles)
+        if not (math.isfinite(cycles) and cycles >= 1):
+            raise ConfigError(f"--cycles must be at least 1, got {command.cycles!r}")
+        T_walk = cycles * T
+    swing_time = (1.0 - g.duty) * T
+    if swing_time < 10 * step:
+        raise ConfigError(f"a swing of {swing_time:.3g} s is under ten {step:g} s steps; use a longer cycle "
+                          "(--stride or --cycle-time) or a smaller --step")
+
+    # Lift-off and touch-down times per leg; no lift-off after the walk, swings under way land.
+    swings = []  # per leg: list of (t_lift, t_touch)
+    for off in g.offsets:
+        legs = []
+        k = -1
+        while True:
+            t_lift = (k + g.duty - off) * T
+            t_touch = (k + 1 - off) * T
+            k += 1
+            if t_touch <= 0:
+                continue
+            if t_lift >= T_walk - 1e-12:
+                break
+            if t_lift < 0:
+                # In swing at t = 0: all feet start down, so the leg stands until its next lift-off
+                # unless most of the swing is still ahead (then it starts it at once).
+                if t_touch < 0.5 * swing_time:
+                    continue
+                t_lift = 0.0
+            legs.append((t_lift, t_touch))
+        swings.append(legs)
+    t_end = max([T_walk] + [s[-1][1] for s in swings if s])
+    n = max(1, int(math.ceil(t_end / step * (1.0 - 1e-12))))
+    check_step_count(n, step)
+    time = np.arange(n + 1) * step
+
+    def frame_at(t):
+        return walking_frame(np.asarray(t, dtype=float), command, T_walk, T)
+
+    gx, gy, gpsi = frame_at(time)
+    sx, sy, sz = (float(v) for v in command.shift)
+    c, s = np.cos(gpsi), np.sin(gpsi)
+    body = np.column_stack([gx + c * sx - s * sy, gy + s * sx + c * sy, np.full_like(gx, height + sz),
+                            np.full_like(gx, command.roll), np.full_like(gx, command.pitch), gpsi + command.yaw])
+    body_T = np.array([body_transform(*row) for row in body])
+
+    def neutral_world(i, t):
+        x, y, psi = (float(np.asarray(v).reshape(-1)[0]) for v in frame_at(np.array([t])))
+        nx, ny = robot.legs[i].neutral
+        return np.array([x + math.cos(psi) * nx - math.sin(psi) * ny, y + math.sin(psi) * nx + math.cos(psi) * ny, 0.0])
+
+    eps = 1e-9 * step
+    stance = np.ones((n + 1, 6), dtype=bool)
+    foot_world = np.empty((6, n + 1, 3))
+    for i, legs in enumerate(swings):
+        p = neutral_world(i, 0.0)
+        foot_world[i] = p
+        for t_lift, t_touch in legs:
+            # The next foothold: neutral carried to the middle of the coming stance (or to the walk's end).
+            target = neutral_world(i, min(t_touch + 0.5 * g.duty * T, T_walk))
+            # Stance is [touch-down, lift-off); an event within rounding of a sample is on it (cycle
+            # times are products of T and offsets: 1.9999999999999998 is meant to be 2).
+            sel = (time >= t_lift - eps) & (time < t_touch - eps)
+            u = (time[sel] - t_lift) / (t_touch - t_lift)
+            m = _min_jerk(u)
+            foot_world[i, sel, 0:2] = p[0:2] + np.outer(m, target[0:2] - p[0:2])
+            foot_world[i, sel, 2] = command.step_height * 64.0 * u ** 3 * (1.0 - u) ** 3
+            stance[sel, i] = False
+            foot_world[i, time >= t_touch - eps] = target
+            p = target
+
+    # Targets in each leg's base frame: (T_wb M_i)^-1 p.
+    foot_leg = np.empty_like(foot_world)
+    R_wb, t_wb = body_T[:, :3, :3], body_T[:, :3, 3]
+    for i, rl in enumerate(robot.legs):
+        p_body = np.einsum("kji,kj->ki", R_wb, foot_world[i] - t_wb)
+        foot_leg[i] = rl.body_to_leg(p_body)
+    v = np.empty_like(foot_leg)
+    v[:, :-1] = np.diff(foot_leg, axis=1) / step
+    v[:, -1] = 0.0
+
+    q_path = check_targets(robot, foot_leg, time)
+    return WalkPlan(time, T, T_walk, body, body_T, stance, foot_world, foot_leg, v, q_path[:, 0].copy(), q_path,
+                    g, command,
+                    {"body_height_m": height, "swing_time_s": swing_time,
+                     "stride_m": foot_speed(command, robot) * g.duty * T})
+
+
+def check_targets(robot, foot_leg, time):
+    """Check every foot target against its leg's reach and joint limits; the initial angles.
+
+    The path of each leg is followed on the inverse-kinematics branch of
+    its standing pose (hip towards the foot, the ankle's bend as at rest);
+    the first target off that branch's reach or limits is named.
+
+    Parameters
+    ----------
+    robot : Robot
+    foot_leg : 3D array, shape (6, n+1, 3)
+        Targets, m, each leg's base frame.
+    time : 1D array, shape (n+1,), s
+
+    Returns
+    -------
+    q_path : 3D array, shape (6, n+1, 3)
+        Each leg's joint angles along its targets, rad.
+
+    Raises
+    ------
+    UnreachableError
+    """
+    joint_names = ("hip", "knee", "ankle")
+    q_path = np.empty((len(robot.legs),) + foot_leg.shape[1:])
+    failures = []  # (time index, message) of each leg's first failure: the earliest is reported
+    for i, rl in enumerate(robot.legs):
+        leg = rl.leg
+        Q = kinematics.inverse_kinematics_all(foot_leg[i], leg.lengths)  # (n+1, 4, 3)
+        # The branch of the standing pose: the one nearest the robot's q0 at the first target.
+        first = Q[0]
+        d = np.where(np.all(np.isfinite(first), axis=1), np.sum((first - np.asarray(leg.q0)) ** 2, axis=1), np.inf)
+        path = Q[:, int(np.argmin(d))]
+        bad = ~np.all(np.isfinite(path), axis=1)
+        lo, hi = np.array(leg.lower), np.array(leg.upper)
+        below, above = path < lo - 1e-9, path > hi + 1e-9
+        beyond = np.any(below | above, axis=1)
+        if bad.any() or beyond.any():
+            k_bad = int(np.argmax(bad)) if bad.any() else len(time)
+            k_lim = int(np.argmax(beyond)) if beyond.any() else len(time)
+            if k_bad <= k_lim:
+                k = k_bad
+                r = float(np.hypot(*foot_leg[i, k, :2]))
+                msg = (f"leg {leg.name!r} cannot reach its foot target at t = {time[k]:.3f} s "
+                       f"({', '.join(f'{1e3 * x:.1f}' for x in foot_leg[i, k])} mm in its base frame, "
+                       f"{1e3 * r:.1f} mm from the hip axis); use a shorter --stride, a lower --step-height "
+                       "or another --body-height")
+            else:
+                k = k_lim
+                j = int(np.argmax(below[k] | above[k]))
+                side, limit = ("lower", lo[j]) if below[k, j] else ("upper", hi[j])
+                msg = (f"leg {leg.name!r} would cross its {joint_names[j]} {side} limit {np.rad2deg(limit):.1f} deg "
+                       f"at t = {time[k]:.3f} s (it would need {np.rad2deg(path[k, j]):.1f} deg); use a shorter "
+                       "--stride, a lower --step-height, smaller pose offsets or another --body-height")
+            failures.append((k, msg))
+            continue
+        q_path[i] = path
+    if failures:
+        raise UnreachableError(min(failures)[1])
+    return q_path

@@ -1,0 +1,321 @@
+"""The largest payload: bisection over co-simulated walks for the heaviest body no servo fails to carry.
+
+Each evaluation is one whole six-leg walk with the dynamic leg FMU
+(:func:`cosim.hexapod.walk.walk`): the stance feet carry the robot's weight
+(:mod:`cosim.hexapod.loads`) and every servo's torque is limited to its stall
+torque. A body mass *carries* when no servo saturates at any communication
+point of the walk (no ``sat_j`` output of any leg is set) and every joint's
+peak ``|tau|`` stays below its stall torque.
+
+The search (:func:`search`):
+
+1. walk at the starting body mass m0 (the robot file's, or ``--body-mass``;
+   0.1 kg if that is 0);
+2. if it carries, double the mass until a walk saturates; if it does not,
+   walk at body mass 0 (legs only): if even that saturates there is no
+   payload and the search stops with a :class:`PayloadError`, else the
+   bracket is [0, m0];
+3. bisect the bracket [carries, saturates] until its width is at most
+   ``max(tolerance_kg, tolerance_rel * lower end)`` (10 g or 1 %).
+
+The answer is the bracket's lower end: a mass that was walked and carried.
+Saturation is taken to grow with the mass (the stance torques grow with
+the weight on the feet; the swing torques do not depend on it), which is
+what bisection needs; every walk is recorded, so a step that broke the
+rule would show in ``payload.json``.
+
+Units: kg, N m, s.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+from cosim.errors import ConfigError
+
+JOINTS = ("hip", "knee", "ankle")
+
+#: Starting mass when the robot's body mass is 0 (doubling from 0 goes nowhere), kg.
+MIN_START_KG = 0.1
+
+#: Doublings before the search gives up looking for a saturating mass (0.1 kg * 2^20 is 100 t).
+MAX_DOUBLINGS = 20
+
+
+class PayloadError(ConfigError):
+    """No payload: the lightest robot (body mass 0) already saturates a servo, or nothing ever does."""
+
+
+@dataclass
+class Evaluation:
+    """One walk of the search.
+
+    Attributes
+    ----------
+    body_mass_kg, total_mass_kg : float
+        The body's mass, and with the legs' (what the feet carry).
+    carries : bool
+        No servo saturated and every peak ``|tau|`` stayed below stall.
+    peak_torque_Nm : dict of str to list of 3 floats
+        Per leg (by name): the peak ``|tau|`` of hip, knee, ankle over the walk.
+    saturated : list of (leg, joint)
+        The joints whose servo saturated at some point.
+    worst : dict
+        The joint nearest its stall torque: ``leg``, ``joint``,
+        ``peak_torque_Nm``, ``peak_share_of_stall``, ``peak_time_s``.
+    seconds : float
+        Wall time of the walk.
+    """
+
+    body_mass_kg: float
+    total_mass_kg: float
+    carries: bool
+    peak_torque_Nm: dict
+    saturated: list
+    worst: dict
+    seconds: float
+
+    def as_dict(self):
+        """For payload.json."""
+        return {"body_mass_kg": self.body_mass_kg, "total_mass_kg": self.total_mass_kg, "carries": self.carries,
+                "peak_torque_Nm": self.peak_torque_Nm, "saturated": [list(x) for x in self.saturated],
+                "worst": self.worst, "seconds": self.seconds}
+
+    def line(self, k):
+        """The progress line of evaluation ``k`` (1-based)."""
+        w = self.worst
+        verdict = "carries" if self.carries else (
+            "SATURATES " + ", ".join(f"{leg} {joint}" for leg, joint in self.saturated[:3])
+            + (f" (+{len(self.saturated) - 3})" if len(self.saturated) > 3 else "") if self.saturated
+            else "peak at stall")
+        return (f"  [{k:2d}] body {self.body_mass_kg:8.4f} kg (robot {self.total_mass_kg:7.3f} kg): peak "
+                f"{w['peak_torque_Nm']:.3f} N m = {100 * w['peak_share_of_stall']:6.2f} % of stall at "
+                f"{w['leg']} {w['joint']}; {verdict} ({self.seconds:.1f} s)")
+
+
+def evaluate(walk_at, mass):
+    """Walk at body mass ``mass`` (kg) and judge it.
+
+    Parameters
+    ----------
+    walk_at : callable (mass kg) -> WalkResults
+        One walk with the dynamic leg at that body mass.
+    mass : float
+
+    Returns
+    -------
+    Evaluation
+
+    Raises
+    ------
+    ConfigError
+        If the walk has no servo torques (a kinematic leg FMU).
+    """
+    t0 = time.perf_counter()
+    res = walk_at(mass)
+    seconds = time.perf_counter() - t0
+    loads = res.servo_loads()
+    if loads is None:
+        raise ConfigError(f"the payload search needs the dynamic leg's torques (tau_1..3, sat_1..3, tau_stall_1..3), "
+                          f"which {res.meta['fmu']} lacks: pass --fmu fmus/HexapodLegDynamic.fmu")
+    peaks = {name: [0.0, 0.0, 0.0] for name in res.meta["leg_names"]}
+    saturated = []
+    below_stall = True
+    for j in loads["joints"]:
+        k = JOINTS.index(j["joint"])
+        peaks[j["leg"]][k] = j["peak_torque_Nm"]
+        if j["saturated_fraction"] > 0:
+            saturated.append((j["leg"], j["joint"]))
+        # The servo clamps at stall: a peak at (or numerically over) it is a saturation the flag may miss.
+        below_stall &= j["peak_torque_Nm"] < j["stall_torque_Nm"]
+    worst = max(loads["joints"], key=lambda j: (j["peak_share_of_stall"], j["saturated_fraction"]))
+    return Evaluation(float(mass), float(res.meta["mass"]["total_kg"]), not saturated and below_stall, peaks,
+                      saturated, {k: worst[k] for k in ("leg", "joint", "peak_torque_Nm", "peak_share_of_stall",
+                                                         "peak_time_s", "stall_torque_Nm")}, seconds)
+
+
+@dataclass
+class Payload:
+    """The search's answer.
+
+    Attributes
+    ----------
+    payload_kg : float
+        The largest body mass found that carries (a walked mass), kg.
+    upper_kg : float
+        The smallest body mass found that saturates, kg (``upper_kg - payload_kg`` is within the tolerance).
+    limiting : dict
+        The joint nearest its stall torque at ``payload_kg`` (``leg``, ``joint``, ...): the first to give.
+    steps : list of Evaluation
+        Every walk, in the order run.
+    tolerance_kg : float
+        The bracket width reached, kg.
+    """
+
+    payload_kg: float
+    upper_kg: float
+    limiting: dict
+    steps: list = field(default_factory=list)
+    tolerance_kg: float = 0.0
+
+    @property
+    def at_payload(self):
+        """The evaluation at ``payload_kg``."""
+        return next(e for e in self.steps if e.body_mass_kg == self.payload_kg and e.carries)
+
+
+def tolerance(lower, tolerance_kg=0.01, tolerance_rel=0.01):
+    """Bracket width at which the search stops: ``max(tolerance_kg, tolerance_rel * lower)``, kg."""
+    return max(tolerance_kg, tolerance_rel * lower)
+
+
+def search(walk_at, start_kg, tolerance_kg=0.01, tolerance_rel=0.01, report=None):
+    """Bisect for the largest body mass at which no servo saturates (see the module docstring).
+
+    Parameters
+    ----------
+    walk_at : callable (mass kg) -> WalkResults
+    start_kg : float
+        The first mass walked (the robot's body mass), kg, >= 0.
+    tolerance_kg, tolerance_rel : float
+        The answer is within ``max(tolerance_kg, tolerance_rel * payload)`` of the
+        saturating mass above it (defaults: 10 g, 1 %).
+    report : callable (str) -> None, optional
+        Called with a progress line after every walk.
+
+    Returns
+    -------
+    Payload
+
+    Raises
+    ------
+    PayloadError
+        If the robot with body mass 0 already saturates, or no mass up to
+        ``start * 2**MAX_DOUBLINGS`` does.
+    ConfigError
+        On a negative start mass or non-positive tolerances.
+    """
+    for name, v in (("--tolerance-kg", tolerance_kg), ("--tolerance-rel", tolerance_rel)):
+        if not v > 0:
+            raise ConfigError(f"{name} must be a positive number, got {v:g}")
+    if not start_kg >= 0:
+        raise ConfigError(f"the body mass must be >= 0 kg, got {start_kg:g}: pass a mass of 0 or more with "
+                          "--body-mass KG")
+    steps = []
+
+    def run(mass):
+        e = evaluate(walk_at, mass)
+        steps.append(e)
+        if report is not None:
+            report(e.line(len(steps)))
+        return e
+
+    start = max(float(start_kg), MIN_START_KG)
+    first = run(start)
+    if first.carries:
+        lo = first
+        for _ in range(MAX_DOUBLINGS):
+            hi = run(2.0 * lo.body_mass_kg)
+            if not hi.carries:
+                break
+            lo = hi
+        else:
+            raise PayloadError(f"no servo saturated up to a body mass of {lo.body_mass_kg:g} kg; check the FMU's "
+                               "stall torques (tau_stall_1..3)")
+    else:
+        hi = first
+        lo = run(0.0)
+        if not lo.carries:
+            w = lo.worst
+            raise PayloadError(
+                f"even with body mass 0 (the legs alone, {lo.total_mass_kg:.3f} kg) the {w['leg']} {w['joint']} servo "
+                f"saturates ({w['peak_torque_Nm']:.3f} N m of {w['stall_torque_Nm']:.3f} N m stall at t = "
+                f"{w['peak_time_s']:.3f} s): no payload at these commands; walk slower (--speed), with a longer "
+                "--stride or --cycle-time, or a lower --step-height")
+    while hi.body_mass_kg - lo.body_mass_kg > tolerance(lo.body_mass_kg, tolerance_kg, tolerance_rel):
+        mid = run(0.5 * (lo.body_mass_kg + hi.body_mass_kg))
+        if mid.carries:
+            lo = mid
+        else:
+            hi = mid
+    return Payload(lo.body_mass_kg, hi.body_mass_kg, lo.worst, steps, hi.body_mass_kg - lo.body_mass_kg)
+
+
+def payload_run(args, report=None, pool=None, start_values=None):
+    """The search from the arguments of ``python -m cosim payload`` (those of ``walk``, and the tolerances).
+
+    One cycle of walking by default (``--cycles 1``): it holds every phase
+    of the gait, each leg's stance and swing, and the start and stop ramps.
+
+    Returns
+    -------
+    payload : Payload
+    meta : dict
+        The gait, commands, robot, FMU (and its SHA-256) and stall torques, for payload.json.
+
+    ``pool`` reuses FMU instances across the walks (and across calls, in a
+    sweep); ``start_values`` go to every instance of every walk (SI).
+    """
+    import argparse
+
+    from cosim.fmi.fmu import FMUPool
+    from cosim.hexapod import gait, robot
+    from cosim.jobs import runs
+
+    r = robot.load_robot(args.robot)
+    start = r.body_mass if args.body_mass is None else args.body_mass
+    if not start >= 0:
+        raise ConfigError(f"--body-mass must be >= 0 kg, got {start:g}")
+    g = gait.gait(args.gait, r)  # an unknown gait fails here, before any walk
+    command = runs.walk_command(args)
+    last = {}
+
+    def walk_at(mass):
+        walk_args = argparse.Namespace(**{**vars(args), "body_mass": mass})
+        res = runs.walk_run(walk_args, pool=pool, start_values=start_values)
+        last["meta"] = res.meta
+        return res
+
+    if pool is None:
+        with FMUPool() as pool:
+            found = search(walk_at, start, args.tolerance_kg, args.tolerance_rel, report)
+    else:
+        found = search(walk_at, start, args.tolerance_kg, args.tolerance_rel, report)
+    m = last["meta"]
+    meta = {"gait": {"name": g.name, "duty": g.duty, "offsets": list(g.offsets)},
+            "command": command.as_dict(), "step_s": args.step, "controller": args.controller,
+            "robot": {"name": r.name, "source": r.source, "body_mass_kg": r.body_mass},
+            "legs_kg": m["mass"]["legs_kg"], "fmu": m["fmu"], "fmu_sha256": m["fmu_sha256"],
+            "stall_torque_Nm": m["stall_torque_Nm"], "leg_names": m["leg_names"],
+            "tolerance": {"kg": args.tolerance_kg, "rel": args.tolerance_rel}}
+    return found, meta
+
+
+def payload_json(found, meta, seconds):
+    """The content of payload.json (SI units)."""
+    return {
+        "payload_kg": found.payload_kg,
+        "payload_total_kg": found.at_payload.total_mass_kg,
+        "payload_over_robot_body_kg": found.payload_kg - meta["robot"]["body_mass_kg"],
+        "saturating_kg": found.upper_kg,
+        "bracket_width_kg": found.tolerance_kg,
+        "limiting_leg": found.limiting["leg"],
+        "limiting_joint": found.limiting["joint"],
+        "limiting": found.limiting,
+        **meta,
+        "evaluations": len(found.steps),
+        "seconds": seconds,
+        "steps": [e.as_dict() for e in found.steps],
+    }
+
+
+def summary_text(found, meta):
+    """The printed answer."""
+    w = found.limiting
+    return (f"payload: {meta['gait']['name']} gait at {1e3 * meta['command']['speed']:g} mm/s: largest body mass "
+            f"{found.payload_kg:.3f} kg (robot {found.at_payload.total_mass_kg:.3f} kg with the legs; "
+            f"{found.upper_kg:.3f} kg saturates), {len(found.steps)} walks\n"
+            f"  limiting joint        {w['leg']} {w['joint']}: {w['peak_torque_Nm']:.3f} N m = "
+            f"{100 * w['peak_share_of_stall']:.2f} % of its {w['stall_torque_Nm']:.3f} N m stall at t = "
+            f"{w['peak_time_s']:.3f} s")

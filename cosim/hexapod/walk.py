@@ -1,0 +1,458 @@
+"""The hexapod walk: six leg FMU instances in the master's loop, one body, one gait plan.
+
+:func:`walk` plans the walk (:func:`cosim.hexapod.gait.plan_walk`), opens one
+instance of the leg FMU per leg with that leg's lengths and initial angles,
+gives each its own closed controller following its foot targets in its own
+base frame, steps all six in lockstep with :func:`cosim.engine.master.run_loop`,
+and assembles :class:`WalkResults` in the world frame.
+
+Units: SI inside (m, rad, s, kg); mm and degrees only in printed text.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cosim.engine import master
+from cosim.engine.results import file_sha256
+from cosim.errors import ConfigError
+from cosim.fmi.leg_fmu import STANDARD_OUTPUTS, fmu_defaults
+from cosim.fmi.leg_fmu import start_values as leg_start_values
+from cosim.fmi.params import instance_stall_torques, link_bodies
+from cosim.hexapod.gait import plan_walk
+from cosim.hexapod.stability import stability_margin
+
+#: The dynamic leg's foot-force inputs (N, leg base frame): with them the stance legs carry the robot's weight.
+FOOT_FORCE = ("f_foot_x", "f_foot_y", "f_foot_z")
+
+
+@dataclass
+class WalkResults:
+    """One walk, one row per communication point; world frame unless said otherwise.
+
+    Attributes
+    ----------
+    time : 1D array, shape (N,), s
+    body : 2D array, shape (N, 6)
+        Body pose x, y, z (m), roll, pitch, yaw (rad), as planned.
+    com : 2D array, shape (N, 3), m
+        The robot's centre of mass (body and legs, the legs as sensed).
+    margin : 1D array, shape (N,), m
+        Static stability margin (:func:`cosim.hexapod.stability.stability_margin`) of
+        the sensed stance feet.
+    stance : 2D bool array, shape (N, 6)
+    q, qdot_cmd : 3D arrays, shape (6, N, 3)
+        Joint angles read from each FMU instance (rad) and the commands (rad/s).
+    foot, foot_des : 3D arrays, shape (6, N, 3), m
+        Sensed feet (each FMU's foot output carried into the world) and targets.
+    joints : 3D array, shape (6, N, 4, 3), m
+        Hip, knee, ankle and foot of every leg in the world: for drawing.
+    outputs : list of 6 dicts of str to 1D array, shape (N,)
+        Every other output of each FMU instance (a dynamic leg's torques
+        ``tau_1..3`` and saturation flags ``sat_1..3`` among them), then its
+        controller's signals.
+    forces : 3D array, shape (6, N, 3), N
+        The ground's force on each foot, world frame (:mod:`cosim.hexapod.loads`);
+        the dynamic leg's ``f_foot_*`` inputs are these, in its base frame.
+    meta : dict
+        Robot as run, gait, command, step, FMU and its SHA-256, controller reports.
+    """
+
+    time: np.ndarray
+    body: np.ndarray
+    com: np.ndarray
+    margin: np.ndarray
+    stance: np.ndarray
+    q: np.ndarray
+    qdot_cmd: np.ndarray
+    foot: np.ndarray
+    foot_des: np.ndarray
+    joints: np.ndarray
+    outputs: list = field(default_factory=list)
+    meta: dict = field(default_factory=dict)
+    forces: np.ndarray = None
+
+    @property
+    def error(self):
+        """Foot tracking error |foot - foot_des| per leg and point, shape (6, N), m."""
+        return np.linalg.norm(self.foot - self.foot_des, axis=2)
+
+    def stance_intervals(self, i):
+        """(first, last) sample index of each stance of leg ``i`` (touch-down to lift-off)."""
+        s = self.stance[:, i].astype(int)
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], s, [0]])))
+        return list(zip(edges[0::2], edges[1::2] - 1))
+
+    def stance_slip(self):
+        """Largest distance each leg's sensed foot moves in the world during one stance, shape (6,), m."""
+        slip = np.zeros(6)
+        for i in range(6):
+            for a, b in self.stance_intervals(i):
+                d = np.linalg.norm(self.foot[i, a:b + 1] - self.foot[i, a], axis=1)
+                slip[i] = max(slip[i], float(d.max()))
+        return slip
+
+    def summary(self):
+        """Headline figures of the walk (SI units unless the key says mm), as a dict."""
+        err = self.error
+        slip = self.stance_slip()
+        start, end = self.body[0, :2], self.body[-1, :2]
+        distance = float(np.linalg.norm(end - start))
+        duration = float(self.time[-1])
+        per_leg = []
+        for i, name in enumerate(self.meta["leg_names"]):
+            rep = self.meta["controller_reports"][i] or {}
+            per_leg.append({
+                "leg": name,
+                "max_tracking_error_mm": 1e3 * float(err[i].max()),
+                "max_stance_slip_mm": 1e3 * float(slip[i]),
+                "max_joint_speed_rad_s": float(np.abs(self.qdot_cmd[i][:-1]).max()),
+                "speed_limited_steps": rep.get("speed_limited_steps", 0),
+                "angle_limited_steps": rep.get("angle_limited_steps", 0),
+                "damped_steps": rep.get("damped_steps", 0),
+            })
+        out = {
+            "gait": self.meta["gait"]["name"],
+            "duty_factor": self.meta["gait"]["duty"],
+            "cycle_time_s": self.meta["cycle_time_s"],
+            "steps": int(len(self.time) - 1),
+            "step_s": self.meta["step"],
+            "duration_s": duration,
+            "walk_time_s": self.meta["walk_time_s"],
+            "distance_m": distance,
+            "average_speed_m_s": distance / duration,
+            "yaw_change_rad": float(self.body[-1, 5] - self.body[0, 5]),
+            "min_stability_margin_mm": 1e3 * float(self.margin.min()),
+            "min_stability_margin_time_s": float(self.time[int(np.argmin(self.margin))]),
+            "max_stance_slip_mm": 1e3 * float(slip.max()),
+            "max_tracking_error_mm": 1e3 * float(err.max()),
+            "max_joint_speed_rad_s": float(max(p["max_joint_speed_rad_s"] for p in per_leg)),
+            "speed_limited_steps": int(sum(p["speed_limited_steps"] for p in per_leg)),
+            "angle_limited_steps": int(sum(p["angle_limited_steps"] for p in per_leg)),
+            "limits_acted": [p["leg"] for p in per_leg if p["speed_limited_steps"] or p["angle_limited_steps"]],
+            "legs": per_leg,
+            "total_mass_kg": self.meta.get("mass", {}).get("total_kg"),
+            "max_foot_force_N": float(self.forces[:, :, 2].max()),
+            "min_stance_foot_force_N": float(self.forces[:, :, 2][self.stance.T].min()),
+        }
+        loads = self.servo_loads()
+        if loads is not None:
+            out["servo_loads"] = loads
+            worst = max(loads["joints"], key=lambda j: j["peak_share_of_stall"])
+            out["weakest_joint"] = {k: worst[k] for k in ("leg", "joint", "peak_torque_Nm", "peak_share_of_stall")}
+            out["saturated"] = any(j["saturated_fraction"] > 0 for j in loads["joints"])
+        return out
+
+    def servo_loads(self):
+        """Per leg and joint: peak torque, its share of the stall torque, time saturated; None without torques."""
+        stall = self.meta.get("stall_torque_Nm")
+        if stall is None or not all(f"tau_{j}" in self.outputs[0] for j in (1, 2, 3)):
+            return None
+        joints = []
+        h = self.meta["step"]
+        for i, name in enumerate(self.meta["leg_names"]):
+            for j, joint in enumerate(("hip", "knee", "ankle")):
+                tau = self.outputs[i][f"tau_{j + 1}"]
+                sat = self.outputs[i].get(f"sat_{j + 1}", np.zeros_like(tau))
+                k = int(np.argmax(np.abs(tau)))
+                joints.append({
+                    "leg": name, "joint": joint, "peak_torque_Nm": float(abs(tau[k])),
+                    "peak_time_s": float(self.time[k]), "stall_torque_Nm": float(stall[j]),
+                    "peak_share_of_stall": float(abs(tau[k]) / stall[j]),
+                    "saturated_fraction": float(np.mean(sat[:-1] > 0.5)),
+                    "saturated_s": float(np.sum(sat[:-1] > 0.5) * h),
+                })
+        return {"joints": joints}
+
+    def summary_text(self):
+        """The summary as the command line prints it (mm, degrees)."""
+        s = self.summary()
+        lines = [
+            f"walk: {s['gait']} gait (duty {s['duty_factor']:.3f}, cycle {s['cycle_time_s']:.3f} s), "
+            f"{s['steps']} steps of {1e3 * s['step_s']:g} ms, {s['duration_s']:.3f} s",
+            f"  distance              {1e3 * s['distance_m']:.1f} mm at {1e3 * s['average_speed_m_s']:.1f} mm/s "
+            f"on average, turned {math.degrees(s['yaw_change_rad']):.1f} deg",
+            f"  min stability margin  {s['min_stability_margin_mm']:.1f} mm (t = {s['min_stability_margin_time_s']:.3f} s)",
+            f"  max stance slip       {s['max_stance_slip_mm']:.6f} mm",
+            f"  max tracking error    {s['max_tracking_error_mm']:.6f} mm",
+            f"  largest joint speed   {s['max_joint_speed_rad_s']:.3f} rad/s",
+            "  limits acted          " + (", ".join(
+                f"{p['leg']} (speed {p['speed_limited_steps']}, angle {p['angle_limited_steps']} steps)"
+                for p in s["legs"] if p["speed_limited_steps"] or p["angle_limited_steps"]) or "none"),
+            f"  weight carried        {s['total_mass_kg']:.3f} kg, largest foot force {s['max_foot_force_N']:.2f} N",
+        ]
+        if "servo_loads" in s:
+            w = s["weakest_joint"]
+            lines.append(f"  weakest joint         {w['leg']} {w['joint']}: peak {w['peak_torque_Nm']:.3f} N m = "
+                         f"{100 * w['peak_share_of_stall']:.1f} % of stall"
+                         + ("; SERVOS SATURATED" if s["saturated"] else "; no servo saturated"))
+        return "\n".join(lines)
+
+    @property
+    def columns(self):
+        """Column names of results.csv, in order (see :meth:`table`)."""
+        names = ["time", "body_x", "body_y", "body_z", "body_roll", "body_pitch", "body_yaw",
+                 "com_x", "com_y", "com_z", "stability_margin"]
+        for i in range(6):
+            p = f"leg{i + 1}_"
+            names += [p + f"q_{j}" for j in (1, 2, 3)] + [p + f"qdot_cmd_{j}" for j in (1, 2, 3)]
+            names += [p + f"foot_{a}" for a in "xyz"] + [p + f"foot_des_{a}" for a in "xyz"] + [p + "stance"]
+            names += [p + f"f_{a}" for a in "xyz"]
+            names += [p + name for name in self.outputs[i]]
+        return names
+
+    def table(self):
+        """The results as one 2D array (rows: points; columns: :meth:`columns`), SI units."""
+        cols = [self.time[:, None], self.body, self.com, self.margin[:, None]]
+        for i in range(6):
+            cols += [self.q[i], self.qdot_cmd[i], self.foot[i], self.foot_des[i],
+                     self.stance[:, i:i + 1].astype(float), self.forces[i]]
+            cols += [v[:, None] for v in self.outputs[i].values()]
+        return np.hstack(cols)
+
+
+def walk(robot, g, command, fmu_path, step=1e-3, controller="closed", progress=None, start_values=None,
+         pool=None, engine="python"):
+    """Co-simulate the hexapod walking: six instances of the leg FMU in one loop.
+
+    Parameters
+    ----------
+    robot : Robot
+    g : Gait
+    command : WalkCommand
+    fmu_path : str
+        The leg FMU (kinematic or dynamic), one instance per leg.
+    step : float
+        Communication step, s.
+    controller : {"closed", "open"} or callable (leg, step) -> Controller
+        Each leg's controller, made for that leg (its lengths and limits):
+        by name, or by a factory called once per leg.
+    progress : callable (n_steps) -> object with update(k) and close(), optional
+    start_values : dict of str to float, optional
+        Further start values set in every instance (e.g. servo parameters).
+    pool : FMUPool, optional
+        Reuse open instances (reset) instead of loading the FMU six times.
+    engine : {"python", "compiled"}
+
+    Returns
+    -------
+    WalkResults
+    """
+    if not (isinstance(controller, str) or callable(controller)):
+        raise ConfigError("walk takes a controller by name ('closed' or 'open') or a factory (leg, step) -> "
+                          "Controller: one is made per leg")
+    fmu_defaults(fmu_path)  # a wrong or incomplete FMU fails here, before the plan
+    plan = plan_walk(robot, g, command, step)
+    legs = [rl.leg.replace(q0=plan.q0[i]) for i, rl in enumerate(robot.legs)]
+    make = controller if callable(controller) else (lambda leg, h: master.make_controller(controller, leg, h))
+    controllers = [make(leg, step) for leg in legs]
+    with contextlib.ExitStack() as stack:
+        fmus = []
+        for i, leg in enumerate(legs):
+            start = {**leg_start_values(leg), **dict(start_values or {})}
+            fmus.append(stack.enter_context(master.opened(fmu_path, start, f"leg{i + 1}", pool)))
+        mass = leg_masses(robot, fmus[0] if has_inputs(fmus[0], FOOT_FORCE) else None, legs, start_values)
+        com_plan = robot_com(robot, plan.body_T, plan.q_path, mass)
+        forces = stance_forces(plan.foot_world, plan.stance, com_plan, mass.total * mass.g)
+        channels = []
+        for i, (leg, fmu) in enumerate(zip(legs, fmus)):
+            outputs = STANDARD_OUTPUTS + master.extra_outputs(fmu)
+            schedule, values = (), None
+            if has_inputs(fmu, FOOT_FORCE):
+                schedule, values = FOOT_FORCE, to_leg_frame(robot.legs[i], plan.body_T, forces[i])
+                if not np.all(np.isfinite(values)):
+                    raise ConfigError(f"leg {leg.name!r}: its foot force is not finite; check the robot's masses")
+                # Servos start holding the leg at its first load (g(q0) - J_v^T f0), not switched on unloaded.
+                fmu.restart({**leg_start_values(leg), **dict(start_values or {}),
+                             **holding_start_values(fmu, leg, values[0])})
+            channels.append(master.Channel(fmu, outputs, controllers[i], plan.foot_leg[i], plan.foot_leg_velocity[i],
+                                           schedule, values))
+        master.run_loop(plan.time, step, channels, progress, engine)
+        stall = instance_stall_torques(fmus[0])
+    res = walk_results(robot, plan, channels, legs, fmu_path, step, mass)
+    res.forces = forces
+    res.meta["mass"] = mass.as_dict()
+    res.meta["stall_torque_Nm"] = None if stall is None else stall.tolist()
+    return res
+
+
+@dataclass(frozen=True)
+class LegMasses:
+    """The masses the walk carries: body and legs, and each link's centre of mass.
+
+    Attributes
+    ----------
+    body : float
+        kg.
+    links : 2D array, shape (6, 3)
+        Mass of each leg's links, kg.
+    coms : 3D array, shape (6, 3, 3)
+        Each link's centre of mass in its joint frame, m.
+    g : float
+        Gravity, m/s^2.
+    source : str
+        Where the legs' masses come from: the dynamic FMU or the robot file.
+    """
+
+    body: float
+    links: np.ndarray
+    coms: np.ndarray
+    g: float
+    source: str
+
+    @property
+    def total(self):
+        """Body and legs, kg."""
+        return self.body + float(self.links.sum())
+
+    def as_dict(self):
+        """For summary.json."""
+        return {"body_kg": self.body, "legs_kg": float(self.links.sum()), "total_kg": self.total,
+                "links_kg": self.links.tolist(), "g_m_s2": self.g, "legs_from": self.source}
+
+
+def has_inputs(fmu, names):
+    """Whether the FMU has every one of the input variables ``names``."""
+    inputs = {v.name for v in fmu.model_description.modelVariables if v.causality == "input"}
+    return all(n in inputs for n in names)
+
+
+def leg_masses(robot, dynamic_fmu, legs, start_values=None):
+    """The legs' link masses and centres of mass: from the dynamic FMU's bodies, else the robot file.
+
+    Parameters
+    ----------
+    robot : Robot
+    dynamic_fmu : CoSimulationFMU or None
+        An initialised instance of the dynamic leg: its computed bodies
+        (``m_i``, ``rc_i_x/y/z``) for each leg's lengths.
+    legs : list of Leg
+    start_values : dict of str to float, optional
+        The run's further start values (a sweep's body parameters): the
+        bodies are read with them, as the run will simulate them.
+
+    Returns
+    -------
+    LegMasses
+    """
+    from cosim.hexapod.loads import G
+
+    if dynamic_fmu is None:
+        links = np.tile(np.asarray(robot.leg_link_masses, dtype=float), (len(legs), 1))
+        coms = np.array([[[0.5 * L, 0.0, 0.0] for L in leg.lengths] for leg in legs])
+        return LegMasses(robot.body_mass, links, coms, G, "robot file (links at mid-length)")
+    bodies = {}
+    for leg in legs:
+        if leg.lengths not in bodies:
+            dynamic_fmu.restart({**leg_start_values(leg), **dict(start_values or {})})
+            bodies[leg.lengths] = link_bodies(dynamic_fmu)[:2]
+    g = float(dynamic_fmu.get(["g"])[0])
+    links = np.array([bodies[leg.lengths][0] for leg in legs])
+    coms = np.array([bodies[leg.lengths][1] for leg in legs])
+    return LegMasses(robot.body_mass, links, coms, g,
+                     f"dynamic leg FMU ({os.path.basename(dynamic_fmu.path)})")
+
+
+def robot_com(robot, body_T, Q, mass):
+    """The robot's centre of mass in the world at every point, from joint angles ``Q`` (shape (6, N, 3)), m."""
+    from cosim.leg.kinematics import link_com_positions
+
+    R, t = body_T[:, :3, :3], body_T[:, :3, 3]
+    total = mass.body * (np.einsum("kij,j->ki", R, np.asarray(robot.body_com, dtype=float)) + t)
+    for i, rl in enumerate(robot.legs):
+        P = link_com_positions(Q[i], rl.leg.lengths, mass.coms[i])  # (N, 3, 3), leg base frame
+        for j in range(3):
+            p_body = rl.leg_to_body(P[:, j])
+            total += mass.links[i, j] * (np.einsum("kij,kj->ki", R, p_body) + t)
+    return total / mass.total
+
+
+def stance_forces(foot_world, stance, com, weight):
+    """The ground's force on each foot at every point, world frame: shape (6, N, 3), N.
+
+    The weight shared out over the stance feet by :func:`cosim.hexapod.loads.distribute_weight`
+    (vertical, least norm, no moment about the centre of mass); swing feet carry nothing.
+    """
+    from cosim.hexapod.loads import distribute_weight
+
+    n1 = stance.shape[0]
+    F = np.zeros((foot_world.shape[0], n1, 3))
+    for k in range(n1):
+        s = stance[k]
+        F[s, k, 2] = distribute_weight(foot_world[s, k], com[k], weight)
+    return F
+
+
+def to_leg_frame(robot_leg, body_T, f_world):
+    """Forces (shape (N, 3), world) resolved in the leg's base frame: ``(R_wb R_mount)^T f``."""
+    R = body_T[:, :3, :3] @ robot_leg.mount.transform()[:3, :3]
+    return np.einsum("kji,kj->ki", R, f_world)
+
+
+def holding_start_values(fmu, leg, f_leg):
+    """Servo integrator starts that hold the leg still at its initial angles under the foot force ``f_leg``.
+
+    The servos must give ``g(q0) - J_v(q0)^T f`` (gravity from the FMU's
+    ``tau_grav_i`` outputs, the Jacobian from :mod:`cosim.leg.kinematics`).
+
+    Returns
+    -------
+    dict of str to float
+    """
+    from cosim.leg import kinematics
+
+    g = fmu.get(["tau_grav_1", "tau_grav_2", "tau_grav_3"])
+    tau = g - kinematics.linear_jacobian(np.array(leg.q0), leg.lengths).T @ np.asarray(f_leg, dtype=float)
+    return {f"{j}_servo.tau_i": float(x) for j, x in zip(("hip", "knee", "ankle"), tau)}
+
+
+
+
+def walk_results(robot, plan, channels, legs, fmu_path, step, mass):
+    """Assemble :class:`WalkResults` (world frame) from the six channels after the loop."""
+    n1 = len(plan.time)
+    R_wb, t_wb = plan.body_T[:, :3, :3], plan.body_T[:, :3, 3]
+
+    def to_world(i, p_leg):
+        p_body = robot.legs[i].leg_to_body(p_leg)
+        return np.einsum("kij,kj->ki", R_wb, p_body) + t_wb
+
+    q = np.stack([ch.Y[:, 0:3] for ch in channels])
+    foot = np.stack([to_world(i, ch.Y[:, 3:6]) for i, ch in enumerate(channels)])
+    joints = np.empty((6, n1, 4, 3))
+    for i, ch in enumerate(channels):
+        hip = to_world(i, np.zeros((n1, 3)))
+        knee, ankle = to_world(i, ch.Y[:, 6:9]), to_world(i, ch.Y[:, 9:12])
+        joints[i] = np.stack([hip, knee, ankle, foot[i]], axis=1)
+    com = robot_com(robot, plan.body_T, q, mass)  # of the legs as sensed
+    margin = np.array([stability_margin(foot[plan.stance[k], k], com[k]) for k in range(n1)])
+    width = len(STANDARD_OUTPUTS)
+    outputs, reports = [], []
+    for ch in channels:
+        out = {name: ch.Y[:, width + j] for j, name in enumerate(ch.outputs[width:])}
+        err = np.linalg.norm(ch.Y[:, 3:6] - ch.p_des, axis=1)
+        reports.append(ch.controller.report(err, applied=n1 - 1))
+        out.update(ch.controller.signals())
+        outputs.append(out)
+    meta = {
+        "robot": robot.as_dict(),
+        "leg_names": [rl.name for rl in robot.legs],
+        "gait": {"name": plan.gait.name, "duty": plan.gait.duty, "offsets": list(plan.gait.offsets)},
+        "command": plan.command.as_dict(),
+        "cycle_time_s": plan.cycle_time,
+        "walk_time_s": plan.walk_time,
+        "plan": plan.info,
+        "controller": channels[0].controller.name,
+        "controller_reports": reports,
+        "step": float(step),
+        "fmu": str(fmu_path),
+        "fmu_sha256": file_sha256(fmu_path),
+        "q0_rad": [list(leg.q0) for leg in legs],
+    }
+    return WalkResults(plan.time, plan.body, com, margin, plan.stance.copy(), q,
+                       np.stack([ch.U for ch in channels]), foot, plan.foot_world.copy(), joints, outputs, meta)

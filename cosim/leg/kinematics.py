@@ -1,0 +1,410 @@
+"""Kinematics of the three-joint hexapod leg, in the study's DH convention.
+
+Conventions used throughout (SI, as inside every module of this package):
+
+* lengths in metres, angles in radians;
+* ``q`` is a 1D array of shape (3,): (theta_1, theta_2, theta_3) for hip,
+  knee and ankle;
+* ``lengths`` is a :class:`cosim.leg.description.Leg` or the three link lengths
+  (L1, L2, L3) in m, checked by :func:`cosim.leg.description.lengths_of`;
+* frames 0..3 are the DH frames of the study: frame 0 is the base frame fixed
+  on the robot body, frame i is attached to link i, frame 3 is the foot.
+
+The DH table lives in :func:`dh_table`, and everything else (the transforms,
+the foot position, the Jacobian) is built from it, so that the table is the
+single place that defines the leg's geometry.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+# The study's leg is defined in cosim.leg.description; its constants are re-exported here.
+from cosim.leg.description import STUDY_LENGTHS, STUDY_Q0, lengths_of  # noqa: F401
+
+
+@dataclass(frozen=True)
+class DHRow:
+    """One row of a DH table: ``A = Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha)``.
+
+    Attributes
+    ----------
+    a : float
+        Link length along x_i, in m.
+    alpha : float
+        Link twist about x_i, in rad.
+    d : float
+        Link offset along z_{i-1}, in m.
+    theta_offset : float
+        Constant added to the joint variable, in rad (0 for this leg).
+    """
+
+    a: float
+    alpha: float
+    d: float = 0.0
+    theta_offset: float = 0.0
+
+
+def dh_table(lengths=STUDY_LENGTHS):
+    """The leg's DH table (study, Table 1), one :class:`DHRow` per joint.
+
+    Parameters
+    ----------
+    lengths : sequence of 3 floats
+        Link lengths (L1, L2, L3), in m.
+
+    Returns
+    -------
+    tuple of 3 DHRow
+    """
+    L1, L2, L3 = _lengths(lengths)
+    return (
+        DHRow(a=L1, alpha=-np.pi / 2),
+        DHRow(a=L2, alpha=0.0),
+        DHRow(a=L3, alpha=0.0),
+    )
+
+
+def dh_transform(row: DHRow, theta: float) -> np.ndarray:
+    """Homogeneous transform T_i^{i-1} of one DH row at joint angle ``theta`` (rad).
+
+    Returns
+    -------
+    T : 2D array, shape (4, 4)
+        Rotation block dimensionless, translation column in m.
+    """
+    th = theta + row.theta_offset
+    ct, st = np.cos(th), np.sin(th)
+    ca, sa = np.cos(row.alpha), np.sin(row.alpha)
+    # Product Rot_z(theta) Trans_z(d) Trans_x(a) Rot_x(alpha), written out.
+    return np.array(
+        [
+            [ct, -st * ca, st * sa, row.a * ct],
+            [st, ct * ca, -ct * sa, row.a * st],
+            [0.0, sa, ca, row.d],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
+
+
+def link_transforms(q, lengths=STUDY_LENGTHS):
+    """The three link transforms (T_1^0, T_2^1, T_3^2), each of shape (4, 4)."""
+    q = _angles(q)
+    return tuple(dh_transform(row, th) for row, th in zip(dh_table(lengths), q))
+
+
+def frame_transforms(q, lengths=STUDY_LENGTHS):
+    """Transforms of every frame in the base frame: (T_0^0, T_1^0, T_2^0, T_3^0).
+
+    Returns
+    -------
+    tuple of 4 arrays, each of shape (4, 4)
+    """
+    frames = [np.eye(4)]
+    for A in link_transforms(q, lengths):
+        frames.append(frames[-1] @ A)
+    return tuple(frames)
+
+
+def forward_kinematics(q, lengths=STUDY_LENGTHS) -> np.ndarray:
+    """Foot transform T_3^0 (shape (4, 4); translation in m)."""
+    return frame_transforms(q, lengths)[-1]
+
+
+def foot_position(q, lengths=STUDY_LENGTHS) -> np.ndarray:
+    """Foot (frame 3 origin) position in the base frame, shape (3,), in m."""
+    return forward_kinematics(q, lengths)[:3, 3]
+
+
+def frame_origins(q, lengths=STUDY_LENGTHS) -> np.ndarray:
+    """Origins t_0..t_3 of the four frames in the base frame, shape (4, 3), in m."""
+    return np.array([T[:3, 3] for T in frame_transforms(q, lengths)])
+
+
+def geometric_jacobian(q, lengths=STUDY_LENGTHS) -> np.ndarray:
+    """Geometric Jacobian of the foot in the base frame, by the direct method.
+
+    Column i is ``[z_{i-1} x (t_3 - t_{i-1}); z_{i-1}]`` for revolute joint i.
+
+    Returns
+    -------
+    J : 2D array, shape (6, 3)
+        Rows 0-2: linear velocity per joint speed (m/rad); rows 3-5: angular
+        velocity per joint speed (dimensionless).
+    """
+    frames = frame_transforms(q, lengths)
+    t_n = frames[-1][:3, 3]
+    J = np.empty((6, 3))
+    for i in range(3):
+        z = frames[i][:3, 2]
+        t = frames[i][:3, 3]
+        J[:3, i] = np.cross(z, t_n - t)
+        J[3:, i] = z
+    return J
+
+
+def linear_jacobian(q, lengths=STUDY_LENGTHS) -> np.ndarray:
+    """Linear part J_v of the Jacobian, closed form of the study's ``inv_jacobian``.
+
+    This is the 3x3 matrix the controller solves with; it equals rows 0-2 of
+    :func:`geometric_jacobian` (a test checks that).
+
+    Returns
+    -------
+    Jv : 2D array, shape (3, 3), in m/rad
+    """
+    c1, s1, reach, ((a, b), (c, d)) = linear_jacobian_factors(q, lengths)
+    # J_v = R B written out (see linear_jacobian_factors).
+    return np.array(
+        [
+            [-s1 * reach, c1 * a, c1 * b],
+            [c1 * reach, s1 * a, s1 * b],
+            [0.0, c, d],
+        ]
+    )
+
+
+def linear_jacobian_factors(q, lengths=STUDY_LENGTHS):
+    """J_v factored as ``R(theta_1) B``: a rotation about z_0 times a block-diagonal matrix.
+
+    The hip turns the leg's vertical plane about z_0; the knee and ankle move
+    the foot inside that plane. With the unit vectors ``e_t = (-s1, c1, 0)``
+    (horizontal, normal to the leg's plane: where the hip swings the foot),
+    ``e_r = (c1, s1, 0)`` (horizontal, in the plane) and ``e_z = (0, 0, 1)``
+    as the columns of the rotation ``R`` (s1, c1 = sin, cos theta_1)::
+
+        J_v = R B,   B = [[reach, 0, 0],
+                          [0,     a, b],
+                          [0,     c, d]]
+
+    ``reach`` (m) is the foot's horizontal distance from the hip axis (signed:
+    negative behind it) and ``A = [[a, b], [c, d]]`` (m/rad) is the planar
+    Jacobian of knee and ankle in (e_r, e_z). Since R is orthogonal, J_v's
+    singular values are ``|reach|`` and those of A, ``det A = -L2 L3 sin theta_3``,
+    and any least-squares problem in J_v splits into a scalar one and a 2x2 one
+    (the closed-loop controller uses this instead of a 3x3 SVD per step).
+
+    Parameters
+    ----------
+    q : 1D array_like, shape (3,)
+        Joint angles in rad.
+    lengths : sequence of 3 floats
+        Link lengths (L1, L2, L3) in m.
+
+    Returns
+    -------
+    c1, s1 : float
+        cos theta_1 and sin theta_1.
+    reach : float
+        In m/rad (the hip's column of B: foot speed per hip speed).
+    A : tuple of 2 tuples of 2 floats
+        ((a, b), (c, d)) in m/rad.
+    """
+    L1, L2, L3 = _lengths(lengths)
+    t1, t2, t3 = _angles(q).tolist()
+    return jacobian_factors(t1, t2, t3, L1, L2, L3)
+
+
+def jacobian_factors(t1, t2, t3, L1, L2, L3):
+    """:func:`linear_jacobian_factors` on Python floats, unchecked: the per-step path of the controllers.
+
+    Parameters
+    ----------
+    t1, t2, t3 : float
+        Joint angles, rad.
+    L1, L2, L3 : float
+        Link lengths, m (positive; not checked here).
+
+    Returns
+    -------
+    As :func:`linear_jacobian_factors`.
+    """
+    # Python floats and math: the master calls this every step, and numpy's
+    # per-call overhead on scalars was most of its cost (make bench); the
+    # arithmetic is the same IEEE double arithmetic.
+    s2, c2 = math.sin(t2), math.cos(t2)
+    s23, c23 = math.sin(t2 + t3), math.cos(t2 + t3)
+    reach = L1 + L3 * c23 + L2 * c2  # horizontal distance foot - hip axis
+    height = L3 * s23 + L2 * s2
+    return math.cos(t1), math.sin(t1), reach, ((-height, -L3 * s23), (-L3 * c23 - L2 * c2, -L3 * c23))
+
+
+def det_linear_jacobian(q, lengths=STUDY_LENGTHS) -> float:
+    """det(J_v) in m^3; factorised: L2 L3 sin(theta_3) (L1 + L2 cos theta_2 + L3 cos(theta_2+theta_3))."""
+    L1, L2, L3 = _lengths(lengths)
+    _, t2, t3 = _angles(q).tolist()
+    return float(L2 * L3 * math.sin(t3) * (L1 + L2 * math.cos(t2) + L3 * math.cos(t2 + t3)))
+
+
+def manipulability(q, lengths=STUDY_LENGTHS) -> float:
+    """Yoshikawa manipulability sqrt(det(J_v J_v^T)) = |det J_v|, in m^3."""
+    Jv = linear_jacobian(q, lengths)
+    return float(np.sqrt(max(np.linalg.det(Jv @ Jv.T), 0.0)))
+
+
+def smallest_singular_value(q, lengths=STUDY_LENGTHS) -> float:
+    """Smallest singular value of J_v, in m/rad: the worst-case foot speed per joint speed."""
+    return float(np.linalg.svd(linear_jacobian(q, lengths), compute_uv=False)[-1])
+
+
+def matrix_rank(J, lengths=STUDY_LENGTHS) -> int:
+    """Numerical rank of a Jacobian, with a tolerance scaled to the leg's size.
+
+    The tolerance is 1e-9 of the total leg length (m/rad) for linear rows; the
+    angular rows are dimensionless, so the tolerance is applied to singular
+    values of a matrix whose linear rows are divided by the leg length.
+    """
+    J = np.asarray(J, dtype=float)
+    scale = float(sum(_lengths(lengths)))
+    Js = J.copy()
+    Js[:3] /= scale
+    return int(np.linalg.matrix_rank(Js, tol=1e-9))
+
+
+def reachable(p, lengths=STUDY_LENGTHS) -> bool:
+    """Whether the foot position ``p`` (shape (3,), m) is in the leg's workspace.
+
+    The hip rotates the knee's vertical plane about z_0; in that plane the
+    ankle circle of radius L2 around the knee and the foot circle of radius L3
+    must meet, for either hip branch (knee towards or away from the foot).
+    """
+    L1, L2, L3 = _lengths(lengths)
+    p = np.asarray(p, dtype=float)
+    r = float(np.hypot(p[0], p[1]))
+    lo, hi = abs(L2 - L3), L2 + L3
+    eps = 1e-12
+    for rho in (r - L1, -r - L1):
+        d = float(np.hypot(rho, p[2]))
+        if lo - eps <= d <= hi + eps:
+            return True
+    return False
+
+
+def _lengths(lengths):
+    # A Leg, or three numbers (m), checked by cosim.leg.description (a tuple of floats passes at once).
+    return lengths_of(lengths)
+
+
+def _angles(q):
+    # Fast path for the master's per-step call with a (3,) float64 array.
+    if type(q) is np.ndarray and q.dtype == np.float64 and q.shape == (3,):
+        a, b, c = q.tolist()
+        if math.isfinite(a) and math.isfinite(b) and math.isfinite(c):
+            return q
+    q = np.asarray(q, dtype=float).reshape(-1)
+    if q.shape != (3,):
+        raise ValueError(f"joint angles must have shape (3,), got {q.shape}")
+    if not np.all(np.isfinite(q)):
+        raise ValueError(f"joint angles must be finite, got {q.tolist()}")
+    return q
+
+
+def inverse_kinematics(p, lengths=STUDY_LENGTHS) -> np.ndarray:
+    """Every joint configuration that puts the foot at ``p``, in closed form.
+
+    The hip angle turns the leg's vertical plane towards the foot (knee
+    towards it, ``theta_1 = atan2(y, x)``) or away from it (``theta_1 + pi``,
+    the foot behind the hip axis); in that plane the knee and ankle solve
+    the planar two-link problem, elbow up or down (``theta_3`` of either
+    sign). A point on the workspace boundary (leg stretched or folded, theta_3
+    = 0 or pi) gives coincident solutions; they are kept, not merged.
+
+    Parameters
+    ----------
+    p : 1D array_like, shape (3,)
+        Foot position in the base frame, in m.
+    lengths : sequence of 3 floats
+        Link lengths (L1, L2, L3), in m.
+
+    Returns
+    -------
+    Q : 2D array, shape (m, 3), 0 <= m <= 4
+        The solutions (rad), each angle in (-pi, pi]; m = 0 if ``p`` is out
+        of reach. On the hip axis (x = y = 0) theta_1 is arbitrary and 0 is
+        returned for it.
+    """
+    p = np.asarray(p, dtype=float).reshape(-1)
+    if p.shape != (3,) or not np.all(np.isfinite(p)):
+        raise ValueError(f"foot position must be three finite numbers in m, got {p.tolist()}")
+    Q = inverse_kinematics_all(p[None, :], lengths)[0]
+    return Q[np.all(np.isfinite(Q), axis=1)]
+
+
+def inverse_kinematics_all(P, lengths=STUDY_LENGTHS) -> np.ndarray:
+    """The four inverse-kinematics branches at many foot positions at once.
+
+    Parameters
+    ----------
+    P : 2D array_like, shape (n, 3)
+        Foot positions in the base frame, in m.
+
+    Returns
+    -------
+    Q : 3D array, shape (n, 4, 3)
+        Joint angles (rad, each in (-pi, pi]) of the branches (hip towards
+        the foot, elbow +), (towards, -), (away, +), (away, -); NaN where a
+        branch does not reach the point. See :func:`inverse_kinematics`.
+    """
+    L1, L2, L3 = _lengths(lengths)
+    P = np.asarray(P, dtype=float).reshape(-1, 3)
+    r = np.hypot(P[:, 0], P[:, 1])
+    h = -P[:, 2]  # foot z = -(L2 sin theta_2 + L3 sin(theta_2 + theta_3))
+    hip = np.where(r > 0, np.arctan2(P[:, 1], P[:, 0]), 0.0)
+    tol = 1e-12 * (L1 + L2 + L3) / min(L2, L3)
+    out = np.full((P.shape[0], 4, 3), np.nan)
+    for b, (theta1, rho) in enumerate(((hip, r - L1), (_wrap(hip + np.pi), -r - L1))):
+        c3 = (rho**2 + h**2 - L2**2 - L3**2) / (2.0 * L2 * L3)
+        ok = np.abs(c3) <= 1.0 + tol
+        a3 = np.arccos(np.clip(c3, -1.0, 1.0))
+        for e, theta3 in enumerate((a3, -a3)):
+            theta2 = np.arctan2(h, rho) - np.arctan2(L3 * np.sin(theta3), L2 + L3 * np.cos(theta3))
+            sol = np.stack([theta1, _wrap(theta2), _wrap(theta3)], axis=1)
+            out[ok, 2 * b + e] = sol[ok]
+    return out
+
+
+def _wrap(a):
+    """Angle(s) ``a`` (rad) mapped into (-pi, pi]."""
+    return -((np.pi - np.asarray(a, dtype=float)) % (2.0 * np.pi) - np.pi)
+
+
+def link_com_positions(Q, lengths, rc):
+    """Centres of mass of a leg's three links in its base frame, for many configurations.
+
+    Parameters
+    ----------
+    Q : 2D array, shape (n, 3)
+        Joint angles, rad.
+    lengths : tuple of 3 floats
+        L1, L2, L3, m.
+    rc : 2D array, shape (3, 3)
+        Row i: link i's centre of mass in its joint frame (x along the link,
+        z on the axis of the joint that turns it), m.
+
+    Returns
+    -------
+    3D array, shape (n, 3, 3)
+        ``[k, i]``: link i's centre of mass at configuration k, m.
+    """
+    Q = np.asarray(Q, dtype=float)
+    rc = np.asarray(rc, dtype=float)
+    n = len(Q)
+    F = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()  # frame i-1 in the base frame
+    out = np.empty((n, 3, 3))
+    for i, row in enumerate(dh_table(lengths)):
+        th = Q[:, i] + row.theta_offset
+        ct, st = np.cos(th), np.sin(th)
+        # The joint frame of link i: frame i-1 turned by theta_i about its z.
+        Rz = np.zeros((n, 4, 4))
+        Rz[:, 0, 0], Rz[:, 0, 1], Rz[:, 1, 0], Rz[:, 1, 1] = ct, -st, st, ct
+        Rz[:, 2, 2] = Rz[:, 3, 3] = 1.0
+        J = F @ Rz
+        out[:, i] = J[:, :3, :3] @ rc[i] + J[:, :3, 3]
+        # On to frame i: Trans_z(d) Trans_x(a) Rot_x(alpha), the fixed rest of the DH row.
+        ca, sa = np.cos(row.alpha), np.sin(row.alpha)
+        fixed = np.array([[1.0, 0.0, 0.0, row.a], [0.0, ca, -sa, 0.0], [0.0, sa, ca, row.d], [0.0, 0.0, 0.0, 1.0]])
+        F = J @ fixed
+    return out

@@ -1,0 +1,423 @@
+"""Desired foot paths: built-in scenarios and waypoint files.
+
+A :class:`Trajectory` is a sequence of segments in time, each giving the
+desired foot position (m, base frame 0) and velocity (m/s) on its interval;
+after the last segment the foot holds its final position. Scenarios are
+functions that build one from the foot's initial position ``p0``:
+
+* :func:`stroke` -- the study's strictly forward stroke along the base x axis;
+* :func:`step_cycle` -- a closed step: straight stance stroke, swing arc back;
+* :func:`from_toml` -- a polyline through waypoints given in a TOML file.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+
+import numpy as np
+
+from cosim.errors import ConfigError, UnreachableError
+from cosim.leg import kinematics
+
+EX = np.array([1.0, 0.0, 0.0])
+EZ = np.array([0.0, 0.0, 1.0])
+
+
+@dataclass(frozen=True)
+class Line:
+    """Straight segment from ``p0`` to ``p1`` (m) at constant speed over [t0, t1] (s)."""
+
+    p0: np.ndarray
+    p1: np.ndarray
+    t0: float
+    t1: float
+    label: str = "line"
+
+    def position(self, t):
+        """Points at times ``t`` (s, shape (n,)): shape (n, 3), m."""
+        u = (t - self.t0) / (self.t1 - self.t0)
+        return self.p0 + np.outer(u, self.p1 - self.p0)
+
+    def velocity(self, t):
+        """Velocities at times ``t`` (s, shape (n,)): shape (n, 3), m/s."""
+        v = (self.p1 - self.p0) / (self.t1 - self.t0)
+        return np.broadcast_to(v, (np.size(t), 3)).copy()
+
+
+@dataclass(frozen=True)
+class SwingArc:
+    """Swing from ``p0`` to ``p1`` (m) over [t0, t1] (s), lifting the foot by ``lift`` (m) along +z.
+
+    The path parameter u runs from 0 to 1 as (1 - cos(pi tau)) / 2, so the
+    foot leaves and lands with zero speed; the path is
+    ``p0 + u (p1 - p0) + lift sin(pi u) e_z``.
+    """
+
+    p0: np.ndarray
+    p1: np.ndarray
+    lift: float
+    t0: float
+    t1: float
+    label: str = "swing"
+
+    def _u(self, t):
+        tau = (t - self.t0) / (self.t1 - self.t0)
+        u = 0.5 * (1.0 - np.cos(np.pi * tau))
+        du = 0.5 * np.pi * np.sin(np.pi * tau) / (self.t1 - self.t0)
+        return u, du
+
+    def position(self, t):
+        """Points at times ``t`` (s, shape (n,)): shape (n, 3), m."""
+        u, _ = self._u(t)
+        return self.p0 + np.outer(u, self.p1 - self.p0) + np.outer(self.lift * np.sin(np.pi * u), EZ)
+
+    def velocity(self, t):
+        """Velocities at times ``t`` (s, shape (n,)): shape (n, 3), m/s."""
+        u, du = self._u(t)
+        dpdu = (self.p1 - self.p0)[None, :] + np.outer(self.lift * np.pi * np.cos(np.pi * u), EZ)
+        return du[:, None] * dpdu
+
+
+class Trajectory:
+    """A foot path in time: segments back to back from t = 0, then a hold.
+
+    Parameters
+    ----------
+    segments : list of Line or SwingArc
+        Contiguous in time (each ``t0`` equals the previous ``t1``) and in
+        space, the first starting at t = 0.
+    name : str
+        Scenario name, for reports.
+    waypoints : list of (label, 1D array of shape (3,)), optional
+        Named points of the path (m), checked for reach before a run.
+    """
+
+    def __init__(self, segments, name, waypoints=None):
+        if not segments:
+            raise ConfigError("a trajectory needs at least one segment")
+        self.segments = list(segments)
+        self.name = name
+        self.waypoints = list(waypoints or [])
+        self._t1 = np.array([s.t1 for s in self.segments])
+
+    @property
+    def duration(self):
+        """Time of the last segment's end, in s."""
+        return float(self._t1[-1])
+
+    @property
+    def start(self):
+        """The first point, shape (3,), m."""
+        return np.array(self.segments[0].p0, dtype=float)
+
+    @property
+    def end(self):
+        """The last point, shape (3,), m."""
+        return np.array(self.segments[-1].p1, dtype=float)
+
+    def position(self, t):
+        """Desired foot position at times ``t`` (s): shape (len(t), 3), in m."""
+        return self._evaluate(t, "position")
+
+    def velocity(self, t):
+        """Desired foot velocity at times ``t`` (s): shape (len(t), 3), in m/s; 0 after the end."""
+        return self._evaluate(t, "velocity")
+
+    def _evaluate(self, t, what):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        out = np.empty((t.size, 3))
+        index = np.searchsorted(self._t1, t, side="right")
+        after = index >= len(self.segments)
+        if np.any(after):
+            out[after] = self.end if what == "position" else 0.0
+        for i in np.unique(index[~after]):
+            sel = index == i
+            out[sel] = getattr(self.segments[i], what)(t[sel])
+        return out
+
+    def check_reach(self, lengths, spacing=1e-4):
+        """Raise UnreachableError at the first waypoint or path point out of reach.
+
+        The path is sampled at most ``spacing`` (m) apart, so a straight
+        segment between two reachable waypoints that leaves the workspace
+        is caught too.
+        """
+        for label, p in self.waypoints:
+            if not kinematics.reachable(p, lengths):
+                raise UnreachableError(
+                    f"{label} at {_mm(p)} mm is out of the leg's reach "
+                    f"(L1, L2, L3 = {_mm(lengths)} mm); move it closer to the hip"
+                )
+        for seg in self.segments:
+            length = float(np.linalg.norm(seg.p1 - seg.p0)) + 2 * getattr(seg, "lift", 0.0)
+            n = max(2, int(math.ceil(length / spacing)) + 1)
+            ts = np.linspace(seg.t0, seg.t1, n)
+            for t, p in zip(ts, seg.position(ts)):
+                if not kinematics.reachable(p, lengths):
+                    raise UnreachableError(
+                        f"the {seg.label} segment leaves the leg's reach at t = {t:.3f} s, "
+                        f"foot at {_mm(p)} mm (L1, L2, L3 = {_mm(lengths)} mm); shorten or move the path"
+                    )
+
+
+    def check_limits(self, lengths, q0, joint_limits, spacing=5e-4):
+        """Raise UnreachableError at the first waypoint or path point the joint limits forbid.
+
+        Every waypoint, in order, must have an inverse-kinematics solution
+        with each angle (up to whole turns) inside ``joint_limits``; the
+        error names the first that has none. Then the path, sampled at most
+        ``spacing`` (m) apart, is followed from ``q0`` on the nearest
+        solution at each sample (the branch a velocity controller stays on),
+        and must stay inside the limits throughout.
+
+        Parameters
+        ----------
+        lengths : sequence of 3 floats
+            Link lengths in m.
+        q0 : 1D array_like, shape (3,)
+            Initial joint angles in rad; must be inside the limits.
+        joint_limits : 2D array_like, shape (3, 2)
+            (lower, upper) angle of each joint, in rad.
+        spacing : float
+            Largest distance between path samples, in m.
+        """
+        limits = np.asarray(joint_limits, dtype=float)
+        q = np.asarray(q0, dtype=float)
+        outside = (q < limits[:, 0]) | (q > limits[:, 1])
+        if np.any(outside):
+            i = int(np.flatnonzero(outside)[0])
+            raise UnreachableError(
+                f"the initial {_JOINTS[i]} angle {np.rad2deg(q[i]):.2f} deg is outside its limits "
+                f"{_deg(limits[i])} deg; start the leg inside its joint limits")
+        for label, p in self.waypoints:
+            if not kinematics.reachable(p, lengths):
+                continue  # check_reach names it
+            sols = [_in_limits(s, limits) for s in kinematics.inverse_kinematics(p, lengths)]
+            if all(s is None for s in sols):
+                best = _least_violation(kinematics.inverse_kinematics(p, lengths), limits)
+                raise UnreachableError(
+                    f"{label} at {_mm(p)} mm is out of the leg's joint limits: the nearest solution needs "
+                    f"{_JOINTS[best[0]]} = {np.rad2deg(best[1]):.1f} deg, limits {_deg(limits[best[0]])} deg; "
+                    "move the waypoint or widen the limits")
+        for seg in self.segments:
+            length = float(np.linalg.norm(seg.p1 - seg.p0)) + 2 * getattr(seg, "lift", 0.0)
+            n = max(2, int(math.ceil(length / spacing)) + 1)
+            ts = np.linspace(seg.t0, seg.t1, n)
+            P = seg.position(ts)
+            Q = kinematics.inverse_kinematics_all(P, lengths)
+            for t, p, sols in zip(ts, P, Q):
+                sols = sols[np.isfinite(sols[:, 0])]
+                if len(sols) == 0:
+                    continue  # check_reach names it
+                # Whole turns chosen to sit nearest the previous configuration.
+                sols = sols + 2 * np.pi * np.round((q - sols) / (2 * np.pi))
+                q = sols[np.argmin(np.max(np.abs(sols - q), axis=1))]
+                bad = (q < limits[:, 0] - 1e-9) | (q > limits[:, 1] + 1e-9)
+                if bad.any():
+                    i = int(np.flatnonzero(bad)[0])
+                    raise UnreachableError(
+                        f"the {seg.label} segment leaves the {_JOINTS[i]}'s limits {_deg(limits[i])} deg at "
+                        f"t = {t:.3f} s, foot at {_mm(p)} mm ({_JOINTS[i]} = {np.rad2deg(q[i]):.1f} deg); "
+                        "shorten or move the path")
+
+
+def stroke(p0, length=0.04, speed=0.02, direction=EX):
+    """The study's strictly forward stroke: ``length`` (m) along ``direction`` at ``speed`` (m/s).
+
+    Only the foot's coordinate along ``direction`` changes; the other two
+    are held at their initial values.
+    """
+    _positive(length=length, speed=speed)
+    p0 = np.asarray(p0, dtype=float)
+    d = np.asarray(direction, dtype=float)
+    d = d / np.linalg.norm(d)
+    p1 = p0 + length * d
+    T = length / speed
+    return Trajectory([Line(p0, p1, 0.0, T, "stroke")], "stroke", [("end of stroke", p1)])
+
+
+def step_cycle(p0, length=0.04, speed=0.02, lift=0.02, swing_time=1.0, cycles=1):
+    """Closed step cycles from the foot's initial position ``p0`` (m).
+
+    Each cycle is a straight stance stroke of ``length`` (m) along -x at
+    ``speed`` (m/s), the foot pushing the body forward, then a swing arc
+    that lifts the foot by ``lift`` (m) and brings it back to ``p0`` in
+    ``swing_time`` (s).
+    """
+    _positive(length=length, speed=speed, swing_time=swing_time)
+    if lift < 0:
+        raise ConfigError(f"lift must be >= 0 mm, got {lift * 1e3:g} mm")
+    if int(cycles) != cycles or cycles < 1:
+        raise ConfigError(f"cycles must be a whole number >= 1, got {cycles}")
+    p0 = np.asarray(p0, dtype=float)
+    p1 = p0 - length * EX
+    stance = length / speed
+    segments, t = [], 0.0
+    for _ in range(int(cycles)):
+        segments.append(Line(p0, p1, t, t + stance, "stance"))
+        segments.append(SwingArc(p1, p0, lift, t + stance, t + stance + swing_time, "swing"))
+        t += stance + swing_time
+    apex = 0.5 * (p0 + p1) + lift * EZ
+    return Trajectory(segments, "step", [("end of stance", p1), ("top of swing", apex)])
+
+
+def stretched_path(p0, q0, lengths=kinematics.STUDY_LENGTHS):
+    """Straight down from ``p0`` until the leg is stretched (theta_3 = 0), then back up: 2 s each way.
+
+    The path the open controller cannot follow: at its low point the foot
+    is L2 + L3 from the knee, a singular configuration of J_v.
+
+    Parameters
+    ----------
+    p0 : 1D array, shape (3,), m
+        Start (and end) of the path, the foot at ``q0``.
+    q0 : sequence of 3 floats, rad
+        The leg's initial angles; the knee stays where they put it.
+    lengths : sequence of 3 floats, m
+
+    Returns
+    -------
+    Trajectory
+        Lines "down" (0-2 s) and "up" (2-4 s); waypoint "stretched" at the low point.
+    """
+    L1, L2, L3 = lengths
+    knee = kinematics.frame_origins(q0, lengths)[1]
+    dz = np.sqrt((L2 + L3) ** 2 - (p0[1] - knee[1]) ** 2 - (p0[0] - knee[0]) ** 2) + p0[2] - knee[2]
+    low = p0 - np.array([0.0, 0.0, dz])
+    return Trajectory([Line(p0, low, 0.0, 2.0, "down"), Line(low, p0, 2.0, 4.0, "up")], "stretch",
+                      [("stretched", low)])
+
+
+def from_toml(path, p0):
+    """A polyline through the waypoints of a TOML file, starting at the foot's position ``p0`` (m).
+
+    The file::
+
+        units = "mm"        # required: "mm" or "m"; speed is in units per second
+        speed = 20.0        # constant speed along every segment, or:
+        # times = [1.0, 3.0]  # the time (s) at which each point is reached
+        points = [[0.0, 37.67, -140.88], [40.0, 37.67, -140.88]]
+
+    The foot moves from ``p0`` to the first point (skipped if it is within
+    1 um of ``p0``), then through the points in order.
+    """
+    try:
+        with open(path, "rb") as f:
+            doc = tomllib.load(f)
+    except FileNotFoundError:
+        raise ConfigError(f"trajectory file not found: {path}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"malformed TOML in {path}: {exc}") from exc
+    except UnicodeDecodeError:
+        raise ConfigError(f"malformed TOML in {path}: not UTF-8 text; save it as a UTF-8 text file") from None
+    except OSError as exc:
+        raise ConfigError(f"cannot read trajectory file {path}: {exc.strerror}") from exc
+
+    known = {"units", "speed", "times", "points", "name"}
+    unknown = sorted(set(doc) - known)
+    if unknown:
+        raise ConfigError(f"{path}: unknown key(s) {', '.join(unknown)}; expected {', '.join(sorted(known))}")
+    units = doc.get("units")
+    if units not in ("mm", "m"):
+        raise ConfigError(f'{path}: units must be "mm" or "m", got {units!r}')
+    scale = 1e-3 if units == "mm" else 1.0
+    pts = doc.get("points")
+    try:
+        P = np.array(pts, dtype=float) * scale
+    except (TypeError, ValueError):
+        raise ConfigError(f"{path}: points must be a list of [x, y, z] numbers") from None
+    if P.ndim != 2 or P.shape[1] != 3 or P.shape[0] < 1:
+        raise ConfigError(f"{path}: points must be a non-empty list of [x, y, z], got shape {P.shape}")
+    if not np.all(np.isfinite(P)):
+        raise ConfigError(f"{path}: points must be finite numbers (found NaN or inf)")
+    has_speed, has_times = "speed" in doc, "times" in doc
+    if has_speed == has_times:
+        raise ConfigError(f"{path}: give exactly one of speed (units/s) or times (s)")
+
+    p0 = np.asarray(p0, dtype=float)
+    labels = [f"waypoint {i + 1}" for i in range(len(P))]
+    path_pts = [p0] + list(P)
+    if np.linalg.norm(P[0] - p0) < 1e-6:
+        path_pts = list(P)
+    if has_speed:
+        speed = _number(doc["speed"], f"{path}: speed") * scale
+        if not speed > 0:
+            raise ConfigError(f"{path}: speed must be > 0, got {doc['speed']!r}")
+        times = [0.0]
+        for a, b in zip(path_pts[:-1], path_pts[1:]):
+            times.append(times[-1] + float(np.linalg.norm(b - a)) / speed)
+    else:
+        try:
+            given = np.array(doc["times"], dtype=float).reshape(-1)
+        except (TypeError, ValueError):
+            raise ConfigError(f"{path}: times must be a list of numbers (s)") from None
+        if given.size != len(P):
+            raise ConfigError(f"{path}: times has {given.size} entries but points has {len(P)}")
+        times = list(given) if len(path_pts) == len(P) else [0.0] + list(given)
+        if len(path_pts) == len(P) and abs(times[0]) > 1e-12:
+            raise ConfigError(f"{path}: the first point is the foot's start, so its time must be 0")
+    times = np.array(times, dtype=float)
+    if not np.all(np.isfinite(times)) or np.any(np.diff(times) <= 0):
+        raise ConfigError(f"{path}: times must increase strictly (each point reached after the one before)")
+    if len(path_pts) < 2:
+        raise ConfigError(f"{path}: the path has a single point (the foot's start); add a waypoint")
+    segments = [
+        Line(np.asarray(a), np.asarray(b), float(ta), float(tb), f"segment {i + 1}")
+        for i, (a, b, ta, tb) in enumerate(zip(path_pts[:-1], path_pts[1:], times[:-1], times[1:]))
+    ]
+    name = str(doc.get("name", "waypoints"))
+    return Trajectory(segments, name, list(zip(labels, P)))
+
+
+def _positive(**values):
+    for name, v in values.items():
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise ConfigError(f"{name.replace('_', ' ')} must be a positive number, got {v!r}")
+
+
+def _number(v, what):
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise ConfigError(f"{what} must be a finite number, got {v!r}")
+    return float(v)
+
+
+def _mm(p):
+    return "(" + ", ".join(f"{1e3 * float(x):.2f}" for x in p) + ")"
+
+
+_JOINTS = ("hip", "knee", "ankle")
+
+
+def _deg(pair):
+    return "[" + ", ".join(f"{np.rad2deg(float(a)):.1f}" for a in pair) + "]"
+
+
+def _in_limits(q, limits):
+    """``q`` (rad) shifted by whole turns into ``limits`` per joint, or None if some joint cannot be."""
+    out = np.empty(3)
+    for i in range(3):
+        lo, hi = limits[i]
+        a = q[i] + 2 * np.pi * math.ceil((lo - 1e-9 - q[i]) / (2 * np.pi))  # smallest shift >= lo
+        if a > hi + 1e-9:
+            return None
+        out[i] = a
+    return out
+
+
+def _least_violation(solutions, limits):
+    """(joint index, angle in rad) of the solution whose worst joint is least outside its limits."""
+    best = None
+    for q in solutions:
+        worst = (-1.0, 0, 0.0)
+        for i in range(3):
+            lo, hi = limits[i]
+            # distance outside the interval, over whole-turn shifts of the angle
+            a = q[i] + 2 * np.pi * np.round((0.5 * (lo + hi) - q[i]) / (2 * np.pi))
+            d = max(lo - a, a - hi, 0.0)
+            if d > worst[0]:
+                worst = (d, i, a)
+        if best is None or worst[0] < best[0]:
+            best = worst
+    return best[1], best[2]
