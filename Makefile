@@ -2,7 +2,8 @@
 #   make simulate   set up (first time), build the FMU, run the default scenario
 #   make test       the test suite (builds what it needs first)
 #   make setup      .venv with pinned packages and rumoca (first time: ~20 min, compiles rumoca)
-#   make fmu        build every fmus/*.fmu from modelica/
+#   make fmu        build every fmus/*.fmu from modelica/ (the list: cosim/tables.py, via fmus/fmus.mk)
+#   make generate   write cosim/tables.py into C, Modelica and make (committed; tests/test_generate.py checks)
 #   make ssp        the stroke's closed loop (fmus/HexapodLegStroke.ssp) and the walking hexapod (fmus/HexapodTripod.ssp)
 #   make report     regenerate the study: reports/report.html and .pdf
 #   make design     gain design of the closed-loop controller: reports/design/
@@ -12,20 +13,21 @@
 #   make urdf       the hexapod as URDF: reports/hexapod.urdf
 #   make sweep      a design sweep on a local Dask cluster of 2 workers: reports/sweep/
 #   make payload    largest body mass the servos carry, tripod and wave gait: reports/payload/ (~30 s)
-#   make lint       ruff check (pyproject.toml)
+#   make lint       ruff check and the import layers (pyproject.toml)
 
 PY      := .venv/bin/python
 STAMP   := .venv/.setup-done
 MODELICA_SRC := $(shell find modelica -name '*.mo' -o -name 'package.order')
 
-# The FMUs, one per Modelica model (see modelica/HexapodLeg/package.order).
+# The FMUs and the Modelica class of each: FMUS and MODEL.<fmu>, generated from cosim.tables.FMUS.
+include fmus/fmus.mk
+# The ones the rules below use by role.
 LEG_FMU        := fmus/HexapodLeg.fmu
 DYN_FMU        := fmus/HexapodLegDynamic.fmu
 CONTROLLER_FMU := fmus/HexapodLegController.fmu
 TRAJECTORY_FMU := fmus/HexapodLegStrokeTrajectory.fmu
 GAIT_FMU       := fmus/HexapodLegGait.fmu
 CLOSED_FMU     := fmus/HexapodLegClosedController.fmu
-FMUS           := $(LEG_FMU) $(DYN_FMU) $(CONTROLLER_FMU) $(TRAJECTORY_FMU) $(GAIT_FMU) $(CLOSED_FMU)
 STROKE_SSP     := fmus/HexapodLegStroke.ssp
 TRIPOD_SSP     := fmus/HexapodTripod.ssp
 
@@ -56,7 +58,7 @@ PAYLOAD_ARGS  ?=
 SWEEP ?= sweeps/hexapod_payload.toml
 SWEEP_ARGS ?=
 
-.PHONY: all setup fmu ssp simulate test report design bench interfaces walk urdf payload sweep lint clean distclean
+.PHONY: all setup generate fmu ssp simulate test report design bench interfaces walk urdf payload sweep lint clean distclean
 
 all: simulate
 
@@ -66,16 +68,14 @@ $(STAMP): requirements.txt constraints.txt tools/setup.sh
 	bash tools/setup.sh
 	touch $@
 
+# The generated files are committed: a clone builds without this step, and `make fmu` rebuilds an FMU
+# only when a Modelica source it reads changed (generate rewrites only the files whose text changes).
+generate:
+	$(PY) tools/generate.py
+
 fmu: $(FMUS)
 
-# The Modelica class each FMU is built from; one rule builds them all.
-MODEL.$(LEG_FMU)        := HexapodLeg.Leg
-MODEL.$(DYN_FMU)        := HexapodLeg.LegDynamic
-MODEL.$(CONTROLLER_FMU) := HexapodLeg.Controller
-MODEL.$(TRAJECTORY_FMU) := HexapodLeg.StrokeTrajectory
-MODEL.$(GAIT_FMU)       := HexapodLeg.Gait
-MODEL.$(CLOSED_FMU)     := HexapodLeg.ClosedController
-
+# One rule builds them all, each from its MODEL.<fmu> (fmus/fmus.mk).
 # Order-only on the set-up: a new pin updates .venv but does not rebuild the FMUs.
 $(FMUS): $(MODELICA_SRC) fmus/build_fmu.py | $(STAMP)
 	$(PY) fmus/build_fmu.py --model $(MODEL.$@) --out $@
@@ -86,7 +86,7 @@ $(STROKE_SSP): $(LEG_FMU) $(CONTROLLER_FMU) $(TRAJECTORY_FMU) fmus/build_ssp.py 
 	$(PY) fmus/build_ssp.py --out $@
 
 # The walking hexapod as one system: gait -> six controllers -> six legs -> controllers.
-$(TRIPOD_SSP): $(LEG_FMU) $(GAIT_FMU) $(CLOSED_FMU) fmus/build_ssp.py cosim/exchange/ssp.py cosim/hexapod/gait.py cosim/hexapod/robot.py cosim/hexapod/robots/default.toml
+$(TRIPOD_SSP): $(LEG_FMU) $(GAIT_FMU) $(CLOSED_FMU) fmus/build_ssp.py cosim/exchange/ssp.py cosim/tables.py cosim/hexapod/gait.py cosim/hexapod/robot.py cosim/hexapod/robots/default.toml
 	$(PY) fmus/build_ssp.py --system tripod --out $@
 
 simulate: $(STAMP) $(SIM_FMU)
@@ -110,8 +110,10 @@ payload: $(STAMP) $(DYN_FMU)
 sweep: $(STAMP) $(LEG_FMU) $(DYN_FMU)
 	$(PY) -m cosim sweep $(SWEEP) --out reports/sweep --workers 2 $(SWEEP_ARGS)
 
+# ruff, then the packages' layers (pyproject.toml's import-linter contract; docs/architecture.md).
 lint: $(STAMP)
 	$(PY) -m ruff check cosim tests bench fmus
+	.venv/bin/lint-imports
 
 # Sections 9-10 of the report run the dynamic leg too.
 report: $(STAMP) $(LEG_FMU) $(DYN_FMU)

@@ -45,7 +45,7 @@ def _per_call_us(fn, n, *args):
     return 1e6 * max(best - base, 0.0) / n
 
 
-def call_costs(fmu_path, step, n_calls, start_values, lengths, controllers):
+def call_costs(fmu_path, step, n_calls, start_values, leg, controllers):
     """Time of each operation of one master step, in us per call.
 
     Parameters
@@ -57,8 +57,8 @@ def call_costs(fmu_path, step, n_calls, start_values, lengths, controllers):
         Calls per operation (best of three batches).
     start_values : dict
         Start values as the master sets them (lengths, initial angles).
-    lengths : sequence of 3 floats
-        Link lengths, m.
+    leg : Leg
+        The leg (its link lengths, m).
     controllers : dict of str to callable
         The controllers to time whole, by label.
 
@@ -99,8 +99,8 @@ def call_costs(fmu_path, step, n_calls, start_values, lengths, controllers):
     for label, ctrl in controllers.items():
         costs[f"controller '{label}' (whole call)"] = _per_call_us(ctrl, n_calls, 0.0, q, x, x_d, v)
         ctrl.reset()  # the closed controller logs every call
-    J = kinematics.linear_jacobian(q, lengths)
-    costs["  kinematics.linear_jacobian"] = _per_call_us(kinematics.linear_jacobian, n_calls, q, lengths)
+    J = kinematics.linear_jacobian(q, leg)
+    costs["  kinematics.linear_jacobian"] = _per_call_us(kinematics.linear_jacobian, n_calls, q, leg)
     costs["  numpy: np.linalg.solve (3x3)"] = _per_call_us(np.linalg.solve, n_calls, J, v)
     costs["  numpy: np.linalg.det (3x3)"] = _per_call_us(np.linalg.det, n_calls, J)
     costs["  numpy: np.linalg.svd (3x3)"] = _per_call_us(np.linalg.svd, n_calls, J)

@@ -53,8 +53,7 @@ def main():
     rss_before = _proc_status_kib("VmRSS")
     peak_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     # The master's default controller, built here so its own per-step state can be inspected.
-    lengths, _ = leg_fmu.fmu_defaults(args.fmu)
-    controller = master.make_controller(None, lengths, args.step)
+    controller = master.make_controller(None, leg_fmu.leg_from_fmu(args.fmu), args.step)
     res = master.simulate(args.fmu, loops.make_scenario(args.duration), step=args.step, duration=args.duration,
                           controller=controller)
     peak_after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss

@@ -71,6 +71,7 @@ def start_values(fmu_path):
 def measure_loops(fmu_path, c_loop, step, duration, repeats, log):
     """The three per-step figures, interleaved repeat by repeat so machine load hits them alike."""
     lengths, q0, start = start_values(fmu_path)
+    leg = leg_fmu.leg_from_fmu(fmu_path)
     # Warm-up: first imports, page cache, the FMU's first unpacking.
     timing, res = loops.time_master(fmu_path, step, duration)
     default_name = timing["controller"]
@@ -89,7 +90,7 @@ def measure_loops(fmu_path, c_loop, step, duration, repeats, log):
         samples["master"].append(t["loop_us_per_step"])
         samples["master_total"].append(t["total_s"])
         if also_open:
-            t, open_res = loops.time_master(fmu_path, step, duration, InverseJacobianController(lengths))
+            t, open_res = loops.time_master(fmu_path, step, duration, InverseJacobianController(leg))
             samples["open"].append(t["loop_us_per_step"])
             samples["open_total"].append(t["total_s"])
         t, fres = loops.time_fmpy(fmu_path, step, duration, start, u_const)
@@ -316,14 +317,15 @@ def _run(argv=None):
         return 2
     log("bench: where the step time goes")
     default = data["loops"]["default_controller"]
-    controllers = {"open": InverseJacobianController(lengths)}
+    leg = leg_fmu.leg_from_fmu(args.fmu)
+    controllers = {"open": InverseJacobianController(leg)}
     if default != InverseJacobianController.name:
-        controllers = {default: master.make_controller(None, lengths, args.step), **controllers}
-    data["call_costs_us"] = anatomy.call_costs(args.fmu, args.step, cfg["calls"], start, lengths, controllers)
+        controllers = {default: master.make_controller(None, leg, args.step), **controllers}
+    data["call_costs_us"] = anatomy.call_costs(args.fmu, args.step, cfg["calls"], start, leg, controllers)
     data["profile"] = anatomy.profile_master(args.fmu, args.step, cfg["duration"])
     if default != InverseJacobianController.name:
         data["profile_open"] = anatomy.profile_master(args.fmu, args.step, cfg["duration"],
-                                                      InverseJacobianController(lengths))
+                                                      InverseJacobianController(leg))
     log(f"bench: memory of a {cfg['memory_duration']:g} s run")
     data["memory"] = measure_memory(args.fmu, args.step, cfg["memory_duration"])
     if args.no_commands:

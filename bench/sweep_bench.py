@@ -61,7 +61,7 @@ def throughput(sweep, workers):
         p = sweep.points[0]
         names = {dest: (sweep.file_sha256[path], os.path.basename(path)) for dest, path in p.files.items()}
         data = [open(path, "rb").read() for path in p.files.values()]
-        warm = [client.submit(run_point, sweep.command, p.argv, p.start_values, names, *data, pure=False,
+        warm = [client.submit(run_point, sweep.command, p.spec, p.start_values, names, *data, pure=False,
                               workers=[w]) for w in client.scheduler_info()["workers"]]
         client.gather(warm)
         with tempfile.TemporaryDirectory() as tmp:

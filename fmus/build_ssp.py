@@ -16,7 +16,6 @@ half-written .ssp.
 
 from __future__ import annotations
 
-import argparse
 import math
 import os
 import sys
@@ -25,63 +24,72 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, ROOT)
 
+from cosim.app.options import add_options, given, spec_of  # noqa: E402
 from cosim.errors import CosimError  # noqa: E402
 from cosim.exchange import ssp  # noqa: E402
+from cosim.jobs import specs  # noqa: E402
+from cosim.jobs.commandline import OneLineParser  # noqa: E402
+
+#: The options of the stroke's run (``python -m cosim simulate``'s) and of the walk (``walk``'s) taken here.
+STROKE_OPTIONS = ("stroke",)
+WALK_OPTIONS = ("robot", "gait", "stride", "cycles", "yaw_rate", "step_height")
 
 
-def stroke(args):
-    speed = 20.0 if args.speed is None else args.speed
-    if not (speed > 0 and args.stroke > 0):
-        raise CosimError("--speed and --stroke must be positive")
-    duration = args.stroke / speed
-    structure = ssp.closed_loop(step=args.step, duration=duration, speed=speed * 1e-3, stroke=args.stroke * 1e-3)
+def _spec(spec_class, names, args, parser):
+    """The spec of the options ``names`` of ``spec_class`` given, with the shared --step and --speed."""
+    values = {k: v for k, v in given(spec_class, args).items() if k in names}
+    values["step"] = args.step
+    if args.speed is not None:
+        values["speed"] = args.speed
+    return spec_of(spec_class, values, parser)
+
+
+def stroke(args, parser):
+    spec = _spec(specs.SimulateSpec, STROKE_OPTIONS, args, parser)
+    structure = ssp.closed_loop(step=spec.step, duration=spec.stroke / spec.speed, speed=spec.speed,
+                                stroke=spec.stroke)
     fmus = {"leg": args.leg, "controller": args.controller, "trajectory": args.trajectory}
     return structure, fmus
 
 
-def tripod(args):
+def tripod(args, parser):
     from cosim.hexapod import gait
     from cosim.hexapod.robot import load_robot
 
-    robot = load_robot(args.robot)
-    g = gait.gait(args.gait, robot)
-    speed = 30.0 if args.speed is None else args.speed
-    command = gait.WalkCommand(speed=speed * 1e-3, stride=args.stride * 1e-3, cycles=args.cycles,
-                               yaw_rate=math.radians(args.yaw_rate), step_height=args.step_height * 1e-3)
-    structure, _ = ssp.hexapod_system(robot, g, command, step=args.step, controller={"K": args.gain})
+    spec = _spec(specs.WalkSpec, WALK_OPTIONS, args, parser)
+    robot = load_robot(spec.robot)
+    g = gait.gait(spec.gait, robot)
+    structure, _ = ssp.hexapod_system(robot, g, spec.walk_command(), step=spec.step, controller={"K": args.gain})
     return structure, ssp.hexapod_fmus(args.gait_fmu, args.closed_controller, args.leg)
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = OneLineParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", required=True, help="path of the .ssp to write")
     p.add_argument("--system", choices=("stroke", "tripod"), default="stroke",
                    help="stroke: one leg's closed loop (default); tripod: the walking hexapod")
     p.add_argument("--leg", default=os.path.join(HERE, "HexapodLeg.fmu"), help="leg FMU (default fmus/HexapodLeg.fmu)")
     p.add_argument("--step", type=float, default=1e-3, help="communication step, s (default 0.001)")
-    p.add_argument("--speed", type=float, default=None, help="foot speed (stroke, default 20) or body speed "
-                   "(tripod, default 30), mm/s")
+    speeds = [specs.format_value(specs.to_user(cls())["speed"]) for cls in (specs.SimulateSpec, specs.WalkSpec)]
+    p.add_argument("--speed", type=float, default=None, help=f"foot speed (stroke, default {speeds[0]}) or body "
+                   f"speed (tripod, default {speeds[1]}), mm/s")
     stroke_args = p.add_argument_group("stroke")
     stroke_args.add_argument("--controller", default=os.path.join(HERE, "HexapodLegController.fmu"), help="controller FMU")
     stroke_args.add_argument("--trajectory", default=os.path.join(HERE, "HexapodLegStrokeTrajectory.fmu"),
                              help="trajectory FMU")
-    stroke_args.add_argument("--stroke", type=float, default=40.0, help="stroke length, mm (default 40)")
+    add_options(stroke_args, specs.SimulateSpec, only=STROKE_OPTIONS)
     walk_args = p.add_argument_group("tripod")
     walk_args.add_argument("--gait-fmu", default=os.path.join(HERE, "HexapodLegGait.fmu"), help="gait FMU")
     walk_args.add_argument("--closed-controller", default=os.path.join(HERE, "HexapodLegClosedController.fmu"),
                            help="closed-loop controller FMU")
-    walk_args.add_argument("--robot", default=None, help="robot file (default cosim/hexapod/robots/default.toml)")
-    walk_args.add_argument("--gait", default="tripod", help="gait (default tripod)")
-    walk_args.add_argument("--stride", type=float, default=40.0, help="stride, mm (default 40)")
-    walk_args.add_argument("--cycles", type=float, default=3.0, help="gait cycles of walking (default 3)")
-    walk_args.add_argument("--yaw-rate", type=float, default=0.0, help="turning rate, deg/s (default 0)")
-    walk_args.add_argument("--step-height", type=float, default=30.0, help="swing foot lift, mm (default 30)")
-    walk_args.add_argument("--gain", type=float, default=25.0, help="controller feedback gain K, 1/s (default 25)")
+    add_options(walk_args, specs.WalkSpec, only=WALK_OPTIONS)
+    walk_args.add_argument("--gain", type=float, default=ssp.CLOSED_CONTROLLER_DEFAULTS["K"],
+                           help="controller feedback gain K, 1/s (default %(default)g, cosim.tables.CLOSED)")
     args = p.parse_args(argv)
     try:
         if not (math.isfinite(args.step) and args.step > 0):
             raise CosimError("--step must be a positive number of s")
-        structure, fmus = (tripod if args.system == "tripod" else stroke)(args)
+        structure, fmus = (tripod if args.system == "tripod" else stroke)(args, p)
         ssp.write_ssp(args.out, structure, fmus)
     except CosimError as exc:
         print(f"build_ssp: error: {exc}", file=sys.stderr)

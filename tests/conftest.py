@@ -14,11 +14,13 @@ import sys
 
 import pytest
 
+from cosim import tables
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
-LEG_FMU = ROOT / "fmus" / "HexapodLeg.fmu"
-
-
-DYN_FMU = ROOT / "fmus" / "HexapodLegDynamic.fmu"
+#: Every FMU `make fmu` builds, by name: the list is cosim.tables.FMUS.
+FMU_PATHS = {f.name: ROOT / f.path for f in tables.FMUS}
+LEG_FMU = FMU_PATHS["HexapodLeg"]
+DYN_FMU = FMU_PATHS["HexapodLegDynamic"]
 
 
 #: Fixtures that hand out a built FMU.

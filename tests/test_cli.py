@@ -12,7 +12,7 @@ from cosim.leg import kinematics as kin
 
 pytestmark = pytest.mark.fmu  # runs the built FMUs (through the command line or by path)
 
-P0_MM = 1e3 * kin.foot_position(kin.STUDY_Q0)
+P0_MM = 1e3 * kin.foot_position(kin.STUDY_LEG.q0)
 
 
 def assert_one_line_error(proc, *fragments):
@@ -151,9 +151,9 @@ def test_kinematics_command_json(tmp_path):
     proc = run_cli("kinematics", "--q", 90, 50, 90, "--deg", "--json")
     assert proc.returncode == 0, proc.stderr
     out = json.loads(proc.stdout)
-    np.testing.assert_allclose(out["J"], kin.geometric_jacobian(kin.STUDY_Q0), atol=1e-15)
+    np.testing.assert_allclose(out["J"], kin.geometric_jacobian(kin.STUDY_LEG.q0), atol=1e-15)
     assert out["rank_Jv"] == 3 and out["rank_J"] == 3
-    assert out["det_Jv"] == pytest.approx(kin.det_linear_jacobian(kin.STUDY_Q0))
+    assert out["det_Jv"] == pytest.approx(kin.det_linear_jacobian(kin.STUDY_LEG.q0))
 
 
 def test_make_simulate_output_dir_is_reports_simulate():
@@ -387,3 +387,19 @@ def test_console_script_is_the_same_command_line():
     r = subprocess.run([exe, "kinematics", "--q", "90", "50", "90", "--deg", "--json"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert r.stdout == run_cli("kinematics", "--q", "90", "50", "90", "--deg", "--json").stdout
+
+
+@pytest.mark.parametrize("command,fragment", [
+    (["walk", "--gait", "gallop"], "--gait: unknown gait 'gallop'; choose one of tripod, ripple, amble, wave"),
+    (["payload", "--stride", "10", "--cycle-time", "2"], "give --stride or --cycle-time, not both"),
+    (["payload", "--body-mass", "-1"], "--body-mass must be >= 0 kg, got -1"),
+    (["walk", "--cycles", "2", "--distance", "100"], "give --cycles or --distance, not both"),
+    (["design", "--target-step", "-1"], "--target-step must be a positive number of mm, got -1"),
+    (["design", "--phase-margin", "180"], "--phase-margin must be between 0 and 180 deg, got 180"),
+])
+def test_a_value_the_spec_refuses_is_one_line_naming_the_flag_before_any_work(tmp_path, command, fragment):
+    out = tmp_path / "out"
+    proc = run_cli(*command, "--out", out)
+    assert_one_line_error(proc, fragment, f"see 'python -m cosim {command[0]} --help'")
+    assert proc.returncode == 2
+    assert_no_outputs(out)

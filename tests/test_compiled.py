@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from cosim.control import (
-    DEFAULT_JOINT_LIMITS,
     InverseJacobianController,
     OpenParams,
     ResolvedRateController,
@@ -22,10 +21,11 @@ from cosim.fmi import leg_fmu as iface
 from cosim.fmi.fmu import CoSimulationFMU
 from cosim.leg import kinematics as kin
 from cosim.leg import trajectory
+from cosim.leg.description import STUDY_LEG, Leg
 
 H = 1e-3
 TOL = 1e-12
-LIMITS = np.asarray(DEFAULT_JOINT_LIMITS)
+LIMITS = np.asarray(STUDY_LEG.qlim)
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -49,10 +49,10 @@ def python_closed(ctrl, q, x, x_d, v):
 
 def random_closed_cases(rng, n):
     """(controller, q, x, x_d, v): random states, near-singular ones, on the joint limits, speed-limited."""
-    lengths = (0.05, 0.10, 0.10)
-    ctrls = [ResolvedRateController(lengths), ResolvedRateController(lengths, gain=(10.0, 25.0, 40.0)),
-             ResolvedRateController(lengths, speed_limit=(0.5, 1.0, 2.0)),
-             ResolvedRateController((0.04, 0.12, 0.09), gain=0.0, speed_limit=1e9, step=5e-3)]
+    study = Leg((0.05, 0.10, 0.10))
+    ctrls = [ResolvedRateController(study), ResolvedRateController(study, gain=(10.0, 25.0, 40.0)),
+             ResolvedRateController(study, speed_limit=(0.5, 1.0, 2.0)),
+             ResolvedRateController(Leg((0.04, 0.12, 0.09)), gain=0.0, speed_limit=1e9, step=5e-3)]
     cases = []
     for j in range(n):
         ctrl = ctrls[j % len(ctrls)]
@@ -62,13 +62,13 @@ def random_closed_cases(rng, n):
             q[2] = rng.choice([0.0, np.pi]) + rng.normal(scale=1e-3)
         elif kind == 2:    # near the hip axis: reach -> 0
             t2 = q[1]
-            L1, L2, L3 = ctrl.lengths
+            L1, L2, L3 = ctrl.leg.lengths
             c23 = np.clip(-(L1 + L2 * np.cos(t2)) / L3, -1.0, 1.0)
             q[2] = np.arccos(c23) - t2 + rng.normal(scale=1e-4)
         elif kind == 3:    # exactly on a joint limit
             i = rng.integers(3)
             q[i] = LIMITS[i, rng.integers(2)]
-        x = kin.foot_position(q, ctrl.lengths)
+        x = kin.foot_position(q, ctrl.leg)
         x_d = x + rng.normal(scale=rng.choice([1e-4, 1e-2]), size=3)
         v = rng.normal(scale=rng.choice([1e-3, 0.05, 2.0]), size=3)
         if kind == 4:      # a large command: speed limit and angle limits active
@@ -95,12 +95,13 @@ def test_closed_command_equals_the_python_controller_at_random_states():
 
 
 def test_the_parameter_vector_is_the_controllers_own():
-    ctrl = ResolvedRateController((0.04, 0.12, 0.09), gain=(10.0, 20.0, 30.0), step=2e-3, speed_limit=(1, 2, 3),
-                                  joint_limits=[(-1, 1), (-2, 2), (-3, 3)], sigma_0=0.02, lambda_max=0.01)
+    other = Leg((0.04, 0.12, 0.09), qlim=[(-1, 1), (-2, 2), (-3, 3)])
+    ctrl = ResolvedRateController(other, gain=(10.0, 20.0, 30.0), step=2e-3, speed_limit=(1, 2, 3),
+                                  sigma_0=0.02, lambda_max=0.01)
     kind, params = compiled.controller_spec(ctrl)
     assert kind == "closed" and params.shape == (compiled.N_CLOSED_PARAMS,)
     np.testing.assert_array_equal(params, ctrl.params.vector())
-    kind, params = compiled.controller_spec(InverseJacobianController((0.04, 0.12, 0.09), 2e-3))
+    kind, params = compiled.controller_spec(InverseJacobianController(other, 2e-3))
     assert kind == "open"
     np.testing.assert_array_equal(params, [0.04, 0.12, 0.09, 2e-3])
 
@@ -108,7 +109,7 @@ def test_the_parameter_vector_is_the_controllers_own():
 def test_closed_command_at_the_singular_configurations_and_limits_exactly():
     ctrl = ResolvedRateController()
     params = compiled.controller_spec(ctrl)[1]
-    p = kin.foot_position(kin.STUDY_Q0)
+    p = kin.foot_position(STUDY_LEG.q0)
     for q in ([np.pi / 2, 0.3, 0.0], [np.pi / 2, 0.3, np.pi * 160 / 180], [0.0, -np.pi / 2, 0.0],
               [np.pi, 2.0, 1.0], [np.pi / 2, 0.5, 1e-12]):
         for v in ([0.0, 0.0, -0.3], [0.02, -0.01, 0.0], [0.0, 0.0, 0.0]):
@@ -130,7 +131,7 @@ def test_open_command_equals_the_closed_form_and_solves_the_jacobian():
     rng = np.random.default_rng(3)
     lengths, tol = (0.05, 0.10, 0.10), 1e-3
     params = compiled.open_params(lengths, tol)
-    ctrl = InverseJacobianController(lengths, tol)
+    ctrl = InverseJacobianController(Leg(lengths), tol)
     singular_seen = 0
     for j in range(3000):
         q = rng.uniform(-np.pi, np.pi, 3)
@@ -146,7 +147,7 @@ def test_open_command_equals_the_closed_form_and_solves_the_jacobian():
         # Independently: det J_v of the kinematics, and J_v qdot = v where well-conditioned.
         assert diag[0] == pytest.approx(ctrl.normalised_det(q), rel=1e-9, abs=1e-15)
         if abs(diag[0]) > 0.05:
-            np.testing.assert_allclose(kin.linear_jacobian(q, lengths) @ qdot, v, rtol=1e-9, atol=1e-12)
+            np.testing.assert_allclose(kin.linear_jacobian(q, ctrl.leg) @ qdot, v, rtol=1e-9, atol=1e-12)
         singular_seen += singular
     assert 100 < singular_seen < 2900
     # A NaN angle is singular, and a sign change is caught even with a large |det|.
@@ -165,11 +166,11 @@ def output_names(fmu):
 
 
 def leg(fmu_path, q0=None, name="leg"):
-    """The leg FMU with the master's start values (the FMU's lengths; q0 or its initial angles)."""
+    """The leg FMU with the master's start values (the FMU's lengths; q0 or its initial angles), and its Leg."""
     lengths, default_q0 = iface.fmu_defaults(fmu_path)
     q0 = default_q0 if q0 is None else tuple(q0)
     start = {**dict(zip(iface.LENGTHS, lengths)), **dict(zip(iface.INITIAL_ANGLES, q0))}
-    return CoSimulationFMU(fmu_path, start_values=start, instance_name=name), lengths
+    return CoSimulationFMU(fmu_path, start_values=start, instance_name=name), Leg(lengths, q0=q0)
 
 
 def desired(traj, n):
@@ -189,7 +190,7 @@ def python_loop(fmu_path, make_traj, make_ctrl, q0=None, n=None):
     Returns Y, U, D (diagnostics of the closed controller's log, or the open one's normalised det)
     and, if the open controller stopped, the index k where it raised.
     """
-    fmu, lengths = leg(fmu_path, q0)
+    fmu, description = leg(fmu_path, q0)
     with fmu:
         names = output_names(fmu)
         read, write, do_step = fmu.reader(names), fmu.writer(iface.COMMANDS), fmu.stepper()
@@ -197,7 +198,7 @@ def python_loop(fmu_path, make_traj, make_ctrl, q0=None, n=None):
         traj = make_traj(y[3:6].copy())
         n = steps_of(traj) if n is None else n
         p_des, v_des = desired(traj, n)
-        ctrl = make_ctrl(lengths)
+        ctrl = make_ctrl(description)
         ctrl.reset(n + 1)
         Y, U = np.full((n + 1, len(names)), np.nan), np.full((n + 1, 3), np.nan)
         stopped = None
@@ -240,11 +241,11 @@ class CompiledRun:
                 y = fmu.get(names)
                 trajs.append(spec["traj"](y[3:6].copy()))
             n = self.n or max(steps_of(t) for t in trajs)
-            for (fmu, lengths), spec, traj in zip(fmus, self.specs, trajs):
+            for (fmu, description), spec, traj in zip(fmus, self.specs, trajs):
                 names = output_names(fmu)
                 md = fmu.model_description
                 p_des, v_des = desired(traj, n)
-                kind, params = compiled.controller_spec(spec["ctrl"](lengths))
+                kind, params = compiled.controller_spec(spec["ctrl"](description))
                 refs = {v.name: v.valueReference for v in md.modelVariables}
                 instances.append(compiled.Instance(
                     slave=fmu.slave, out_refs=[refs[x] for x in names], cmd_refs=[refs[x] for x in iface.COMMANDS],
@@ -257,13 +258,13 @@ class CompiledRun:
         return outcome, instances
 
 
-def closed(lengths):
-    return ResolvedRateController(lengths, step=H)
+def closed(description):
+    return ResolvedRateController(description, step=H)
 
 
 def stretched_path(p0):
     """Straight down from p0 until the leg is stretched (theta_3 = 0), then back up: 2 s each way."""
-    knee = kin.frame_origins(kin.STUDY_Q0)[1]
+    knee = kin.frame_origins(STUDY_LEG.q0)[1]
     dz = np.sqrt(0.2**2 - (p0[1] - knee[1]) ** 2) + p0[2] - knee[2]
     low = p0 - np.array([0.0, 0.0, dz])
     return trajectory.Trajectory([trajectory.Line(p0, low, 0.0, 2.0, "down"), trajectory.Line(low, p0, 2.0, 4.0, "up")],
@@ -300,8 +301,8 @@ def test_compiled_loop_equals_the_python_loop_with_the_closed_controller(leg_fmu
 
 
 def test_compiled_loop_equals_the_python_loop_with_the_open_controller(leg_fmu):
-    def ctrl(lengths):
-        return InverseJacobianController(lengths)
+    def ctrl(description):
+        return InverseJacobianController(description)
 
     Y, U, D, stopped = python_loop(leg_fmu, PATHS["step_cycle"], ctrl)
     outcome, (inst,) = CompiledRun(leg_fmu, [{"traj": PATHS["step_cycle"], "ctrl": ctrl}]).run()
@@ -314,8 +315,8 @@ def test_open_controller_stops_where_the_python_one_raises(leg_fmu):
     def across(p):
         return trajectory.Trajectory([trajectory.Line(p, p - np.array([0, 0.06, 0]), 0.0, 3.0, "across")], "across")
 
-    def ctrl(lengths):
-        return InverseJacobianController(lengths)
+    def ctrl(description):
+        return InverseJacobianController(description)
 
     Y, U, D, stopped = python_loop(leg_fmu, across, ctrl)
     assert stopped is not None and stopped > 100
@@ -335,16 +336,16 @@ def multi_specs():
         return lambda p0: trajectory.stroke(p0, length, speed, direction=d)
 
     def gain(K):
-        return lambda lengths: ResolvedRateController(lengths, gain=K, step=H)
+        return lambda description: ResolvedRateController(description, gain=K, step=H)
 
     return [
         {"traj": rotated(0.0, 0.04, 0.02), "ctrl": closed},
         {"traj": rotated(np.pi / 3, 0.03, 0.03), "ctrl": gain(10.0), "q0": np.deg2rad([80.0, 40.0, 100.0])},
-        {"traj": PATHS["step_cycle"], "ctrl": lambda lengths: InverseJacobianController(lengths)},
+        {"traj": PATHS["step_cycle"], "ctrl": lambda description: InverseJacobianController(description)},
         {"traj": rotated(np.pi, 0.02, 0.02), "ctrl": gain((5.0, 30.0, 60.0)), "q0": np.deg2rad([100.0, 60.0, 80.0])},
         {"traj": stretched_path, "ctrl": closed},
-        {"traj": rotated(-np.pi / 2, 0.025, 0.05), "ctrl": lambda lengths: ResolvedRateController(
-            lengths, step=H, speed_limit=0.2)},
+        {"traj": rotated(-np.pi / 2, 0.025, 0.05), "ctrl": lambda description: ResolvedRateController(
+            description, step=H, speed_limit=0.2)},
     ]
 
 
@@ -379,7 +380,7 @@ def test_one_of_the_six_against_the_python_loop(leg_fmu):
 
 def test_a_nan_command_makes_the_fmu_fail_its_step_and_stops_the_run(leg_fmu):
     # The FMU's fmi3DoStep refuses to integrate a NaN input (fmpy raises there in the Python loop).
-    fmu, lengths = leg(leg_fmu)
+    fmu, description = leg(leg_fmu)
     with fmu:
         names = output_names(fmu)
         md = fmu.model_description
@@ -389,7 +390,7 @@ def test_a_nan_command_makes_the_fmu_fail_its_step_and_stops_the_run(leg_fmu):
         p_des[10:] = np.nan  # a broken desired path: NaN commands from point 10 on
         inst = compiled.Instance(slave=fmu.slave, out_refs=[refs[x] for x in names],
                                  cmd_refs=[refs[x] for x in iface.COMMANDS], kind="closed",
-                                 params=compiled.controller_spec(closed(lengths))[1], p_des=p_des, v_des=v_des,
+                                 params=compiled.controller_spec(closed(description))[1], p_des=p_des, v_des=v_des,
                                  Y=np.empty((n + 1, len(names))), U=np.empty((n + 1, 3)), D=np.empty((n + 1, 5)))
         outcome = compiled.run_loop(compiled.Plan(n, H, [inst]))
     assert (outcome.status, outcome.function, outcome.instance, outcome.k) == ("fmi_error", "fmi3DoStep", 0, 10)
@@ -399,7 +400,7 @@ def test_a_nan_command_makes_the_fmu_fail_its_step_and_stops_the_run(leg_fmu):
 
 
 def test_an_fmi_error_names_the_function_and_the_instance(leg_fmu):
-    fmu, lengths = leg(leg_fmu)
+    fmu, description = leg(leg_fmu)
     with fmu:
         names = output_names(fmu)
         refs = {v.name: v.valueReference for v in fmu.model_description.modelVariables}
@@ -407,7 +408,7 @@ def test_an_fmi_error_names_the_function_and_the_instance(leg_fmu):
         p = np.zeros((n + 1, 3))
         inst = compiled.Instance(slave=fmu.slave, out_refs=[refs[x] for x in names] + [10**9],
                                  cmd_refs=[refs[x] for x in iface.COMMANDS], kind="closed",
-                                 params=compiled.controller_spec(closed(lengths))[1], p_des=p, v_des=p,
+                                 params=compiled.controller_spec(closed(description))[1], p_des=p, v_des=p,
                                  Y=np.empty((n + 1, len(names) + 1)), U=np.empty((n + 1, 3)), D=np.empty((n + 1, 5)))
         outcome = compiled.run_loop(compiled.Plan(n, H, [inst]))
     assert (outcome.status, outcome.function, outcome.k) == ("fmi_error", "fmi3GetFloat64", 0)
@@ -416,12 +417,12 @@ def test_an_fmi_error_names_the_function_and_the_instance(leg_fmu):
 
 
 def test_a_plan_with_wrong_shapes_is_refused(leg_fmu):
-    fmu, lengths = leg(leg_fmu)
+    fmu, description = leg(leg_fmu)
     with fmu:
         names = output_names(fmu)
         n = 5
         good = dict(slave=fmu.slave, out_refs=list(range(len(names))), cmd_refs=[0, 1, 2], kind="closed",
-                    params=compiled.controller_spec(closed(lengths))[1], p_des=np.zeros((n + 1, 3)),
+                    params=compiled.controller_spec(closed(description))[1], p_des=np.zeros((n + 1, 3)),
                     v_des=np.zeros((n + 1, 3)), Y=np.empty((n + 1, len(names))), U=np.empty((n + 1, 3)),
                     D=np.empty((n + 1, 5)))
         for change, message in (({"U": np.empty((n, 3))}, "U must have shape"),
@@ -548,7 +549,7 @@ def test_scheduled_foot_forces_on_the_dynamic_leg_compiled_equal_python(dyn_fmu,
             outputs = iface.STANDARD_OUTPUTS + master.extra_outputs(fmu)
             p0 = fmu.get(outputs[3:6])
             p_des, v_des = master.sampled_path(trajectory.stroke(p0, 0.02, 0.02), time, H)
-            ch = master.Channel(fmu, outputs, ResolvedRateController(leg.lengths, step=H), p_des, v_des,
+            ch = master.Channel(fmu, outputs, ResolvedRateController(leg, step=H), p_des, v_des,
                                 schedule=("f_foot_x", "f_foot_y", "f_foot_z"), schedule_values=force)
             master.run_loop(time, H, [ch], engine=engine)
             runs[engine] = ch
@@ -560,7 +561,7 @@ def test_scheduled_foot_forces_on_the_dynamic_leg_compiled_equal_python(dyn_fmu,
         np.testing.assert_allclose(values, b.controller.log[name], rtol=TOL, atol=1e-15, err_msg=name)
     # The forces reached the FMU: a run without them ends elsewhere.
     with CoSimulationFMU(dyn_fmu, start_values=iface.start_values(leg)) as fmu:
-        ch = master.Channel(fmu, a.outputs, ResolvedRateController(leg.lengths, step=H), a.p_des, a.v_des)
+        ch = master.Channel(fmu, a.outputs, ResolvedRateController(leg, step=H), a.p_des, a.v_des)
         master.run_loop(time, H, [ch], engine="compiled")
     assert np.abs(ch.Y[-1] - a.Y[-1]).max() > 1e-6
 

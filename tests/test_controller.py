@@ -8,23 +8,19 @@ import numpy as np
 import pytest
 
 from conftest import run_cli
-from cosim.control import (
-    DEFAULT_JOINT_LIMITS,
-    DEFAULT_SPEED_LIMIT,
-    InverseJacobianController,
-    ResolvedRateController,
-)
+from cosim.control import DEFAULT_SPEED_LIMIT, InverseJacobianController, ResolvedRateController
 from cosim.engine import master, results
 from cosim.errors import ConfigError, UnreachableError
 from cosim.leg import kinematics as kin
 from cosim.leg import trajectory
+from cosim.leg.description import STUDY_LEG, Leg
 
-P0 = kin.foot_position(kin.STUDY_Q0)
+P0 = kin.foot_position(STUDY_LEG.q0)
 
 
 def stretched_path(p0):
     """Straight down from p0 until the leg is stretched (theta_3 = 0), then back up: 2 s each way."""
-    return trajectory.stretched_path(p0, kin.STUDY_Q0)
+    return trajectory.stretched_path(p0, STUDY_LEG)
 
 
 # -- the algebra, against second formulations -------------------------------------------
@@ -63,7 +59,7 @@ def test_damped_least_squares_matches_normal_equations_and_is_bounded():
 
 def test_speed_limit_scales_the_whole_command():
     ctrl = ResolvedRateController(gain=0.0)
-    q = np.array(kin.STUDY_Q0)
+    q = np.array(STUDY_LEG.q0)
     v = np.array([0.3, -0.2, 0.1])  # far too fast
     qdot = ctrl(0.0, q, P0, P0, v)
     free = np.linalg.solve(kin.linear_jacobian(q), v)
@@ -75,7 +71,7 @@ def test_speed_limit_scales_the_whole_command():
 def test_joint_limit_is_reached_not_crossed():
     h = 1e-3
     ctrl = ResolvedRateController(gain=0.0, step=h)
-    hi3 = DEFAULT_JOINT_LIMITS[2][1]
+    hi3 = STUDY_LEG.qlim[2][1]
     q = np.array([np.pi / 2, -0.5, hi3 - 1e-4])
     assert kin.smallest_singular_value(q) > ctrl.sigma_0  # undamped here
     J = kin.linear_jacobian(q)
@@ -95,7 +91,7 @@ def reference_command(ctrl, q, x, x_d, xdot_d):
     Returns qdot (rad/s), sigma_min (m/rad), lambda (m/rad), s_speed, joints blocked and |J_v qdot - v| (m/s).
     """
     v = xdot_d + ctrl.gain * (x_d - x)
-    J = kin.linear_jacobian(q, ctrl.lengths)
+    J = kin.linear_jacobian(q, ctrl.leg)
     U, S, Vt = np.linalg.svd(J)
     lam = ctrl.damping(S[-1])
     qdot = Vt.T @ ((S / (S * S + lam * lam)) * (U.T @ v))
@@ -166,7 +162,7 @@ def test_closed_form_command_equals_the_svd_formulation_near_singularities_and_l
 def test_log_is_arrays_sized_by_reset_and_growing_beyond():
     ctrl = ResolvedRateController(gain=0.0)
     ctrl.reset(n_calls=3)
-    q = np.array(kin.STUDY_Q0)
+    q = np.array(STUDY_LEG.q0)
     for k in range(10):  # past the announced number of calls: the log grows
         ctrl(None if k == 0 else 0.001 * k, q, P0, P0, np.array([0.01 * k, 0.0, 0.0]))
     log = ctrl.log
@@ -182,7 +178,7 @@ def test_log_is_arrays_sized_by_reset_and_growing_beyond():
 
 def test_bad_parameters_are_refused():
     with pytest.raises(ConfigError, match="joint limits"):
-        ResolvedRateController(joint_limits=[(0, 1), (1, 0), (0, 1)])
+        ResolvedRateController(Leg(qlim=[(0, 1), (1, 0), (0, 1)]))
     with pytest.raises(ConfigError, match="speed limit"):
         ResolvedRateController(speed_limit=-1.0)
     with pytest.raises(ConfigError, match="lambda_max"):
@@ -267,7 +263,7 @@ def test_feedback_overshoot_does_not_cross_a_joint_limit(leg_fmu):
     # Kh = 1.5 overshoots a step of the target by half of it, alternately; the target puts the
     # ankle exactly at its upper limit, so every overshoot would cross it.
     h = 1e-3
-    lim = np.array(DEFAULT_JOINT_LIMITS)
+    lim = np.array(STUDY_LEG.qlim)
     lim[2, 1] = np.deg2rad(95.0)
     target = kin.foot_position(np.deg2rad([90.0, 50.0, 95.0]))
 
@@ -275,10 +271,10 @@ def test_feedback_overshoot_does_not_cross_a_joint_limit(leg_fmu):
         return trajectory.Trajectory([trajectory.Line(target, target, 0.0, 0.2, "hold")], "limit", [("target", target)])
 
     def run(limits):
-        ctrl = ResolvedRateController(gain=1.5 / h, step=h, speed_limit=100.0, joint_limits=limits)
+        ctrl = ResolvedRateController(STUDY_LEG.replace(qlim=limits), gain=1.5 / h, step=h, speed_limit=100.0)
         return master.simulate(leg_fmu, make, step=h, controller=ctrl)
 
-    free = run(DEFAULT_JOINT_LIMITS)
+    free = run(STUDY_LEG.qlim)
     assert free.q[:, 2].max() > lim[2, 1] + 1e-3  # without the limit the ankle overshoots it
     held = run(lim)
     assert held.q[:, 2].max() <= lim[2, 1] + 1e-12
@@ -319,12 +315,12 @@ def test_waypoint_out_of_the_workspace_is_refused_before_the_run(leg_fmu, tmp_pa
 
 def test_path_leaving_the_joint_limits_between_waypoints_is_refused(leg_fmu):
     # A hip range of 60..120 deg: a 40 mm stroke along +x needs the hip at 43 deg.
-    lim = np.array(DEFAULT_JOINT_LIMITS)
+    lim = np.array(STUDY_LEG.qlim)
     lim[0] = np.deg2rad([60.0, 120.0])
     with pytest.raises(UnreachableError, match=r"stroke segment leaves the hip's limits \[60.0, 120.0\] deg"):
         master.simulate(leg_fmu, lambda p: trajectory.Trajectory(
             [trajectory.Line(p, p + [0.04, 0, 0], 0.0, 2.0, "stroke")], "stroke"),
-            controller=ResolvedRateController(joint_limits=lim))
+            controller=ResolvedRateController(STUDY_LEG.replace(qlim=lim)))
 
 
 def test_controller_step_must_be_the_runs(leg_fmu):

@@ -14,9 +14,11 @@ from cosim.control import DEFAULT_GAIN
 from cosim.design import gain as design
 from cosim.engine import master
 from cosim.fmi import leg_fmu as leg_names
+from cosim.fmi.leg_fmu import leg_from_fmu
 from cosim.fmi.linearise import linearise
 from cosim.leg import kinematics as kin
 from cosim.leg import trajectory
+from cosim.leg.description import Leg
 
 
 @pytest.fixture(scope="module")
@@ -37,12 +39,12 @@ def test_linearised_kinematic_leg_is_integrators_through_the_jacobian(leg_fmu):
     np.testing.assert_allclose(lin.x0, q0, atol=1e-15)
     np.testing.assert_allclose(lin.A, 0.0, atol=1e-12)
     np.testing.assert_allclose(lin.B, np.eye(3), atol=1e-9)
-    np.testing.assert_allclose(lin.C, kin.linear_jacobian(q0, L), atol=1e-9)  # the closed-form J_v
+    np.testing.assert_allclose(lin.C, kin.linear_jacobian(q0, Leg(L)), atol=1e-9)  # the closed-form J_v
     np.testing.assert_allclose(lin.D, 0.0, atol=1e-12)
 
 
 def test_trimmed_dynamic_leg_holds_still_in_the_cosimulation(dyn_fmu):
-    plant, q0, lengths, trimmed = design.linear_plant(dyn_fmu)
+    plant, _, trimmed = design.linear_plant(dyn_fmu)
     assert set(trimmed) == set(design.TRIM[0])
     assert np.max(np.abs(plant.xdot0)) < 1e-9
     def hold(p):
@@ -92,7 +94,7 @@ def test_dynamic_margins_agree_with_an_independent_evaluation(dynamic_design):
     d, h = dynamic_design, 1e-3
     p = d.plant
     Ad, Bd, Cd, Dd, _ = cont2discrete((p.A, p.B, p.C, p.D), h, method="zoh")
-    M = np.linalg.inv(kin.linear_jacobian(d.q0, d.lengths))
+    M = np.linalg.inv(kin.linear_jacobian(d.q0, d.leg))
 
     def loop(f_hz, i):
         z = np.exp(2j * math.pi * f_hz * h)
@@ -218,12 +220,12 @@ def test_design_at_lengths_whose_phase_crosses_at_the_nyquist_frequency(dyn_fmu)
     from scipy.signal import cont2discrete
 
     h = 1e-3
-    d = design.design_gain(dyn_fmu, step=h, lengths=(0.05, 0.02, 0.3))
+    d = design.design_gain(dyn_fmu, step=h, leg=leg_from_fmu(dyn_fmu, lengths=(0.05, 0.02, 0.3)))
     assert np.all(d.phase_margin_deg >= design.SPEC["phase_margin_deg"])
     assert np.all(d.gain_margin_db >= design.SPEC["gain_margin_db"])
     p = d.plant
     Ad, Bd, Cd, Dd, _ = cont2discrete((p.A, p.B, p.C, p.D), h, method="zoh")
-    M = np.linalg.inv(kin.linear_jacobian(d.q0, d.lengths))
+    M = np.linalg.inv(kin.linear_jacobian(d.q0, d.leg))
     for i in range(3):
         def loop(f_hz, i=i):
             z = np.exp(2j * math.pi * f_hz * h)
@@ -236,13 +238,18 @@ def test_design_at_lengths_whose_phase_crosses_at_the_nyquist_frequency(dyn_fmu)
 
 
 def test_report_names_the_lengths_when_its_stretched_path_leaves_the_joint_limits(leg_fmu):
-    # make report L2=0.02 L3=0.3: the section's own path needs the knee at 132.7 deg (limit 120);
+    # make report L2=0.02 L3=0.3: the section's own path needs the knee beyond its limit (120 deg);
     # the line used to end "move the waypoint or widen the limits", which a report user cannot do.
     from cosim.errors import UnreachableError
     from cosim.report import sections_controller
 
     with pytest.raises(UnreachableError) as exc:
-        sections_controller.controller_runs(leg_fmu, cycles=1, lengths=(0.05, 0.02, 0.3))
+        sections_controller.controller_runs(leg_fmu, cycles=1, leg=leg_from_fmu(leg_fmu, lengths=(0.05, 0.02, 0.3)))
     msg = str(exc.value)
-    assert "L1, L2, L3 = 50, 20, 300 mm" in msg and "knee = 132.7 deg" in msg and "choose other link lengths" in msg
+    # The knee angle by hand: the path goes straight down from the foot at q0 = (90, 50, 90) deg until the leg is
+    # stretched (theta_3 = 0), so the foot keeps its distance from the hip axis, L1 + L2 cos q2 + L3 cos(q2 + q3),
+    # and reaches it with L1 + (L2 + L3) cos theta_2: cos theta_2 = (L2 cos 50 + L3 cos 140) / (L2 + L3), foot below.
+    L2, L3 = 0.02, 0.3
+    knee = math.degrees(math.acos((L2 * math.cos(math.radians(50)) + L3 * math.cos(math.radians(140))) / (L2 + L3)))
+    assert "L1, L2, L3 = 50, 20, 300 mm" in msg and f"knee = {knee:.1f} deg" in msg and "choose other link lengths" in msg
     assert "waypoint" not in msg and "\n" not in msg

@@ -4,11 +4,19 @@ A figure in docs/ that comes from a run (drift, margins, torques, ...) is
 read out of its sentence with a regular expression and compared with the
 same figure recomputed here from the real FMU, at the precision the page
 shows: a page that drifts from the code fails. Timings are not quoted in
-docs/ at all (`make bench` prints and writes its own).
+docs/ at all (`make bench` prints and writes its own). Every page has at
+least one test here (:func:`checks` records which), every module path and
+dotted name a page mentions must exist, and the tables of things the code
+keeps in a registry (gaits, FMUs, layers, sweep files) are read back
+against that registry.
 """
 
+import importlib
 import math
+import pathlib
 import re
+import tomllib
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -17,20 +25,31 @@ from fmpy import read_model_description
 from conftest import ROOT
 from cosim.control import (
     DEFAULT_GAIN,
-    DEFAULT_JOINT_LIMITS,
     DEFAULT_SPEED_LIMIT,
     InverseJacobianController,
     ResolvedRateController,
 )
 from cosim.design import gain as design
 from cosim.engine import master
+from cosim.leg import DEFAULT_JOINT_LIMITS, STUDY_LEG, trajectory
 from cosim.leg import kinematics as kin
-from cosim.leg import trajectory
 
 DOCS = ROOT / "docs"
-PAGES = ("README.md", "usage.md", "models.md", "controllers.md", "exchange.md", "verification.md",
-         "performance.md", "conventions.md", "report.md")
+PAGES = ("README.md", "architecture.md", "usage.md", "models.md", "controllers.md", "exchange.md",
+         "verification.md", "performance.md", "conventions.md", "report.md", "hexapod.md", "sweeps.md")
 NUMBER = r"([−-]?\d+(?:\.\d+)?)"  # a typographic minus too
+
+#: docs page -> the tests here that check what it says (filled by :func:`checks`).
+CHECKS = {}
+
+
+def checks(*pages):
+    """Record that the decorated test checks ``pages`` (names in docs/), for the coverage test."""
+    def mark(test):
+        for page in pages:
+            CHECKS.setdefault(page, []).append(test.__name__)
+        return test
+    return mark
 
 
 def page_text(name):
@@ -94,6 +113,7 @@ def test_links_are_checked_for_real():
     assert "docs/usage.md" in re.findall(r"\]\(([^)\s]+)\)", (ROOT / "README.md").read_text(encoding="utf-8"))
 
 
+@checks("verification.md")
 def test_tests_named_in_verification_exist():
     text = (DOCS / "verification.md").read_text(encoding="utf-8")
     defined = {m for f in (ROOT / "tests").glob("test_*.py")
@@ -112,6 +132,7 @@ def test_readme_says_the_default_controller_is_the_closed_one():
 
 # -- the controller's parameters (docs/controllers.md, docs/usage.md) ---------------------------
 
+@checks("controllers.md", "usage.md")
 def test_controller_parameters():
     c = ResolvedRateController()
     (k,) = shown("controllers.md", r"with the default gain K = {N} s⁻¹")
@@ -144,6 +165,7 @@ def test_controller_parameters():
 
 # -- open against closed on the kinematic FMU (docs/controllers.md) ----------------------------
 
+@checks("controllers.md")
 @pytest.mark.fmu
 @pytest.mark.slow
 def test_drift_figures(leg_fmu):
@@ -160,12 +182,13 @@ def test_drift_figures(leg_fmu):
     assert_shown(err_closed, 1e3 * runs["closed"].error.max(), "closed largest error")
 
 
+@checks("controllers.md")
 @pytest.mark.fmu
 def test_stretched_path_figures(leg_fmu):
     from cosim.leg.trajectory import stretched_path
 
     def path(p0):
-        return stretched_path(p0, kin.STUDY_Q0, kin.STUDY_LENGTHS)
+        return stretched_path(p0, STUDY_LEG)
 
     # The study's controller with its guard off, as the study ran it.
     open_run = master.simulate(leg_fmu, path, controller=InverseJacobianController(singular_tol=0.0))
@@ -189,6 +212,7 @@ def design_row(label):
     return [re.findall(r"\d+(?:\.\d+)?", c) for c in cells[1:3]]
 
 
+@checks("controllers.md")
 @pytest.mark.fmu
 def test_design_table(leg_fmu, dyn_fmu):
     designs = [design.design_gain(leg_fmu, step=1e-3), design.design_gain(dyn_fmu, step=1e-3)]
@@ -221,6 +245,7 @@ def test_design_table(leg_fmu, dyn_fmu):
 
 # -- the one-step delay of a Jacobi engine (docs/exchange.md) ------------------------------------
 
+@checks("exchange.md")
 @pytest.mark.fmu
 def test_delay_figures(leg_fmu):
     from cosim.exchange.ecos import OneStepDelay
@@ -229,8 +254,8 @@ def test_delay_figures(leg_fmu):
         return master.simulate(leg_fmu, lambda p0: trajectory.stroke(p0, 0.04, 0.02), step=1e-3,
                                controller=controller)
 
-    plain = run(InverseJacobianController(kin.STUDY_LENGTHS))
-    delayed = run(OneStepDelay(InverseJacobianController(kin.STUDY_LENGTHS)))
+    plain = run(InverseJacobianController(STUDY_LEG))
+    delayed = run(OneStepDelay(InverseJacobianController(STUDY_LEG)))
     e_plain, e_delayed, gap = shown(
         "exchange.md", r"the largest tracking error grows from {N} mm undelayed to {N} mm delayed, "
                        r"and the two foot paths differ by up to {N} mm")
@@ -241,6 +266,7 @@ def test_delay_figures(leg_fmu):
 
 # -- the dynamic leg (docs/models.md) -----------------------------------------------------------
 
+@checks("models.md")
 @pytest.mark.fmu
 def test_dynamic_leg_figures(dyn_fmu):
     starts = {v.name: v.start for v in read_model_description(dyn_fmu).modelVariables}
@@ -258,13 +284,360 @@ def test_dynamic_leg_figures(dyn_fmu):
 
 # -- the study's corrections (docs/report.md) ---------------------------------------------------
 
+@checks("report.md")
 def test_study_corrections():
     (theta2,) = shown("report.md", r"the foot on the hip axis, at θ2 = ±{N}°")
-    L1, L2, L3 = kin.STUDY_LENGTHS
+    L1, L2, L3 = STUDY_LEG.lengths
     q = np.array([0.0, math.acos(-L1 / (L2 + L3)), 0.0])  # stretched (theta_3 = 0), foot on the hip axis
     assert_shown(theta2, math.degrees(q[1]), "theta_2 of rank 1")
     assert np.linalg.matrix_rank(kin.linear_jacobian(q), tol=1e-12) == 1
     a, b = shown("report.md", r"the Jacobian entries are {N} and {N} mm/rad")
-    J = 1e3 * kin.linear_jacobian(kin.STUDY_Q0)
+    J = 1e3 * kin.linear_jacobian(STUDY_LEG.q0)
     assert_shown(a, J[1, 2], "J_v[1, 2] at q0")
     assert_shown(b, J[2, 1], "J_v[2, 1] at q0")
+
+
+# -- every page checked; every path and name it mentions exists ------------------------------------
+
+def test_every_page_is_checked_by_a_test_here():
+    pages = {p.name for p in DOCS.glob("*.md")}
+    unchecked = sorted(pages - CHECKS.keys())
+    assert not unchecked, f"docs/ pages no test in tests/test_docs.py checks: {unchecked} (decorate one with @checks)"
+    assert CHECKS.keys() <= pages, f"@checks names pages that do not exist: {sorted(CHECKS.keys() - pages)}"
+
+
+@checks("README.md")
+def test_the_docs_index_links_every_page():
+    linked = set(re.findall(r"\]\(([\w-]+\.md)\)", (DOCS / "README.md").read_text(encoding="utf-8")))
+    assert {p.name for p in DOCS.glob("*.md")} - {"README.md"} <= linked, "docs/README.md: a page is not in its table"
+    assert set(PAGES) == {p.name for p in DOCS.glob("*.md")}, "PAGES above lists every page of docs/"
+
+
+# A path in the tree (cosim/..., tests/..., ...) and a dotted name under cosim (cosim.x.y).
+TREE_PATH = re.compile(r"(?<![\w./-])(?:\.\./)?((?:cosim|tests|bench|tools|sweeps|modelica)/[\w/.-]*[\w/])")
+DOTTED = re.compile(r"(?<![\w./-])(cosim(?:\.\w+)+)")
+
+
+def resolve(name):
+    """The object ``name`` (``cosim.x.y...``) names, imported as far as modules go, then attributes; else None."""
+    parts = name.split(".")
+    for i in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:i]))
+        except ModuleNotFoundError:
+            continue
+        for attr in parts[i:]:
+            obj = getattr(obj, attr, None)
+            if obj is None:
+                return None
+        return obj
+    return None
+
+
+@pytest.mark.parametrize("path", markdown_files(), ids=lambda p: str(p.relative_to(ROOT)))
+def test_every_path_and_dotted_name_a_page_mentions_exists(path):
+    text = path.read_text(encoding="utf-8")
+    paths = set(TREE_PATH.findall(text))
+    missing = sorted(p for p in paths if not (ROOT / p).exists())
+    assert not missing, f"{path.relative_to(ROOT)} names files that do not exist: {missing}"
+    names = set(DOTTED.findall(text))
+    unresolved = sorted(n for n in names if resolve(n) is None)
+    assert not unresolved, f"{path.relative_to(ROOT)} names what cosim does not have: {unresolved}"
+
+
+def test_the_name_check_can_fail():
+    # The two checks above pass on a page whose names the patterns never saw.
+    text = (DOCS / "usage.md").read_text(encoding="utf-8")
+    assert "cosim/figures/leg.py" in TREE_PATH.findall(text)
+    assert {"cosim.figures.leg.draw_leg", "cosim.fmi.params.body_coms"} <= set(DOTTED.findall(text))
+    assert resolve("cosim.figures.leg.draw_leg") is not None
+    assert resolve("cosim.figures.draw.body_coms") is None and resolve("cosim.nowhere") is None
+
+
+# -- the FMUs (docs/models.md) ------------------------------------------------------------------
+
+@checks("models.md")
+def test_the_fmu_table_lists_every_fmu_the_build_makes():
+    rows = re.findall(r"^\| `(fmus/\w+\.fmu)` \| `([\w.]+)` \| .+ \|$", (DOCS / "models.md").read_text(encoding="utf-8"),
+                      re.M)
+    from cosim.tables import FMUS  # the one list the Makefile, the tests and this page read
+
+    assert len(FMUS) >= 6
+    assert dict(rows) == {f.path: f.model for f in FMUS}, "docs/models.md: the FMU table is not cosim.tables.FMUS"
+    assert len(rows) == len(FMUS)
+
+
+@checks("models.md")
+def test_the_modelica_class_table_names_every_class_of_the_package():
+    order = (ROOT / "modelica" / "HexapodLeg" / "package.order").read_text(encoding="utf-8").split()
+    text = (DOCS / "models.md").read_text(encoding="utf-8")
+    section = text.split("## The Modelica package", 1)[1].split("\n## ", 1)[0]
+    named = set(re.findall(r"`(\w+)`", "\n".join(line.split("|")[1] for line in section.splitlines()
+                                                  if line.startswith("| `"))))
+    assert named == set(order), f"docs/models.md: classes missing {sorted(set(order) - named)}, " \
+                                f"not in the package {sorted(named - set(order))}"
+
+
+# -- the packages' layers (docs/architecture.md) ------------------------------------------------
+
+def contract_layers():
+    """The import-linter contract's layers, highest first, each a tuple of package names."""
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    (contract,) = [c for c in config["tool"]["importlinter"]["contracts"] if c["type"] == "layers"]
+    return [tuple(p.strip() for p in layer.split("|")) for layer in contract["layers"]]
+
+
+@checks("architecture.md")
+def test_the_architecture_picture_is_the_contract():
+    text = (DOCS / "architecture.md").read_text(encoding="utf-8")
+    picture = text.split("```text\n", 1)[1].split("```", 1)[0]
+    drawn = [tuple(re.findall(r"\b(cosim\.\w+)", line)) for line in picture.splitlines()]
+    drawn = [layer for layer in drawn if layer]
+    assert drawn == contract_layers(), "docs/architecture.md: the picture is not pyproject.toml's layers, in order"
+    # One paragraph per package, and every package of cosim/ in the contract.
+    packages = {f"cosim.{p.stem}" for p in (ROOT / "cosim").iterdir()
+                if (p / "__init__.py").is_file() or (p.suffix == ".py" and not p.name.startswith("__"))}
+    layered = {name for layer in contract_layers() for name in layer}
+    assert packages <= layered, f"pyproject.toml's layers leave out {sorted(packages - layered)}"
+    described = set(re.findall(r"\*\*`(cosim\.\w+)`\*\*", text))  # each paragraph opens with its package in bold
+    assert described == layered, f"docs/architecture.md: no paragraph for {sorted(layered - described)}"
+
+
+# -- units in the files a run writes (docs/conventions.md) --------------------------------------
+
+@checks("conventions.md")
+def test_dh_table():
+    rows = re.findall(r"^\| (\d) \w+ \| theta_\d \| 0 \| L\d = ([\d.]+) m \| (−?\d+)°? \|$",
+                      (DOCS / "conventions.md").read_text(encoding="utf-8"), re.M)
+    table = kin.dh_table()
+    assert [int(r[0]) for r in rows] == [1, 2, 3]
+    for (_, a, alpha), row in zip(rows, table):
+        assert_shown(a, row.a, "DH a")
+        assert_shown(alpha, math.degrees(row.alpha), "DH alpha")
+
+
+NON_SI_SUFFIXES = ("_mm", "_deg", "_db", "_percent")
+
+
+def keys(tree, prefix=""):
+    """Every key of a JSON tree, dotted."""
+    if isinstance(tree, dict):
+        for k, v in tree.items():
+            yield f"{prefix}{k}"
+            yield from keys(v, f"{prefix}{k}.")
+    elif isinstance(tree, list):
+        for v in tree:
+            yield from keys(v, prefix)
+
+
+@checks("conventions.md")
+@pytest.mark.fmu
+def test_the_keys_in_another_unit_than_si_are_the_ones_the_page_names(leg_fmu, tmp_path):
+    import json
+
+    from conftest import run_cli
+
+    text = page_text("conventions.md")
+    named = set(re.findall(r"`(\w+?(?:_mm|_deg|_db|_percent))`", text))
+    found = set()
+    for command, args in (("walk", ["--cycles", "1"]), ("simulate", ["--scenario", "stroke", "--stroke", "5"])):
+        out = tmp_path / command
+        proc = run_cli(command, "--fmu", leg_fmu, *args, "--out", out, "--no-plot", "--quiet")
+        assert proc.returncode == 0, proc.stderr
+        summary = json.loads((out / "summary.json").read_text())["summary"]
+        found |= {k.rsplit(".", 1)[-1] for k in keys(summary) if k.endswith(NON_SI_SUFFIXES)}
+    assert found, "a walk summary has keys in mm"
+    assert found <= named, f"docs/conventions.md: summary.json has non-SI keys it does not name: {sorted(found - named)}"
+
+
+# -- the hexapod (docs/hexapod.md) ---------------------------------------------------------------
+
+def gait_table():
+    """{name: (duty, offsets, feet down)} of docs/hexapod.md's gait table, as exact fractions."""
+    section = (DOCS / "hexapod.md").read_text(encoding="utf-8").split("\n## Gaits\n", 1)[1].split("\n## ", 1)[0]
+    rows = {}
+    for line in section.splitlines():
+        m = re.match(r"^\| `(\w+)` \| ([\d/]+) \| ([\d/, ]+) \| .+ \| (\d) \|$", line)
+        if m:
+            rows[m[1]] = (Fraction(m[2]), tuple(Fraction(o.strip()) for o in m[3].split(",")), int(m[4]))
+    return rows
+
+
+def feet_down(g):
+    """The fewest feet on the ground over a cycle, from the page's rule (leg i in stance while its phase < duty)."""
+    t = (np.arange(720) + 0.5) / 720  # sample mid-way between the multiples of 1/720 a gait's events fall on
+    return int((g.phase(t, 1.0) < g.duty).sum(axis=1).min())
+
+
+def gait_table_problems(registry):
+    """What docs/hexapod.md's gait table says that the gaits of ``registry`` (name -> Gait) do not."""
+    rows = gait_table()
+    problems = [f"{name} is not in the table" for name in registry if name not in rows]
+    problems += [f"{name} is not a gait" for name in rows if name not in registry]
+    for name, g in registry.items():
+        if name not in rows:
+            continue
+        duty, offsets, down = rows[name]
+        if abs(float(duty) - g.duty) > 1e-12:
+            problems.append(f"{name}: duty {duty}, the gait's is {g.duty}")
+        if len(offsets) != 6 or np.abs(np.array(offsets, dtype=float) - g.offsets).max() > 1e-12:
+            problems.append(f"{name}: offsets {[str(o) for o in offsets]}, the gait's are {list(g.offsets)}")
+        if down != feet_down(g):
+            problems.append(f"{name}: {down} feet down, the gait keeps at least {feet_down(g)}")
+    return problems
+
+
+@checks("hexapod.md")
+def test_the_gait_table_is_the_gait_registry():
+    from cosim.hexapod.gait import GAITS
+
+    assert len(gait_table()) == len(GAITS) >= 4
+    assert gait_table_problems(GAITS) == []
+
+
+def test_a_gait_added_to_the_registry_shows_up_in_the_table_check(monkeypatch):
+    from cosim.hexapod import gait
+
+    monkeypatch.setitem(gait.GAITS, "crawl", gait.Gait("crawl", 0.75, (0.0, 0.25, 0.5, 0.5, 0.75, 0.0)))
+    assert gait_table_problems(gait.GAITS) == ["crawl is not in the table"]
+    monkeypatch.setitem(gait.GAITS, "tripod", gait.Gait("tripod", 0.6, gait.GAITS["tripod"].offsets))
+    assert "tripod: duty 1/2, the gait's is 0.6" in gait_table_problems(gait.GAITS)
+
+
+@checks("hexapod.md")
+def test_walk_and_payload_defaults():
+    from cosim.hexapod import payload
+    from cosim.hexapod.gait import WalkCommand
+    from cosim.report.sections_hexapod import COMMAND
+
+    command = WalkCommand()
+    (stride,) = shown("hexapod.md", r"`--stride` \(mm; default {N}\)")
+    assert_shown(stride, 1e3 * command.stride, "default stride")
+    (cycles,) = shown("hexapod.md", r"`--cycles` \(default {N}\)")
+    assert_shown(cycles, command.cycles, "default cycles")
+    speed, stride, cycles = shown("hexapod.md", r"at the default commands \({N} mm/s, stride {N} mm, (one) cycle\)")
+    assert_shown(speed, 1e3 * COMMAND.speed, "speed of the inertial-force table")
+    assert_shown(stride, 1e3 * COMMAND.stride, "stride of the inertial-force table")
+    assert cycles == "one" and COMMAND.cycles == 1
+    (start,) = shown("hexapod.md", r"`--body-mass`; {N} kg if it is 0\)")
+    assert_shown(start, payload.MIN_START_KG, "first mass of the payload search")
+    grams, percent = shown("hexapod.md", r"\(default {N} g or {N} %\)")
+    assert_shown(grams, 1e3 * payload.tolerance(0.0), "payload tolerance, absolute")
+    assert_shown(percent, 100 * payload.tolerance(1e6) / 1e6, "payload tolerance, relative")
+
+
+@checks("hexapod.md")
+def test_the_robot_file_defaults(tmp_path):
+    from cosim.hexapod.robot import DEFAULT_ROBOT, load_robot
+
+    default = load_robot()
+    # The same six mounts with nothing else: what is left out takes the page's defaults.
+    mounts = tomllib.loads(pathlib.Path(DEFAULT_ROBOT).read_text(encoding="utf-8"))["legs"]
+    bare = tmp_path / "bare.toml"
+    bare.write_text("[body]\nmass = 1.0\n" + "".join(
+        "[[legs]]\nmount = {{ x = {x!r}, y = {y!r}, z = {z!r}, yaw = {yaw!r} }}\n".format(**leg["mount"])
+        for leg in mounts), encoding="utf-8")
+    robot = load_robot(bare)
+    rows = {m[0]: m[1] for m in re.findall(r"^\| `(?:\[\w+\] )?(\w+)` \| .* \| (.*) \|$",
+                                           (DOCS / "hexapod.md").read_text(encoding="utf-8"), re.M)}
+    assert_shown(rows["height"], robot.stance_height, "[stance] height")
+    for rl in robot.legs:
+        hip = rl.mount.transform()[:2, 3]
+        assert_shown(rows["foot_radius"], float(np.hypot(*(np.array(rl.neutral) - hip))), "[stance] foot_radius")
+        assert rows["lengths"] == "the study's `[{:.2f}, {:.2f}, {:.2f}]`".format(*rl.leg.lengths)
+    assert [rl.name for rl in robot.legs] == [f"leg{i}" for i in range(1, 7)] and rows["name"] == "`leg{i}`"
+    # "six copies of the study's 50/100/100 mm leg ... front and rear legs angled 45°"
+    (mm,) = shown("hexapod.md", r"six copies of the study's (\d+/\d+/\d+) mm leg")
+    assert all(mm == "/".join(f"{1e3 * x:.0f}" for x in rl.leg.lengths) for rl in default.legs)
+    (angle,) = shown("hexapod.md", r"with their legs angled {N}°")
+    corners = [rl for rl in default.legs if abs(rl.mount.x) > 1e-9]
+    assert len(corners) == 4
+    for rl in corners:  # off the sideways direction (yaw 0 left, pi right) by the angle the page gives
+        off = math.degrees(abs(math.remainder(rl.mount.yaw, math.pi)))
+        assert_shown(angle, off, f"{rl.name}'s angle")
+
+
+# -- design sweeps (docs/sweeps.md) -----------------------------------------------------------------
+
+def sweep_rows():
+    """{file: (what, points)} of docs/sweeps.md's table of shipped sweep files."""
+    rows = re.findall(r"^\| `(\w+\.toml)` \| (.+) \| (\d+) \|$", (DOCS / "sweeps.md").read_text(encoding="utf-8"), re.M)
+    return {name: (what, int(n)) for name, what, n in rows}
+
+
+def points_of(data):
+    """The number of points of a sweep file's table, counted from the file: grid product times samples."""
+    n = math.prod(len(v) for v in data.get("grid", {}).values())
+    return n * data.get("samples", {}).get("n", 1)
+
+
+@checks("sweeps.md")
+def test_the_sweep_table_lists_every_shipped_sweep_and_its_points():
+    rows = sweep_rows()
+    files = {p.name: tomllib.loads(p.read_text(encoding="utf-8")) for p in (ROOT / "sweeps").glob("*.toml")}
+    assert rows.keys() == files.keys(), "docs/sweeps.md: the table is not the list of sweeps/*.toml"
+    for name, (what, n) in rows.items():
+        data = files[name]
+        assert n == points_of(data), f"docs/sweeps.md: {name} has {points_of(data)} points, not {n}"
+        grid = data.get("grid", {})
+        span = re.search(r"over (\d+)-(\d+) mm", what)
+        if span:  # every swept length over that span, in mm
+            lengths = [1e3 * np.array(v) for k, v in grid.items() if re.fullmatch(r"L\d", k)]
+            assert lengths, name
+            for v in lengths:
+                assert (f"{v.min():.0f}", f"{v.max():.0f}") == span.groups(), name
+        steps = re.search(r"in {N} mm steps".replace("{N}", NUMBER), what)
+        if steps:
+            for v in (1e3 * np.array(v) for k, v in grid.items() if re.fullmatch(r"L\d", k)):
+                assert_shown(steps[1], float(np.diff(v).max()), f"{name} step")
+                assert np.ptp(np.diff(v)) < 1e-9
+        seed = re.search(r"seed (\d+)", what)
+        if seed:
+            assert int(seed[1]) == data["samples"]["seed"], name
+
+
+@checks("sweeps.md")
+@pytest.mark.fmu
+def test_the_shipped_sweeps_and_the_pages_example_load(leg_fmu, dyn_fmu, monkeypatch):
+    from cosim.sweep import spec
+
+    monkeypatch.chdir(ROOT)  # the files' FMU paths are relative to where a sweep runs
+    for name, (_, n) in sweep_rows().items():
+        assert len(spec.load(f"sweeps/{name}").points) == n, name
+    text = (DOCS / "sweeps.md").read_text(encoding="utf-8")
+    example = tomllib.loads(text.split("## The sweep file", 1)[1].split("```toml\n", 1)[1].split("```", 1)[0])
+    assert len(spec.from_dict(example).points) == points_of(example)
+
+
+@checks("sweeps.md")
+def test_the_connect_timeout_default():
+    from cosim.app import cli
+
+    (timeout,) = shown("sweeps.md", r"`--connect-timeout` seconds \(default {N}\)")
+    args = cli.build_parser().parse_args(["sweep", "sweeps/leg_lhs.toml", "--out", "x"])
+    assert_shown(timeout, args.connect_timeout, "--connect-timeout")
+
+
+# -- make bench (docs/performance.md) -----------------------------------------------------------------
+
+@checks("performance.md")
+def test_what_the_bench_runs_and_its_goals():
+    import ast
+
+    source = (ROOT / "bench" / "run_bench.py").read_text(encoding="utf-8")
+    (full,) = [ast.literal_eval(node.value) for node in ast.walk(ast.parse(source))
+               if isinstance(node, ast.Assign) and [getattr(t, "id", None) for t in node.targets] == ["FULL"]]
+    step_ms, duration = shown("performance.md", r"on the kinematic leg FMU with a {N} ms step over {N} s")
+    assert_shown(step_ms, 1e3 * float(re.search(r'"--step", type=float, default=([\d.e-]+)', source)[1]), "step")
+    assert_shown(duration, full["duration"], "timed duration")
+    (memory,) = shown("performance.md", r"the peak memory of a {N} s run")
+    assert_shown(memory, full["memory_duration"], "memory run")
+    # The goals the bench prints beside its ratios, and the page's.
+    targets = dict(re.findall(r"ratio (\S+) \(.*?target <= ([\d.]+)", source))
+    assert targets.keys() == {"1/2", "6/1", "1c/3", "1c/4"}
+    (r12,) = shown("performance.md", r"below 1: both masters should beat fmpy's own loop; ≤ {N}")
+    (r1c3,) = shown("performance.md", r"compiled/C limit \(ratio 1c/3\) ≤ {N}")
+    (r61,) = shown("performance.md", r"six legs / one leg \(ratio 6/1\) ≤ {N}")
+    assert (r12, r61, r1c3) == (targets["1/2"], targets["6/1"], targets["1c/3"])
+    assert targets["1c/4"] == "1"
+    assert "compiled (closed loop, damping and limits included) ≤ Ecos (open loop)" in page_text("performance.md")

@@ -14,6 +14,7 @@ from cosim.engine import master, results
 from cosim.figures import leg as draw
 from cosim.fmi import params as fmu_params
 from cosim.leg import trajectory
+from cosim.leg.description import Leg
 
 pytestmark = pytest.mark.fmu  # draws runs of the built FMUs
 
@@ -38,7 +39,7 @@ def test_centres_of_mass_drawn_where_pinocchio_puts_them(dyn_run):
     for q in np.random.default_rng(4).uniform(-np.pi, np.pi, (20, 3)):
         pin.forwardKinematics(model, data, q)
         ref = np.array([data.oMi[j].act(model.inertias[j].lever) for j in (1, 2, 3)])
-        np.testing.assert_allclose(fmu_params.com_positions(q, (P["L1"], P["L2"], P["L3"]), coms), ref, atol=1e-15)
+        np.testing.assert_allclose(fmu_params.com_positions(q, Leg((P["L1"], P["L2"], P["L3"])), coms), ref, atol=1e-15)
 
 
 def test_body_coms_is_none_for_the_kinematic_leg(leg_fmu):
@@ -68,7 +69,7 @@ def test_draw_leg_puts_the_links_between_the_fmu_joint_origins(dyn_run):
     ax = fig.add_subplot(projection="3d")
     k = len(dyn_run.time) // 2
     pts = np.array([np.zeros(3), dyn_run.knee[k], dyn_run.ankle[k], dyn_run.foot[k]])
-    draw.draw_leg(ax, dyn_run.q[k], dyn_run.meta["lengths_m"], frames=True, points=pts, base=False)
+    draw.draw_leg(ax, dyn_run.q[k], Leg(dyn_run.meta["lengths_m"]), frames=True, points=pts, base=False)
     # Joint markers (3) and the foot marker sit on the FMU's joint origins, in mm.
     markers = np.array([c._offsets3d for c in ax.collections if hasattr(c, "_offsets3d")])[:4, :, 0]
     np.testing.assert_allclose(markers, 1e3 * pts, atol=1e-9)
@@ -87,7 +88,14 @@ def test_torque_figure_only_for_a_dynamic_run(leg_fmu, tmp_path):
     assert not results.has_torques(ideal)
     written = results.write_results(ideal, tmp_path, writers=figures.run_writers(plot=True))
     assert "torques.png" not in [pathlib.Path(p).name for p in written]
-    np.testing.assert_allclose(fmu_params.stall_torques(str(DYN_FMU)), [1.08, 1.08, 1.08])
+    # The servo's datasheet (MG996R: 11 kgf cm at 6 V, i.e. 11 * 9.80665e-2 N m), which the model rounds to
+    # 10 mN m; and the FMU's start values as fmpy reads them, not through fmu_params.
+    from fmpy import read_model_description
+
+    starts = {v.name: float(v.start) for v in read_model_description(str(DYN_FMU)).modelVariables if v.start}
+    stall = fmu_params.stall_torques(str(DYN_FMU))
+    np.testing.assert_array_equal(stall, [starts[f"tau_stall_{j}"] for j in (1, 2, 3)])
+    np.testing.assert_allclose(stall, 11 * 9.80665e-2, atol=5e-3)
 
 
 def test_cli_draws_the_leg_of_the_dynamic_fmu(tmp_path):

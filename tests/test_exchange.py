@@ -27,6 +27,7 @@ from cosim.fmi import leg_fmu as leg_names
 from cosim.fmi.fmu import CoSimulationFMU
 from cosim.leg import kinematics as kin
 from cosim.leg import trajectory
+from cosim.leg.description import STUDY_LEG, Leg
 
 pytestmark = pytest.mark.fmu  # runs the built FMUs (through the command line or by path)
 
@@ -128,9 +129,9 @@ def test_all_three_hold_the_input_over_the_step_that_follows_it():
     path = fmu_path(LEG)
     n = 400
     U = command_profile(n, seed=5)
-    exact = np.vstack([kin.STUDY_Q0, kin.STUDY_Q0 + H * np.cumsum(U, axis=0)])
+    exact = np.vstack([STUDY_LEG.q0, STUDY_LEG.q0 + H * np.cumsum(U, axis=0)])
     names = list(leg_names.JOINT_ANGLES)
-    shifted = np.vstack([kin.STUDY_Q0, kin.STUDY_Q0 + H * np.cumsum(np.vstack([np.zeros(3), U[:-1]]), axis=0)])
+    shifted = np.vstack([STUDY_LEG.q0, STUDY_LEG.q0 + H * np.cumsum(np.vstack([np.zeros(3), U[:-1]]), axis=0)])
     assert np.abs(shifted - exact).max() > 1e-5
     for got in (run_our_driver(path, U, names),
                 ecos.run_fmu(path, dict(zip(COMMANDS, U.T)), names, H, n).stack(names),
@@ -158,14 +159,14 @@ def test_controller_fmu_is_the_inverse_jacobian_solve():
     for _ in range(50):
         L = rng.uniform(0.04, 0.15, size=3)
         q = rng.uniform(-np.pi, np.pi, size=3)
-        if abs(kin.det_linear_jacobian(q, L)) < 1e-2 * L[1] * L[2] * L.sum():
+        if abs(kin.det_linear_jacobian(q, Leg(L))) < 1e-2 * L[1] * L[2] * L.sum():
             continue  # near a singular configuration the solve itself is ill-conditioned
         v = rng.uniform(-0.05, 0.05, size=3)
         with CoSimulationFMU(path, start_values=dict(zip(leg_names.LENGTHS, L))) as fmu:
             fmu.writer(names_in)(np.r_[q, v])
             qdot = fmu.get(COMMANDS)
             det = fmu.get(["det_Jv"])[0]
-        Jv = kin.linear_jacobian(q, L)
+        Jv = kin.linear_jacobian(q, Leg(L))
         np.testing.assert_allclose(qdot, np.linalg.solve(Jv, v), rtol=1e-9, atol=1e-12)
         np.testing.assert_allclose(Jv @ qdot, v, rtol=0, atol=1e-12)
         assert det == pytest.approx(np.linalg.det(Jv), rel=1e-9)
@@ -177,12 +178,12 @@ def test_controller_fmu_is_the_inverse_jacobian_solve():
 def test_each_controller_length_changes_its_commands(index):
     path = fmu_path(CONTROLLER)
     q, v = np.array([0.3, 0.6, 1.8]), np.array([0.01, -0.02, 0.015])
-    L = np.array(kin.STUDY_LENGTHS)
+    L = np.array(STUDY_LEG.lengths)
     L[index] += 0.03
     with CoSimulationFMU(path, start_values={**dict(zip(leg_names.LENGTHS, L)), **dict(zip(["q_1", "q_2", "q_3"], q)),
                                              "foot_vx_des": v[0], "foot_vy_des": v[1], "foot_vz_des": v[2]}) as fmu:
         qdot = fmu.get(COMMANDS)
-    np.testing.assert_allclose(qdot, np.linalg.solve(kin.linear_jacobian(q, L), v), rtol=1e-9)
+    np.testing.assert_allclose(qdot, np.linalg.solve(kin.linear_jacobian(q, Leg(L)), v), rtol=1e-9)
     assert np.abs(qdot - np.linalg.solve(kin.linear_jacobian(q), v)).max() > 1e-3
 
 
@@ -198,7 +199,7 @@ TRAJ_OUT = ["foot_x_des", "foot_y_des", "foot_z_des", "foot_vx_des", "foot_vy_de
 def test_trajectory_fmu_is_the_python_stroke(params):
     path = fmu_path(TRAJECTORY)
     defaults = {"speed": 0.02, "stroke": 0.04, "dir_x": 1.0, "dir_y": 0.0, "dir_z": 0.0,
-                **dict(zip(("x_start", "y_start", "z_start"), kin.foot_position(kin.STUDY_Q0)))}
+                **dict(zip(("x_start", "y_start", "z_start"), kin.foot_position(STUDY_LEG.q0)))}
     p = {**defaults, **params}
     p0 = np.array([p["x_start"], p["y_start"], p["z_start"]])
     ref = trajectory.stroke(p0, p["stroke"], p["speed"], direction=(p["dir_x"], p["dir_y"], p["dir_z"]))
@@ -224,14 +225,13 @@ def stroke_ssp():
     return str(STROKE_SSP)
 
 
-def master_run(delayed, step=H, q0=None, speed=0.02, stroke=0.04, direction=(1.0, 0.0, 0.0),
-               lengths=kin.STUDY_LENGTHS):
+def master_run(delayed, step=H, leg=STUDY_LEG, speed=0.02, stroke=0.04, direction=(1.0, 0.0, 0.0)):
     """The Python master on the stroke with the study's open-loop controller, optionally one step late (Ecos's scheme)."""
-    controller = InverseJacobianController(lengths)
+    controller = InverseJacobianController(leg)
     if delayed:
         controller = ecos.OneStepDelay(controller)
     return master.simulate(fmu_path(LEG), lambda p0: trajectory.stroke(p0, stroke, speed, direction=direction),
-                           step=step, q0=q0, lengths=lengths, controller=controller)
+                           step=step, leg=leg, controller=controller)
 
 
 FOOT = ["leg::foot_x", "leg::foot_y", "leg::foot_z"]
@@ -256,9 +256,9 @@ def test_ssp_says_step_size_stop_time_and_parameters():
     assert set(s.connections) == set(ssp.CLOSED_LOOP_CONNECTIONS)
     traj = s.component("trajectory").parameters
     np.testing.assert_allclose([traj["x_start"], traj["y_start"], traj["z_start"]],
-                               kin.foot_position(kin.STUDY_Q0), atol=0)
-    assert s.component("leg").parameters["knee.phi"] == kin.STUDY_Q0[1]
-    assert s.component("controller").parameters["L2"] == kin.STUDY_LENGTHS[1]
+                               kin.foot_position(STUDY_LEG.q0), atol=0)
+    assert s.component("leg").parameters["knee.phi"] == STUDY_LEG.q0[1]
+    assert s.component("controller").parameters["L2"] == STUDY_LEG.lengths[1]
 
 
 @pytest.mark.ecos
@@ -294,7 +294,7 @@ def test_the_gap_to_the_undelayed_master_is_the_delay_first_order_in_the_step(tm
 def test_ssp_parameters_take_effect_in_ecos(tmp_path):
     """Initial angles, speed, stroke and direction written into the SSD change the Ecos run as they change the master's."""
     q0 = np.deg2rad([80.0, 40.0, 100.0])
-    kw = dict(q0=q0, speed=0.03, stroke=0.03, direction=(0.6, 0.8, -0.3))
+    kw = dict(leg=STUDY_LEG.replace(q0=q0), speed=0.03, stroke=0.03, direction=(0.6, 0.8, -0.3))
     path = tmp_path / "other.ssp"
     ssp.write_ssp(path, ssp.closed_loop(step=H, duration=1.0, **kw), {
         "leg": fmu_path(LEG), "controller": fmu_path(CONTROLLER), "trajectory": fmu_path(TRAJECTORY)})
@@ -308,13 +308,13 @@ def test_ssp_parameters_take_effect_in_ecos(tmp_path):
 @pytest.mark.ecos
 def test_ssp_link_lengths_take_effect_in_ecos(tmp_path):
     """Lengths in the SSD reach both the leg and the controller (Ecos sets them in Initialization Mode)."""
-    L = (0.06, 0.12, 0.09)
+    L = Leg((0.06, 0.12, 0.09))
     path = tmp_path / "lengths.ssp"
-    ssp.write_ssp(path, ssp.closed_loop(step=H, duration=0.5, lengths=L), {
+    ssp.write_ssp(path, ssp.closed_loop(step=H, duration=0.5, leg=L), {
         "leg": fmu_path(LEG), "controller": fmu_path(CONTROLLER), "trajectory": fmu_path(TRAJECTORY)})
     run = ecos.run_ssp(str(path), identifiers=FOOT)
-    np.testing.assert_allclose(run.stack(FOOT)[0], kin.foot_position(kin.STUDY_Q0, L), atol=1e-12)
-    np.testing.assert_allclose(run.stack(FOOT), master_run(True, lengths=L).foot[:501], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(run.stack(FOOT)[0], kin.foot_position(STUDY_LEG.q0, L), atol=1e-12)
+    np.testing.assert_allclose(run.stack(FOOT), master_run(True, leg=L).foot[:501], rtol=0, atol=1e-9)
 
 
 @pytest.mark.ecos

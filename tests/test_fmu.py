@@ -12,6 +12,7 @@ from fmpy.validation import validate_fmu
 
 from cosim.fmi.fmu import CoSimulationFMU
 from cosim.leg import kinematics as kin
+from cosim.leg.description import Leg
 
 INPUTS = ["qdot_cmd_1", "qdot_cmd_2", "qdot_cmd_3"]
 OUTPUTS = ["q_1", "q_2", "q_3", "foot_x", "foot_y", "foot_z",
@@ -71,7 +72,7 @@ def test_outputs_equal_python_forward_kinematics(leg_fmu, q):
 
 
 def test_constant_joint_speeds_integrate_exactly_and_foot_follows(leg_fmu):
-    q0 = np.array(kin.STUDY_Q0)
+    q0 = np.array(kin.STUDY_LEG.q0)
     w = np.array([0.4, -0.3, 0.25])
     h, n = 1e-3, 500
     with CoSimulationFMU(leg_fmu) as fmu:
@@ -88,32 +89,32 @@ def test_constant_joint_speeds_integrate_exactly_and_foot_follows(leg_fmu):
 def test_default_start_values_are_the_studys_initial_configuration(leg_fmu):
     md = read_model_description(leg_fmu)
     by_name = {v.name: v for v in md.modelVariables}
-    np.testing.assert_allclose([float(by_name[n].start) for n in STARTS], kin.STUDY_Q0, atol=1e-15)
-    np.testing.assert_allclose([float(by_name[n].start) for n in PARAMETERS], kin.STUDY_LENGTHS, atol=1e-15)
+    np.testing.assert_allclose([float(by_name[n].start) for n in STARTS], kin.STUDY_LEG.q0, atol=1e-15)
+    np.testing.assert_allclose([float(by_name[n].start) for n in PARAMETERS], kin.STUDY_LEG.lengths, atol=1e-15)
     with CoSimulationFMU(leg_fmu) as fmu:
-        np.testing.assert_allclose(fmu.get(OUTPUTS[3:6]), kin.foot_position(kin.STUDY_Q0), atol=1e-9)
+        np.testing.assert_allclose(fmu.get(OUTPUTS[3:6]), kin.foot_position(kin.STUDY_LEG.q0), atol=1e-9)
 
 
 @pytest.mark.parametrize("index", range(3))
 def test_each_initial_angle_start_value_changes_the_run(leg_fmu, index):
-    q = np.array(kin.STUDY_Q0)
+    q = np.array(kin.STUDY_LEG.q0)
     q[index] += 0.3
     with CoSimulationFMU(leg_fmu, start_values={STARTS[index]: q[index]}) as fmu:
         y = fmu.get(OUTPUTS)
     np.testing.assert_allclose(y[0:3], q, atol=1e-15)
     np.testing.assert_allclose(y[3:6], kin.foot_position(q), atol=1e-9)
-    assert np.linalg.norm(y[3:6] - kin.foot_position(kin.STUDY_Q0)) > 1e-3
+    assert np.linalg.norm(y[3:6] - kin.foot_position(kin.STUDY_LEG.q0)) > 1e-3
 
 
 @pytest.mark.parametrize("index", range(3))
 def test_each_link_length_parameter_changes_the_run(leg_fmu, index):
-    L = np.array(kin.STUDY_LENGTHS)
+    L = np.array(kin.STUDY_LEG.lengths)
     L[index] = 0.12 + 0.01 * index
     q = np.deg2rad([30.0, 20.0, 60.0])
     start = {PARAMETERS[index]: L[index], **dict(zip(STARTS, q))}
     with CoSimulationFMU(leg_fmu, start_values=start) as fmu:
         y = fmu.get(OUTPUTS)
-    np.testing.assert_allclose(y[3:6], kin.foot_position(q, L), atol=1e-9)
+    np.testing.assert_allclose(y[3:6], kin.foot_position(q, Leg(L)), atol=1e-9)
     assert np.linalg.norm(y[3:6] - kin.foot_position(q)) > 1e-3
 
 
@@ -123,7 +124,7 @@ def test_fmpy_simulate_fmu_runs_the_fmu_on_its_own(leg_fmu):
                       dtype=[("time", float), ("qdot_cmd_1", float), ("qdot_cmd_2", float), ("qdot_cmd_3", float)])
     res = simulate_fmu(leg_fmu, fmi_type="CoSimulation", stop_time=1.0, output_interval=0.01,
                        input=inputs, output=OUTPUTS)
-    q_end = np.array(kin.STUDY_Q0) + np.array([0.2, 0.0, -0.1])
+    q_end = np.array(kin.STUDY_LEG.q0) + np.array([0.2, 0.0, -0.1])
     np.testing.assert_allclose([res["q_1"][-1], res["q_2"][-1], res["q_3"][-1]], q_end, atol=1e-9)
     np.testing.assert_allclose([res["foot_x"][-1], res["foot_y"][-1], res["foot_z"][-1]],
                                kin.foot_position(q_end), atol=1e-9)

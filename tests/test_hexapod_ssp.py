@@ -18,7 +18,8 @@ import numpy as np
 import pytest
 from lxml import etree
 
-from conftest import ROOT, built, run_cli
+from conftest import FMU_PATHS, ROOT, built, run_cli
+from cosim import tables
 from cosim.control.resolved_rate import ClosedParams, ResolvedRateController, closed_command
 from cosim.exchange import ecos, ssp
 from cosim.fmi.fmu import CoSimulationFMU
@@ -26,13 +27,14 @@ from cosim.hexapod import gait
 from cosim.hexapod.robot import Mount, load_robot
 from cosim.hexapod.walk import walk
 from cosim.leg import kinematics as kin
+from cosim.leg.description import STUDY_LEG, Leg
 
 pytestmark = pytest.mark.fmu
 
 FMUS = ROOT / "fmus"
-GAIT = FMUS / "HexapodLegGait.fmu"
-CLOSED = FMUS / "HexapodLegClosedController.fmu"
-LEG = FMUS / "HexapodLeg.fmu"
+GAIT = FMU_PATHS["HexapodLegGait"]
+CLOSED = FMU_PATHS["HexapodLegClosedController"]
+LEG = FMU_PATHS["HexapodLeg"]
 TRIPOD_SSP = FMUS / "HexapodTripod.ssp"
 
 POSITIONS = [f"leg{i}_foot_{a}_des" for i in range(1, 7) for a in "xyz"]
@@ -146,6 +148,25 @@ CONTROLLER_IN = ["q_1", "q_2", "q_3", "foot_x", "foot_y", "foot_z", "foot_x_des"
 CONTROLLER_OUT = ["qdot_cmd_1", "qdot_cmd_2", "qdot_cmd_3", "sigma_min", "damping", "speed_scale"]
 
 
+@functools.cache
+def closed_fmu_defaults():
+    """The closed controller FMU's parameters and their start values, as fmpy reads its modelDescription."""
+    md = fmpy.read_model_description(built(CLOSED))
+    return {v.name: float(v.start) for v in md.modelVariables if v.causality == "parameter"}
+
+
+def test_closed_controller_fmu_defaults_are_the_table_and_the_study_leg():
+    """What rumoca compiled from the generated Modelica: the lengths of the study's leg and the closed
+    law's defaults of cosim.tables, which are also the Python law's and the SSP's."""
+    expected = {**dict(zip(("L1", "L2", "L3"), STUDY_LEG.lengths)),
+                **{fmu: getattr(tables.CLOSED, name) for name, fmu in tables.CLOSED_FMU_PARAMETERS.items()}}
+    assert closed_fmu_defaults() == expected
+    law = ResolvedRateController()
+    assert (tuple(law.gain), law.sigma_0, law.lambda_max, tuple(law.speed_limit)) == (
+        (tables.CLOSED.gain,) * 3, tables.CLOSED.sigma_0, tables.CLOSED.lambda_max, (tables.CLOSED.speed_limit,) * 3)
+    assert ssp.CLOSED_CONTROLLER_DEFAULTS == {k: expected[k] for k in tables.CLOSED_FMU_PARAMETERS.values()}
+
+
 def controller_fmu(inputs, params):
     with CoSimulationFMU(built(CLOSED), start_values=params) as f:
         f.writer(CONTROLLER_IN)(np.asarray(inputs, dtype=float))
@@ -154,6 +175,7 @@ def controller_fmu(inputs, params):
 
 def test_closed_controller_fmu_is_the_python_law_and_the_damped_least_squares():
     rng = np.random.default_rng(15)
+    limit = closed_fmu_defaults()["speed_limit"]  # not set below: the FMU's own default acts
     counts = {"exact": 0, "damped": 0, "speed_limited": 0}
     for n in range(240):
         L = rng.uniform(0.04, 0.15, size=3)
@@ -161,19 +183,19 @@ def test_closed_controller_fmu_is_the_python_law_and_the_damped_least_squares():
         q = rng.uniform(-np.pi, np.pi, size=3)
         if n % 4 == 0:
             q[2] = rng.uniform(-0.06, 0.06)  # nearly stretched: sigma_min below sigma_0, damping acts
-        x = kin.foot_position(q, L)
+        x = kin.foot_position(q, Leg(L))
         x_d = x + rng.normal(0.0, 0.01, size=3)
         xdot_d = rng.normal(0.0, 0.05, size=3)
         got = controller_fmu(np.r_[q, x, x_d, xdot_d], {"L1": L[0], "L2": L[1], "L3": L[2], "K": K})
-        ref, diag = closed_command(q, x, x_d, xdot_d, ClosedParams(L, K, 1e-3, 5.0, NO_ANGLE_LIMITS))
+        ref, diag = closed_command(q, x, x_d, xdot_d, ClosedParams(L, K, 1e-3, limit, NO_ANGLE_LIMITS))
         np.testing.assert_allclose(got[:3], ref, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(got[3:], diag[:3], rtol=1e-12, atol=1e-15)
         # numpy's own: J^T (J J^T + lambda^2 I)^-1 v, scaled to the speed limit.
-        J = kin.linear_jacobian(q, L)
+        J = kin.linear_jacobian(q, Leg(L))
         v = xdot_d + K * (x_d - x)
         lam = got[4]
         qdot = J.T @ np.linalg.solve(J @ J.T + lam ** 2 * np.eye(3), v)
-        qdot *= min(1.0, 5.0 / np.abs(qdot).max())
+        qdot *= min(1.0, limit / np.abs(qdot).max())
         np.testing.assert_allclose(got[:3], qdot, rtol=1e-7, atol=1e-9)
         assert got[3] == pytest.approx(np.linalg.svd(J, compute_uv=False).min(), rel=1e-9, abs=1e-15)
         counts["damped" if lam > 0 else "speed_limited" if got[5] < 1 else "exact"] += 1
@@ -186,7 +208,7 @@ def test_each_closed_controller_parameter_takes_effect(name, value):
     q = np.array([1.2, 0.4, 0.3])
     x = kin.foot_position(q)
     inputs = np.r_[q, x, x + [0.004, -0.003, 0.002], [0.01, 0.02, -0.01]]
-    defaults = {"L1": 0.05, "L2": 0.10, "L3": 0.10, "K": 25.0, "sigma_0": 0.01, "lambda_max": 0.005, "speed_limit": 5.0}
+    defaults = closed_fmu_defaults()  # the table's (test_closed_controller_fmu_defaults_are_the_table_...)
     p = {**defaults, name: value}
     if name == "lambda_max":
         p["sigma_0"] = 0.2  # damping acts only below sigma_0
@@ -259,7 +281,12 @@ def test_tripod_ssp_carries_step_stop_time_and_every_parameter():
         np.testing.assert_array_equal([leg["hip.phi"], leg["knee.phi"], leg["ankle.phi"]], plan.q0[i - 1])
         ctrl = s.component(f"controller{i}").parameters
         assert [leg["L1"], leg["L2"], leg["L3"]] == [ctrl["L1"], ctrl["L2"], ctrl["L3"]] == list(rl.leg.lengths)
-        assert {k: ctrl[k] for k in ssp.CLOSED_CONTROLLER_DEFAULTS} == ssp.CLOSED_CONTROLLER_DEFAULTS
+        # The law's defaults as the table has them and as the FMU was compiled with them (not the SSP
+        # builder's own dict); the Ecos test below checks the walk they give against our master's.
+        fmu_defaults = closed_fmu_defaults()
+        for name, fmu_name in tables.CLOSED_FMU_PARAMETERS.items():
+            assert ctrl[fmu_name] == getattr(tables.CLOSED, name) == fmu_defaults[fmu_name], fmu_name
+        assert ctrl["K"] * s.step < 1.0  # stable under Ecos's one-step delay (hexapod_system's check)
 
 
 # -- Ecos runs the file alone; our master with Ecos's delay draws the same feet ------------------------
@@ -277,9 +304,12 @@ def to_world(robot, plan, foot_leg):
 
 @functools.cache
 def master_walk(step, delayed):
-    """Our master's walk with the FMU's law (cosim's closed law, angle limits out of reach), Ecos's delay or none."""
+    """Our master's walk with the FMU's law (cosim's closed law, angle limits out of reach), Ecos's delay or none.
+
+    The gain is the table's: the SSP must carry it for Ecos's walk to equal this one.
+    """
     def make(leg, h):
-        law = ResolvedRateController(leg.lengths, gain=25.0, step=h, joint_limits=NO_ANGLE_LIMITS)
+        law = ResolvedRateController(leg.replace(qlim=NO_ANGLE_LIMITS), gain=tables.CLOSED.gain, step=h)
         return ecos.OneStepDelay(law) if delayed else law
 
     return walk(load_robot(), gait.GAITS["tripod"], gait.WalkCommand(), built(LEG), step=step, controller=make)

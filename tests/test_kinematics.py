@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from cosim.leg import kinematics as kin
+from cosim.leg.description import Leg
 
 RNG = np.random.default_rng(20221020)
 RANDOM_Q = RNG.uniform(-np.pi, np.pi, size=(50, 3))
@@ -29,7 +30,7 @@ def trans(x, y, z):
 
 def test_dh_transform_is_the_product_of_elementary_motions():
     for q, L in zip(RANDOM_Q, RANDOM_L):
-        for row, th in zip(kin.dh_table(L), q):
+        for row, th in zip(kin.dh_table(Leg(L)), q):
             expected = rot_z(th) @ trans(0, 0, row.d) @ trans(row.a, 0, 0) @ rot_x(row.alpha)
             np.testing.assert_allclose(kin.dh_transform(row, th), expected, atol=1e-15)
 
@@ -39,20 +40,20 @@ def test_foot_position_matches_the_studys_closed_form():
         t1, t2, t3 = q
         sigma = L1 + L3 * np.cos(t2 + t3) + L2 * np.cos(t2)
         expected = [np.cos(t1) * sigma, np.sin(t1) * sigma, -L3 * np.sin(t2 + t3) - L2 * np.sin(t2)]
-        np.testing.assert_allclose(kin.foot_position(q, (L1, L2, L3)), expected, atol=1e-15)
+        np.testing.assert_allclose(kin.foot_position(q, Leg((L1, L2, L3))), expected, atol=1e-15)
 
 
 def test_jacobian_at_the_initial_configuration_reproduces_the_study_table():
     study_mm = np.array([[-37.67, 0, 0], [0, -140.88, -64.27], [0, 12.32, 76.60]])
-    Jv_mm = 1e3 * kin.linear_jacobian(kin.STUDY_Q0)
+    Jv_mm = 1e3 * kin.linear_jacobian(kin.STUDY_LEG.q0)
     np.testing.assert_allclose(Jv_mm, study_mm, atol=0.01)
-    J = kin.geometric_jacobian(kin.STUDY_Q0)
+    J = kin.geometric_jacobian(kin.STUDY_LEG.q0)
     np.testing.assert_allclose(J[3:], [[0, -1, -1], [0, 0, 0], [1, 0, 0]], atol=1e-12)
 
 
 @pytest.mark.parametrize("i", range(len(RANDOM_Q)))
 def test_linear_jacobian_equals_finite_differences_of_forward_kinematics(i):
-    q, L = RANDOM_Q[i], RANDOM_L[i]
+    q, L = RANDOM_Q[i], Leg(RANDOM_L[i])
     h = 1e-6
     fd = np.column_stack([
         (kin.foot_position(q + h * e, L) - kin.foot_position(q - h * e, L)) / (2 * h) for e in np.eye(3)
@@ -63,7 +64,7 @@ def test_linear_jacobian_equals_finite_differences_of_forward_kinematics(i):
 
 @pytest.mark.parametrize("i", range(0, len(RANDOM_Q), 5))
 def test_angular_jacobian_equals_finite_differences_of_orientation(i):
-    q, L = RANDOM_Q[i], RANDOM_L[i]
+    q, L = RANDOM_Q[i], Leg(RANDOM_L[i])
     h = 1e-6
     R = kin.forward_kinematics(q, L)[:3, :3]
     cols = []
@@ -79,21 +80,22 @@ def test_determinant_factorisation_equals_numeric_determinant_and_study_expressi
         t1, t2, t3 = q
         s2, c2, s3, c3 = np.sin(t2), np.cos(t2), np.sin(t3), np.cos(t3)
         study = L2 * L3 * (L3 * s2 * c3**2 + L3 * c2 * s3 * c3 + L1 * s3 - L3 * s2 + L2 * c2 * s3)
-        numeric = np.linalg.det(kin.linear_jacobian(q, (L1, L2, L3)))
-        assert kin.det_linear_jacobian(q, (L1, L2, L3)) == pytest.approx(numeric, abs=1e-15)
+        numeric = np.linalg.det(kin.linear_jacobian(q, Leg((L1, L2, L3))))
+        assert kin.det_linear_jacobian(q, Leg((L1, L2, L3))) == pytest.approx(numeric, abs=1e-15)
         assert study == pytest.approx(numeric, abs=1e-15)
 
 
 def test_linear_jacobian_factors_rebuild_the_geometric_jacobian_and_split_its_singular_values():
     for q, L in zip(RANDOM_Q, RANDOM_L):
-        c1, s1, reach, A = kin.linear_jacobian_factors(q, L)
+        leg = Leg(L)
+        c1, s1, reach, A = kin.linear_jacobian_factors(q, leg)
         R = np.array([[-s1, c1, 0.0], [c1, s1, 0.0], [0.0, 0.0, 1.0]])  # columns e_t, e_r, e_z
         np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-15)
         B = np.zeros((3, 3))
         B[0, 0], B[1:, 1:] = reach, A
-        J = kin.geometric_jacobian(q, L)[:3]  # the direct method: an independent computation
+        J = kin.geometric_jacobian(q, leg)[:3]  # the direct method: an independent computation
         np.testing.assert_allclose(R @ B, J, atol=1e-15)
-        assert reach == pytest.approx(np.hypot(*kin.foot_position(q, L)[:2]) * np.sign(reach), abs=1e-15)
+        assert reach == pytest.approx(np.hypot(*kin.foot_position(q, leg)[:2]) * np.sign(reach), abs=1e-15)
         assert np.linalg.det(A) == pytest.approx(-L[1] * L[2] * np.sin(q[2]), abs=1e-15)
         split = np.sort(np.concatenate([[abs(reach)], np.linalg.svd(A, compute_uv=False)]))[::-1]
         np.testing.assert_allclose(split, np.linalg.svd(J, compute_uv=False), rtol=1e-12, atol=1e-15)
@@ -106,13 +108,13 @@ def test_singular_configurations_lose_rank():
     for q in (stretched, over_hip):
         assert kin.matrix_rank(kin.linear_jacobian(q)) == 2
         assert abs(kin.det_linear_jacobian(q)) < 1e-15
-    assert kin.matrix_rank(kin.linear_jacobian(kin.STUDY_Q0)) == 3
+    assert kin.matrix_rank(kin.linear_jacobian(kin.STUDY_LEG.q0)) == 3
     assert kin.matrix_rank(kin.geometric_jacobian(stretched)) == 3
 
 
 def test_reachable_accepts_every_forward_kinematics_point_and_rejects_far_points():
     for q, L in zip(RANDOM_Q, RANDOM_L):
-        assert kin.reachable(kin.foot_position(q, L), L)
+        assert kin.reachable(kin.foot_position(q, Leg(L)), Leg(L))
     assert not kin.reachable((0.0, 0.0, -0.26))
     assert not kin.reachable((0.3, 0.0, 0.0))
     assert kin.reachable((0.0, 0.25, 0.0))  # fully stretched along y: on the boundary
@@ -120,6 +122,6 @@ def test_reachable_accepts_every_forward_kinematics_point_and_rejects_far_points
 
 def test_bad_arguments_raise_value_error():
     with pytest.raises(ValueError, match="three positive"):
-        kin.foot_position((0, 0, 0), (0.05, -0.1, 0.1))
+        Leg((0.05, -0.1, 0.1))  # lengths are checked once, when the leg is made
     with pytest.raises(ValueError, match="finite"):
         kin.foot_position((0, np.nan, 0))

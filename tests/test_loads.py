@@ -22,6 +22,7 @@ from cosim.hexapod.gait import GAITS, WalkCommand, plan_walk
 from cosim.hexapod.robot import body_transform, load_robot
 from cosim.hexapod.walk import to_leg_frame, walk
 from cosim.leg import kinematics as kin
+from cosim.leg.description import Leg
 
 pytestmark = pytest.mark.fmu
 
@@ -60,7 +61,7 @@ def planned_com(name, command, dyn_fmu):
         acc = ROBOT.body_mass * (T_wb @ np.append(ROBOT.body_com, 1.0))[:3]
         for i, rl in enumerate(ROBOT.legs):
             q = plan.q_path[i, k]
-            frames = kin.frame_transforms(q, rl.leg.lengths)
+            frames = kin.frame_transforms(q, rl.leg)
             for j in range(3):
                 c, s = np.cos(q[j]), np.sin(q[j])
                 joint = frames[j] @ np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
@@ -137,13 +138,13 @@ def test_link_centres_of_mass_against_the_dh_frames():
     # T_i^0 (Trans_z(d) Trans_x(a) Rot_x(alpha))^-1 rc_i, from frame_transforms.
     rng = np.random.default_rng(12)
     for _ in range(5):
-        lengths = tuple(rng.uniform(0.03, 0.15, 3))
+        leg = Leg(tuple(rng.uniform(0.03, 0.15, 3)))
         rc = rng.uniform(-0.05, 0.05, (3, 3))
         Q = rng.uniform(-np.pi, np.pi, (20, 3))
-        P = kin.link_com_positions(Q, lengths, rc)
-        rows = kin.dh_table(lengths)
+        P = kin.link_com_positions(Q, leg, rc)
+        rows = kin.dh_table(leg)
         for k, q in enumerate(Q):
-            frames = kin.frame_transforms(q, lengths)
+            frames = kin.frame_transforms(q, leg)
             for i, row in enumerate(rows):
                 ca, sa = np.cos(row.alpha), np.sin(row.alpha)
                 rest = np.array([[1, 0, 0, row.a], [0, ca, -sa, 0], [0, sa, ca, row.d], [0, 0, 0, 1.0]])
@@ -180,7 +181,7 @@ def test_stance_torques_are_gravity_friction_and_ground_force(walks, dyn_fmu):
         f_leg = to_leg_frame(rl, body_T, res.forces[i])
         sel = np.flatnonzero(res.stance[:, i] & settled)
         assert len(sel) > 0.9 * res.stance[1:, i].sum()
-        Jf = np.array([kin.linear_jacobian(res.q[i, k], rl.leg.lengths).T @ f_leg[k - 1] for k in sel])
+        Jf = np.array([kin.linear_jacobian(res.q[i, k], rl.leg).T @ f_leg[k - 1] for k in sel])
         predicted = grav[sel] + b * qd[sel] - Jf
         worst = max(worst, float((np.abs(tau[sel] - predicted) / stall).max()))
         force_term = max(force_term, float((np.abs(Jf) / stall).max()))

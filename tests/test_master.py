@@ -7,8 +7,10 @@ from cosim import figures
 from cosim.control import InverseJacobianController
 from cosim.engine import master, results
 from cosim.errors import SingularityError, UnreachableError
+from cosim.fmi.leg_fmu import leg_from_fmu
 from cosim.leg import kinematics as kin
 from cosim.leg import trajectory
+from cosim.leg.description import STUDY_LEG, Leg
 
 
 def stroke(p0):
@@ -18,12 +20,12 @@ def stroke(p0):
 @pytest.fixture(scope="module")
 def stroke_run(leg_fmu):
     # The study's open-loop controller: the reference loop below reproduces it.
-    return master.simulate(leg_fmu, stroke, step=1e-3, controller=InverseJacobianController(kin.STUDY_LENGTHS))
+    return master.simulate(leg_fmu, stroke, step=1e-3, controller=InverseJacobianController(STUDY_LEG))
 
 
-def python_reference(q0, traj, step, n, lengths=kin.STUDY_LENGTHS):
+def python_reference(q0, traj, step, n, leg=STUDY_LEG):
     """The same loop with the leg integrated in Python: ideal joints, held speeds, q += h qdot."""
-    ctrl = InverseJacobianController(lengths)
+    ctrl = InverseJacobianController(leg)
     t = np.arange(n + 1) * step
     p = traj.position(t)
     v = np.diff(p, axis=0) / step
@@ -45,8 +47,8 @@ def test_study_stroke_is_tracked_within_0_02_mm(stroke_run):
 
 
 def test_master_output_equals_python_reference_loop(leg_fmu, stroke_run):
-    traj = stroke(kin.foot_position(kin.STUDY_Q0))
-    Q = python_reference(kin.STUDY_Q0, traj, 1e-3, 2000)
+    traj = stroke(kin.foot_position(STUDY_LEG.q0))
+    Q = python_reference(STUDY_LEG.q0, traj, 1e-3, 2000)
     np.testing.assert_allclose(stroke_run.q, Q, atol=1e-9)
     np.testing.assert_allclose(stroke_run.foot, [kin.foot_position(q) for q in Q], atol=1e-9)
 
@@ -73,8 +75,8 @@ def test_step_cycle_closes_and_lifts(leg_fmu):
 
 def test_initial_angles_and_lengths_reach_the_fmu(leg_fmu):
     q0 = np.deg2rad([60.0, 30.0, 100.0])
-    L = (0.05, 0.12, 0.10)
-    r = master.simulate(leg_fmu, stroke, q0=q0, lengths=L, duration=0.5)
+    L = Leg((0.05, 0.12, 0.10))
+    r = master.simulate(leg_fmu, stroke, q0=q0, leg=leg_from_fmu(leg_fmu, lengths=L.lengths), duration=0.5)
     np.testing.assert_allclose(r.q[0], q0, atol=1e-15)
     np.testing.assert_allclose(r.foot[0], kin.foot_position(q0, L), atol=1e-9)
     assert r.error.max() < 0.02e-3
@@ -82,7 +84,7 @@ def test_initial_angles_and_lengths_reach_the_fmu(leg_fmu):
 
 def test_waypoint_file_is_followed(leg_fmu, tmp_path):
     f = tmp_path / "square.toml"
-    p0 = 1e3 * kin.foot_position(kin.STUDY_Q0)
+    p0 = 1e3 * kin.foot_position(STUDY_LEG.q0)
     pts = [p0 + d for d in ([20, 0, 0], [20, 0, 20], [0, 0, 20], [0, 0, 0])]
     f.write_text('units = "mm"\nspeed = 20.0\npoints = ' + str([list(map(float, p)) for p in pts]) + "\n")
     r = master.simulate(leg_fmu, lambda p: trajectory.from_toml(f, p))
@@ -108,7 +110,7 @@ def test_path_across_the_hip_axis_raises_singularity(leg_fmu):
     with pytest.raises(SingularityError, match="singular configuration"):
         master.simulate(leg_fmu, lambda p: trajectory.Trajectory(
             [trajectory.Line(p, p - np.array([0, 0.06, 0]), 0.0, 3.0, "across")], "across"),
-            controller=InverseJacobianController(kin.STUDY_LENGTHS))
+            controller=InverseJacobianController(STUDY_LEG))
 
 
 def test_results_csv_round_trips_the_fmu_outputs(stroke_run, tmp_path):

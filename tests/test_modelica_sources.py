@@ -9,10 +9,11 @@ import re
 import pytest
 
 from conftest import ROOT
+from cosim import tables
 
 PACKAGE = ROOT / "modelica" / "HexapodLeg"
-#: The classes `make fmu` builds (Makefile MODEL.*): each needs experiment(StopTime = ...).
-SIMULATED = ("Leg", "LegDynamic", "Controller", "StrokeTrajectory", "Gait", "ClosedController")
+#: The classes `make fmu` builds (cosim.tables.FMUS, fmus/fmus.mk): each needs experiment(StopTime = ...).
+SIMULATED = tuple(f.model.removeprefix("HexapodLeg.") for f in tables.FMUS)
 #: Component types that are classes of the package (their units are their members').
 CLASSES = tuple(p.stem for p in PACKAGE.glob("*.mo") if p.stem != "package")
 HEADER = re.compile(r'^(?:partial\s+)?(model|block|connector|package|record|function|type)\s+(\w+)\s+"([^"]+)"', re.M)
@@ -74,7 +75,14 @@ def test_types_carry_final_units():
 def test_simulated_models_have_an_experiment(name):
     text = (PACKAGE / f"{name}.mo").read_text()
     assert re.search(r"experiment\(StartTime = 0, StopTime = [\d.]+, Interval = [\d.e-]+\)", text), name
-    assert f"HexapodLeg.{name}" in (ROOT / "Makefile").read_text()
+    assert f":= HexapodLeg.{name}\n" in (ROOT / "fmus" / "fmus.mk").read_text()
+
+
+def test_every_class_with_an_experiment_is_an_fmu_of_the_table():
+    """The other direction: a model meant to be simulated is in cosim.tables.FMUS, so `make fmu` builds it."""
+    simulated = {c for c in CLASSES if "experiment(StartTime" in (PACKAGE / f"{c}.mo").read_text()}
+    assert simulated == set(SIMULATED)
+    assert all(f.model.startswith("HexapodLeg.") for f in tables.FMUS)
 
 
 def guide():

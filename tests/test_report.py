@@ -13,7 +13,9 @@ import pytest
 from conftest import DYN_FMU, ROOT, run_cli
 from cosim.design import gain as design
 from cosim.engine.results import file_sha256
+from cosim.fmi.leg_fmu import leg_from_fmu
 from cosim.leg import kinematics as kin
+from cosim.leg.description import STUDY_LEG, Leg
 from cosim.report import SECTIONS, sections_dynamics
 
 pytestmark = pytest.mark.fmu  # runs the built FMUs (through the command line or by path)
@@ -111,12 +113,12 @@ def test_captions_name_the_run(reports, leg_fmu):
 
 
 def test_numbers_follow_the_lengths(reports):
-    q0 = kin.STUDY_Q0
+    q0 = STUDY_LEG.q0
     for name, L in (("default", (0.05, 0.10, 0.10)), ("L2", (0.05, 0.12, 0.10))):
         _, html, _ = reports[name]
         table = jacobian_column(html)
         assert len(table) == 18
-        J = kin.geometric_jacobian(q0, L)
+        J = kin.geometric_jacobian(q0, Leg(L))
         J[:3] *= 1e3
         for (i, j), v in table.items():
             assert v == pytest.approx(J[i, j], abs=5e-5), (name, i, j)
@@ -139,18 +141,19 @@ def test_sections_9_and_10_follow_the_lengths(reports, leg_fmu):
     # Sections 9 and 10 recomputed here at L2 = 0.12 m, outside the report: their numbers must be in it.
     L = (0.05, 0.12, 0.10)
     _, html, _ = reports["L2"]
-    pairs = sections_dynamics.comparison_runs(leg_fmu, str(DYN_FMU), L)
+    leg = leg_from_fmu(leg_fmu, lengths=L)  # the report's leg: the FMU's with the lengths given
+    pairs = sections_dynamics.comparison_runs(leg_fmu, str(DYN_FMU), leg)
     for name, ideal, dyn in pairs:
         assert dyn.meta["lengths_m"] == list(L) and ideal.meta["lengths_m"] == list(L)
         # The dynamic FMU took the lengths: its foot at t = 0 is the DH chain's at these lengths (independent).
-        np.testing.assert_allclose(dyn.foot[0], kin.foot_position(dyn.meta["q0_rad"], L), atol=1e-12)
+        np.testing.assert_allclose(dyn.foot[0], kin.foot_position(dyn.meta["q0_rad"], leg), atol=1e-12)
         for r in (ideal, dyn):
             assert f"<td class=\"\">{1e3 * r.error.max():.4f}</td>" in html, name
     _, html_default, _ = reports["default"]
     default_pairs = sections_dynamics.comparison_runs(leg_fmu, str(DYN_FMU))
     assert f"{1e3 * default_pairs[0][2].error.max():.4f}" in html_default
     assert default_pairs[0][2].error.max() != pairs[0][2].error.max()
-    d = design.design_gain(str(DYN_FMU), step=1e-3, lengths=L)
+    d = design.design_gain(str(DYN_FMU), step=1e-3, leg=leg)
     assert d.lengths == L
     assert f"K = {d.gain:.2f} s<sup>−1</sup>" in html
     for i in range(3):

@@ -63,8 +63,14 @@ def test_the_section_reports_what_the_runs_did(pairs):
     assert html_text.count("<tr>") == 1 + 2 * len(pairs)
     name, ideal, dyn = pairs[1]
     s = dyn.summary()
-    # The fast swing saturates: its torque peaks at the stall torque, and the section says where.
-    assert max(s["peak_torque_N_m"]) == pytest.approx(1.08)
+    # The fast swing saturates: a servo's torque is limited to its stall torque, so the peak of a joint that
+    # saturated is that joint's stall torque as the FMU declares it (read here with fmpy), and the section says where.
+    from fmpy import read_model_description
+
+    starts = {v.name: v.start for v in read_model_description(str(DYN_FMU)).modelVariables}
+    j = int(np.argmax(s["time_at_torque_limit"]))
+    assert s["time_at_torque_limit"][j] > 0
+    assert s["peak_torque_N_m"][j] == pytest.approx(float(starts[f"tau_stall_{j + 1}"]), rel=1e-9)
     assert "the torque saturates at" in html_text
     assert f"{1e3 * dyn.error.max():.4f}" in html_text and f"{1e3 * ideal.error.max():.4f}" in html_text
     assert dyn.error.max() > 10 * ideal.error.max()

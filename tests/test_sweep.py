@@ -1,6 +1,6 @@
 """Design sweeps on Dask's distributed scheduler (issue 13).
 
-The points run the real leg FMU through the real command-line parser, on
+The points run the real leg FMU from the specs the command line makes, on
 real Dask clusters: a LocalCluster of worker processes, and a ``dask
 scheduler`` with two ``dask worker`` processes on 127.0.0.1. Each row is
 checked against a direct ``python -m cosim simulate`` run of its point, a
@@ -161,9 +161,12 @@ def test_grid_times_samples_and_command_lines(leg_fmu):
     samples = latin_hypercube({"L2": (0.06, 0.14), "speed": (10.0, 40.0)}, 3, seed=7)
     for p, s in zip(sweep.points, samples + samples):
         assert {k: p.values[k] for k in s} == s
-        args = spec.parse_point(p.argv)  # the command's own parser reads back the very numbers
-        assert args.lengths == [0.05, s["L2"], 0.10] and args.speed == s["speed"]
-        assert args.scenario == p.values["scenario"] and args.fmu == leg_fmu
+        # The spec holds the very numbers (speed typed in mm/s, SI inside), and so does the point's command line.
+        assert p.spec.lengths == (0.05, s["L2"], 0.10) and p.spec.speed == s["speed"] * 1e-3
+        assert p.spec.scenario == p.values["scenario"] and p.spec.fmu == leg_fmu
+        from cosim.app.cli import parse
+
+        assert parse(p.argv)[0] == p.spec
     assert len({p.key for p in sweep.points}) == 6
 
 
@@ -191,7 +194,7 @@ def test_swept_start_value_reaches_the_fmu(tmp_path, dyn_fmu):
     sweep = spec.from_dict({"command": "simulate",
                             "options": {"fmu": dyn_fmu, "stroke": 10.0, "speed": 20.0},
                             "grid": {"start.tau_stall_2": [0.05, 1.08]}})
-    rows = [run_point(sweep.command, p.argv, p.start_values, {}) for p in sweep.points]
+    rows = [run_point(sweep.command, p.spec, p.start_values, {}) for p in sweep.points]
     assert [r["status"] for r in rows] == ["ok", "ok"], rows
     low, high = (r["metrics"]["peak_torque_N_m.2"] for r in rows)
     assert low <= 0.05 * (1 + 1e-9) < high
@@ -254,13 +257,14 @@ def test_local_sweep_rows_and_files(local_run):
     assert len(rows) == 16
     bad = [r for r in rows.values() if r["status"] == "error"]
     assert sorted(r["L2"] for r in bad) == L2 and {r["L3"] for r in bad} == {0.02}, bad
+    from cosim.leg.description import Leg
     from cosim.leg.kinematics import forward_kinematics
 
     for r in bad:
         # Out of reach indeed: the stroke's end (100 mm along x from the initial foot) is farther
         # than L2 + L3 from the knee axis, wherever the hip turns the knee to face it.
         L1, L2_, L3_ = 0.05, r["L2"], r["L3"]
-        x, y, z = forward_kinematics(np.deg2rad([90.0, 50.0, 90.0]), (L1, L2_, L3_))[:3, 3] + [0.1, 0.0, 0.0]
+        x, y, z = forward_kinematics(np.deg2rad([90.0, 50.0, 90.0]), Leg((L1, L2_, L3_)))[:3, 3] + [0.1, 0.0, 0.0]
         assert math.hypot(math.hypot(x, y) - L1, z) > L2_ + L3_
         assert "out of the leg's reach" in r["error"] and math.isnan(r["max_error_m"])
     assert all(math.isfinite(r["max_error_m"]) and r["error"] == "" for r in rows.values() if r["status"] == "ok")

@@ -33,7 +33,7 @@ def test_all_six_feet_equal_our_kinematics_at_random_configurations(model):
                 q[m.joints[m.getJointId(f"leg{i}_{name}")].idx_q] = qi[j]
         pin.framesForwardKinematics(m, data, q)
         for i, rl in enumerate(ROBOT.legs, 1):
-            ours = (rl.mount.transform() @ np.append(kin.foot_position(angles[i - 1], rl.leg.lengths), 1.0))[:3]
+            ours = (rl.mount.transform() @ np.append(kin.foot_position(angles[i - 1], rl.leg), 1.0))[:3]
             theirs = data.oMf[m.getFrameId(f"leg{i}_foot")].translation
             assert np.abs(ours - theirs).max() < 1e-9
 

@@ -29,7 +29,7 @@ def _world_feet_from_angles(res, robot):
     for k, pose in enumerate(res.body):
         T_wb = body_transform(*pose)
         for i, rl in enumerate(robot.legs):
-            p = kin.foot_position(res.q[i, k], rl.leg.lengths)
+            p = kin.foot_position(res.q[i, k], rl.leg)
             out[i, k] = (T_wb @ rl.mount.transform() @ np.append(p, 1.0))[:3]
     return out
 

@@ -1,270 +1,176 @@
-"""Command line: ``python -m cosim simulate ...``, ``python -m cosim design ...`` and ``python -m cosim kinematics ...``.
+"""Command line: ``python -m cosim simulate ...``, ``walk``, ``payload``, ``design``, ``kinematics`` and more.
 
-Errors the user can fix print one line, ``error: ...``, and exit with status
-2; nothing half-written is left behind.
+Each command that runs something takes its options from the fields of its
+spec (:mod:`cosim.jobs.specs`): :func:`cosim.app.options.add_options`
+makes the options, :func:`cosim.app.options.spec_of` the spec from
+what was parsed; what only chooses the outputs (``--out``, ``--no-plot``,
+...) is added here. Errors the user can fix print one line, ``error: ...``,
+and exit with status 2; nothing half-written is left behind.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
-import math
 import sys
 
 import numpy as np
 
+from cosim.app.options import add_options, given, spec_of
 from cosim.errors import CosimError
-from cosim.leg.description import lengths_of
+from cosim.jobs import specs
+from cosim.jobs.commandline import OneLineParser, guarded
 
-DEFAULT_FMU = "fmus/HexapodLeg.fmu"
+__all__ = ["build_parser", "main", "guarded", "DEFAULT_OUT"]
+
 DEFAULT_OUT = "reports/simulate"
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        # One line, not argparse's usage block: the user asked for --help if they want it.
-        self.exit(2, f"error: {message} (see '{self.prog} --help')\n")
+def _out(default, what="output directory"):
+    def add(p):
+        p.add_argument("--out", default=default, help=f"{what} (default {default})")
+    return add
 
 
-def _finite(kind):
-    def parse(text):
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{kind} must be a number, got {text!r}") from None
-        if not math.isfinite(v):
-            raise argparse.ArgumentTypeError(f"{kind} must be finite, got {text!r}")
-        return v
-
-    return parse
+def _flag(name, help):
+    def add(p):
+        p.add_argument(name, action="store_true", help=help)
+    return add
 
 
-#: Longest link length the command line takes, m: a larger number is almost surely in mm.
-MAX_LENGTH_M = 10.0
+_QUIET = _flag("--quiet", "no progress bar")
 
 
-def _length_m(text):
-    v = _finite("length")(text)
-    if v > MAX_LENGTH_M:
-        raise argparse.ArgumentTypeError(f"link length {text} m is over {MAX_LENGTH_M:g} m: lengths are in m "
-                                         "(the study's leg is 0.05 0.10 0.10)")
-    return v
-
-
-def _engine_option(parser):
-    """The --engine option of the commands that run the co-simulation loop."""
-    parser.add_argument("--engine", choices=("compiled", "python"), default="compiled",
-                        help="compiled (default): the loop in C, calling the FMU's own functions; python: the "
-                             "reference loop (the same laws; a one-line note says when compiled cannot run)")
+def _command(sub, spec_class, run, outputs, **texts):
+    """The subcommand of ``spec_class``: its spec's options, then the output options ``outputs``."""
+    p = sub.add_parser(spec_class.COMMAND, **texts)
+    add_options(p, spec_class)
+    for add in outputs:
+        add(p)
+    p.set_defaults(run=run, spec_class=spec_class, parser=p)
+    return p
 
 
 def build_parser():
     """The ``python -m cosim`` parser: one subcommand per job, each option with its unit."""
-    p = _Parser(prog="python -m cosim", description="Hexapod leg and robot FMU co-simulation workbench.")
-    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    p = OneLineParser(prog="python -m cosim", description="Hexapod leg and robot FMU co-simulation workbench.")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
 
-    s = sub.add_parser("simulate", help="co-simulate the leg FMU along a foot path",
-                       description="Drive the leg FMU along a foot path with the closed-loop (default) or the "
-                                   "study's open-loop controller; write results.csv, summary.json and "
-                                   "foot_path.png/.svg to --out.")
-    s.add_argument("--fmu", default=DEFAULT_FMU, help=f"FMI 3.0 Co-Simulation FMU (default {DEFAULT_FMU})")
-    s.add_argument("--scenario", choices=("stroke", "step"), default="stroke",
-                   help="stroke: the study's strictly forward stroke along x; step: stance stroke + swing arc")
-    s.add_argument("--trajectory", metavar="FILE", help="waypoints in a TOML file (overrides --scenario)")
-    s.add_argument("--step", type=_finite("step"), default=1e-3, help="communication step in s (default 0.001)")
-    s.add_argument("--duration", type=_finite("duration"), help="simulated time in s (default: the path's own)")
-    s.add_argument("--speed", type=_finite("speed"), default=20.0, help="foot speed on straight strokes, mm/s (default 20)")
-    s.add_argument("--stroke", type=_finite("stroke"), default=40.0, help="stroke length, mm (default 40)")
-    s.add_argument("--lift", type=_finite("lift"), default=20.0, help="swing lift height for 'step', mm (default 20)")
-    s.add_argument("--swing-time", type=_finite("swing time"), default=1.0, help="swing duration for 'step', s (default 1)")
-    s.add_argument("--cycles", type=int, default=1, help="number of step cycles for 'step' (default 1)")
-    s.add_argument("--q0", type=_finite("q0"), nargs=3, metavar=("Q1", "Q2", "Q3"),
-                   help="initial joint angles in degrees (default: the FMU's, 90 50 90)")
-    s.add_argument("--lengths", type=_length_m, nargs=3, metavar=("L1", "L2", "L3"),
-                   help="link lengths in m (default: the FMU's, 0.05 0.10 0.10)")
-    s.add_argument("--controller", choices=("closed", "open"), default="closed",
-                   help="closed (default): feedback on the measured foot, damped least squares near singular "
-                        "configurations, joint speed and angle limits; open: the study's J_v^-1 xdot_d")
-    s.add_argument("--out", default=DEFAULT_OUT, help=f"output directory (default {DEFAULT_OUT})")
-    s.add_argument("--no-plot", action="store_true", help="write the CSV and summary only")
-    s.add_argument("--draw-leg", action="store_true",
-                   help="also draw the leg itself: leg_stills.png (poses at several instants) and leg.gif "
-                        "(the whole run animated); takes a few seconds")
-    s.add_argument("--quiet", action="store_true", help="no progress bar")
-    _engine_option(s)
-    s.set_defaults(run=_simulate)
-
-    d = sub.add_parser("design", help="design the closed-loop controller's gain K on the linearised FMU",
-                       description="Linearise the leg FMU (Model Exchange, finite differences) at its initial "
-                                   "configuration, sample the loop (ZOH, one-step delay), choose K for the crossover "
-                                   "and margins asked, and compare the predicted step of the foot target with a "
-                                   "co-simulated one; write design.json, bode.png/.svg and step.png/.svg to --out.")
-    d.add_argument("--fmu", default="fmus/HexapodLegDynamic.fmu",
-                   help="leg FMU with Model Exchange (default fmus/HexapodLegDynamic.fmu)")
-    d.add_argument("--step", type=_finite("step"), default=1e-3, help="communication step in s (default 0.001)")
-    d.add_argument("--crossover", type=_finite("crossover"), default=4.0, help="loop crossover in Hz (default 4)")
-    d.add_argument("--phase-margin", type=_finite("phase margin"), default=60.0,
-                   help="least phase margin in deg (default 60)")
-    d.add_argument("--gain-margin", type=_finite("gain margin"), default=10.0,
-                   help="least gain margin in dB (default 10)")
-    d.add_argument("--delay-steps", type=int, choices=(0, 1), default=0,
-                   help="extra steps of loop delay: 0 for this master, 1 for a Jacobi engine such as Ecos (default 0)")
-    d.add_argument("--target-step", type=_finite("target step"), default=1.0,
-                   help="step of the foot target along x for the check, mm (default 1)")
-    d.add_argument("--out", default="reports/design", help="output directory (default reports/design)")
-    d.add_argument("--no-plot", action="store_true", help="write design.json only")
-    d.set_defaults(run=_design)
-
-    k = sub.add_parser("kinematics", help="transforms, Jacobian, determinant and rank at a configuration",
-                       description="Print the leg's kinematics at joint angles --q (lengths in m).")
-    k.add_argument("--q", type=_finite("q"), nargs=3, required=True, metavar=("Q1", "Q2", "Q3"),
-                   help="joint angles (rad, or degrees with --deg)")
-    k.add_argument("--deg", action="store_true", help="--q is in degrees")
-    k.add_argument("--lengths", type=_length_m, nargs=3, metavar=("L1", "L2", "L3"),
-                   help="link lengths in m (default 0.05 0.10 0.10)")
-    k.add_argument("--json", action="store_true", help="print one JSON object (SI units)")
-    k.set_defaults(run=_kinematics)
-
-    e = sub.add_parser("ssp", help="run an SSP file (the closed loop as FMUs) in the Ecos co-simulation engine",
-                       description="Run an .ssp in Ecos from the file alone (step size, stop time and parameters "
-                                   "from its SystemStructure.ssd); write every output connector to --out/ssp_results.csv.")
-    e.add_argument("ssp", metavar="FILE", help="the .ssp archive (make ssp builds fmus/HexapodLegStroke.ssp)")
-    e.add_argument("--stop", type=_finite("stop time"), help="stop time in s (default: the SSD's stopTime)")
-    e.add_argument("--out", default="reports/ssp", help="output directory (default reports/ssp)")
-    e.set_defaults(run=_ssp)
+    _command(sub, specs.SimulateSpec, _simulate, [
+        _out(DEFAULT_OUT), _flag("--no-plot", "write the CSV and summary only"),
+        _flag("--draw-leg", "also draw the leg itself: leg_stills.png (poses at several instants) and leg.gif "
+                            "(the whole run animated); takes a few seconds"), _QUIET],
+        help="co-simulate the leg FMU along a foot path",
+        description="Drive the leg FMU along a foot path with the closed-loop (default) or the study's open-loop "
+                    "controller; write results.csv, summary.json and foot_path.png/.svg to --out.")
+    _command(sub, specs.DesignSpec, _design, [_out("reports/design"), _flag("--no-plot", "write design.json only")],
+             help="design the closed-loop controller's gain K on the linearised FMU",
+             description="Linearise the leg FMU (Model Exchange, finite differences) at its initial "
+                         "configuration, sample the loop (ZOH, one-step delay), choose K for the crossover "
+                         "and margins asked, and compare the predicted step of the foot target with a "
+                         "co-simulated one; write design.json, bode.png/.svg and step.png/.svg to --out.")
+    _command(sub, specs.KinematicsSpec, _kinematics, [
+        _flag("--deg", "--q is in degrees"), _flag("--json", "print one JSON object (SI units)")],
+        help="transforms, Jacobian, determinant and rank at a configuration",
+        description="Print the leg's kinematics at joint angles --q (lengths in m).")
+    _command(sub, specs.SspSpec, _ssp, [_out("reports/ssp")],
+             help="run an SSP file (the closed loop as FMUs) in the Ecos co-simulation engine",
+             description="Run an .ssp in Ecos from the file alone (step size, stop time and parameters "
+                         "from its SystemStructure.ssd); write every output connector to --out/ssp_results.csv.")
 
     i = sub.add_parser("interfaces", help="markdown interface tables generated from FMUs' modelDescription.xml",
                        description="Write one table per FMU (variable, causality, unit, start, description).")
     i.add_argument("fmus", nargs="+", metavar="FMU", help="the .fmu files, in the order of the tables")
     i.add_argument("--out", help="markdown file to write (default: print)")
     i.add_argument("--check", action="store_true", help="only compare with --out; exit 1 if it differs")
-    i.set_defaults(run=_interfaces)
+    i.set_defaults(run=_interfaces, spec_class=None)
 
-    # The options of a walk, shared by walk and payload (argparse parents: one definition, never two).
-    common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("--robot", metavar="FILE",
-                        help="robot file (TOML; default: the shipped cosim/hexapod/robots/default.toml)")
-    common.add_argument("--gait", default="tripod", help="tripod (default), ripple, amble, wave, or a gait of the robot file")
-    common.add_argument("--lengths", type=_length_m, nargs=3, metavar=("L1", "L2", "L3"),
-                        help="link lengths of all six legs in m (default: the robot file's)")
-    common.add_argument("--speed", type=_finite("speed"), default=30.0, help="body speed, mm/s (default 30)")
-    common.add_argument("--heading", type=_finite("heading"), default=0.0,
-                        help="direction of travel in the body frame, deg (0 forward, 90 left; default 0)")
-    common.add_argument("--yaw-rate", type=_finite("yaw rate"), default=0.0, help="turning rate, deg/s (default 0)")
-    common.add_argument("--step-height", type=_finite("step height"), default=30.0, help="swing foot lift, mm (default 30)")
-    common.add_argument("--stride", type=_finite("stride"),
-                        help="foot travel relative to the body per stance, mm (default 40; sets the cycle time)")
-    common.add_argument("--cycle-time", type=_finite("cycle time"), help="gait cycle, s (instead of --stride)")
-    common.add_argument("--body-height", type=_finite("body height"),
-                        help="body above the ground, mm (default: the robot's standing height)")
-    common.add_argument("--roll", type=_finite("roll"), default=0.0, help="body roll held during the walk, deg")
-    common.add_argument("--pitch", type=_finite("pitch"), default=0.0, help="body pitch held during the walk, deg")
-    common.add_argument("--yaw", type=_finite("yaw"), default=0.0, help="body yaw offset held during the walk, deg")
-    common.add_argument("--shift", type=_finite("shift"), nargs=3, default=(0.0, 0.0, 0.0), metavar=("X", "Y", "Z"),
-                        help="body shift held during the walk, mm (walking frame: x forward, y left, z up)")
-    common.add_argument("--distance", type=_finite("distance"), help="distance to walk, mm (instead of --cycles)")
-    common.add_argument("--step", type=_finite("step"), default=1e-3, help="communication step in s (default 0.001)")
-    common.add_argument("--controller", choices=("closed", "open"), default="closed",
-                        help="each leg's controller (default closed)")
-    _engine_option(common)
-    w = sub.add_parser("walk", parents=[common], help="co-simulate the hexapod walking: six instances of the leg FMU, one gait",
-                       description="Walk the hexapod of a robot file in a standard gait: six instances of the leg "
-                                   "FMU, each with its own closed-loop controller, stepped in lockstep; write "
-                                   "results.csv, summary.json and the figures to --out.")
-    w.add_argument("--fmu", default=DEFAULT_FMU, help=f"the leg FMU, one instance per leg (default {DEFAULT_FMU})")
-    w.add_argument("--body-mass", type=_finite("body mass"),
-                   help="body mass in kg, without the legs (default: the robot file's)")
-    w.add_argument("--cycles", type=_finite("cycles"), help="gait cycles to walk (default 3)")
-    w.add_argument("--out", default="reports/walk", help="output directory (default reports/walk)")
-    w.add_argument("--no-plot", action="store_true", help="write the CSV and summary only")
-    w.add_argument("--quiet", action="store_true", help="no progress bar")
-    w.set_defaults(run=_walk)
-
-    pl = sub.add_parser("payload", parents=[common], help="the largest body mass the servos carry: bisection over dynamic walks",
-                        description="Find, by bisection over co-simulated walks with the dynamic leg (each a whole "
-                                    "six-leg run, one gait cycle by default), the largest body mass at which no "
-                                    "servo saturates; bracket by doubling from the robot's body mass; write "
-                                    "payload.json and payload.png to --out.")
-    pl.add_argument("--fmu", default="fmus/HexapodLegDynamic.fmu",
-                    help="the dynamic leg FMU, one instance per leg (default fmus/HexapodLegDynamic.fmu)")
-    pl.add_argument("--body-mass", type=_finite("body mass"),
-                    help="first body mass walked, kg, without the legs (default: the robot file's)")
-    pl.add_argument("--cycles", type=_finite("cycles"),
-                    help="gait cycles per walk (default 1: every phase of the gait, with the start and stop ramps)")
-    pl.add_argument("--tolerance-kg", type=_finite("tolerance"), default=0.01,
-                    help="stop when the bracket is this narrow, kg, or --tolerance-rel of the mass (default 0.01)")
-    pl.add_argument("--tolerance-rel", type=_finite("tolerance"), default=0.01,
-                    help="relative bracket width to stop at (default 0.01: 1 %%)")
-    pl.add_argument("--out", default="reports/payload", help="output directory (default reports/payload)")
-    pl.add_argument("--no-plot", action="store_true", help="write payload.json only")
-    pl.add_argument("--quiet", action="store_true", help="no progress line per walk")
-    pl.set_defaults(run=_payload)
-
-    u = sub.add_parser("urdf", help="write the robot as a URDF file (ROS, MuJoCo, Pinocchio, ...)",
-                       description="Write the hexapod of a robot file as URDF: links body, leg{i}_coxa, femur, "
-                                   "tibia, foot; revolute joints leg{i}_hip/knee/ankle whose angles are the "
-                                   "study's theta_1..theta_3, with limits; masses and inertias from the dynamic leg.")
-    u.add_argument("--robot", metavar="FILE", help="robot file (TOML; default: the shipped one)")
-    u.add_argument("--dynamic-fmu", default="fmus/HexapodLegDynamic.fmu",
-                   help="the dynamic leg FMU whose body parameters give the links' masses and inertias "
-                        "(default fmus/HexapodLegDynamic.fmu)")
-    u.add_argument("--out", default="reports/hexapod.urdf", help="the URDF file to write (default reports/hexapod.urdf)")
-    u.set_defaults(run=_urdf)
-
-    r = sub.add_parser("report", help="regenerate the study: reports/report.html and report.pdf",
-                       description="Derive, simulate and write the study as one self-contained HTML file "
-                                   "and its PDF (printed by headless Chromium).")
-    r.add_argument("--fmu", default=DEFAULT_FMU, help=f"the leg FMU to co-simulate (default {DEFAULT_FMU})")
-    r.add_argument("--dynamic-fmu", default="fmus/HexapodLegDynamic.fmu",
-                   help="the dynamic leg FMU of sections 9-10 (default fmus/HexapodLegDynamic.fmu)")
-    r.add_argument("--lengths", type=_length_m, nargs=3, metavar=("L1", "L2", "L3"),
-                   help="link lengths in m (default: the FMU's, 0.05 0.10 0.10)")
-    r.add_argument("--out", default="reports", help="output directory (default reports)")
-    r.set_defaults(run=_report)
+    _command(sub, specs.WalkSpec, _walk, [_out("reports/walk"), _flag("--no-plot", "write the CSV and summary only"),
+                                          _QUIET],
+             help="co-simulate the hexapod walking: six instances of the leg FMU, one gait",
+             description="Walk the hexapod of a robot file in a standard gait: six instances of the leg "
+                         "FMU, each with its own closed-loop controller, stepped in lockstep; write "
+                         "results.csv, summary.json and the figures to --out.")
+    _command(sub, specs.PayloadSpec, _payload, [
+        _out("reports/payload"), _flag("--no-plot", "write payload.json only"),
+        _flag("--quiet", "no progress line per walk")],
+        help="the largest body mass the servos carry: bisection over dynamic walks",
+        description="Find, by bisection over co-simulated walks with the dynamic leg (each a whole "
+                    "six-leg run, one gait cycle by default), the largest body mass at which no "
+                    "servo saturates; bracket by doubling from the robot's body mass; write "
+                    "payload.json and payload.png to --out.")
+    _command(sub, specs.UrdfSpec, _urdf, [_out("reports/hexapod.urdf", "the URDF file to write")],
+             help="write the robot as a URDF file (ROS, MuJoCo, Pinocchio, ...)",
+             description="Write the hexapod of a robot file as URDF: links body, leg{i}_coxa, femur, "
+                         "tibia, foot; revolute joints leg{i}_hip/knee/ankle whose angles are the "
+                         "study's theta_1..theta_3, with limits; masses and inertias from the dynamic leg.")
+    _command(sub, specs.ReportSpec, _report, [_out("reports")],
+             help="regenerate the study: reports/report.html and report.pdf",
+             description="Derive, simulate and write the study as one self-contained HTML file "
+                         "and its PDF (printed by headless Chromium).")
     from cosim.sweep.cli import add_parser as add_sweep_parser
 
-    add_sweep_parser(sub)
+    add_sweep_parser(sub).set_defaults(spec_class=None)
     return p
 
 
-def _report(args):
-    from cosim import report
+def parse(argv=None):
+    """``argv`` parsed: (the command's spec or None, the namespace with its output options and ``run``).
 
-    if args.lengths is not None:
-        try:
-            lengths_of(args.lengths)
-        except ValueError as exc:
-            raise CosimError(str(exc)) from None
+    A value the spec refuses ends the process as a parse error does (one line, exit status 2).
+    """
+    args = build_parser().parse_args(argv)
+    if args.spec_class is None:
+        return None, args
+    values = given(args.spec_class, args)
+    if getattr(args, "deg", False):
+        # kinematics --deg: the angles were typed in degrees, not in the field's rad.
+        values["q"] = [x * specs.DEG for x in values["q"]]
+    return spec_of(args.spec_class, values, args.parser), args
+
+
+def main(argv=None):
+    """Run ``python -m cosim`` with ``argv`` (default: the process's); returns the exit status."""
+    spec, args = parse(argv)
+    if spec is None:
+        return guarded(args.run, args)
+    return guarded(args.run, spec, args)
+
+
+def _report(spec, args):
     import os
 
+    from cosim import report
     from cosim.engine.results import check_out_dir
 
     check_out_dir(args.out)  # before the sections, which take a while
-    if not os.path.isfile(args.dynamic_fmu):
+    if not os.path.isfile(spec.dynamic_fmu):
         # Checked first: sections 9-10 come after the study's eight, which take a while to compute.
-        raise CosimError(f"dynamic leg FMU not found: {args.dynamic_fmu} (build it with 'make fmu' or pass "
+        raise CosimError(f"dynamic leg FMU not found: {spec.dynamic_fmu} (build it with 'make fmu' or pass "
                          "--dynamic-fmu PATH)")
-    written, seconds = report.build(args.out, fmu=args.fmu, lengths=args.lengths, dynamic_fmu=args.dynamic_fmu)
+    from cosim.fmi.leg_fmu import leg_from_fmu
+
+    leg = None if spec.lengths is None else leg_from_fmu(spec.fmu, lengths=spec.lengths)
+    written, seconds = report.build(args.out, fmu=spec.fmu, leg=leg, dynamic_fmu=spec.dynamic_fmu)
     for path in written:
         print(f"  wrote {path}")
     print(f"report made in {seconds:.1f} s")
     return 0
 
 
-def _ssp(args):
+def _ssp(spec, args):
     import os
 
     from cosim.engine.results import atomic_outputs, check_out_dir
     from cosim.exchange import ecos
 
     check_out_dir(args.out)
-    run = ecos.run_ssp(args.ssp, stop=args.stop)
+    run = ecos.run_ssp(spec.ssp, stop=spec.stop)
     names = list(run.values)
     with atomic_outputs(args.out) as target:
         path = target("ssp_results.csv")
         np.savetxt(path, np.column_stack([run.time] + [run.values[n] for n in names]), delimiter=",",
                    header=",".join(["time"] + names), comments="", fmt="%.17g")
-    print(f"ran {args.ssp} in Ecos: {len(run.time) - 1} steps to t = {run.time[-1]:g} s")
+    print(f"ran {spec.ssp} in Ecos: {len(run.time) - 1} steps to t = {run.time[-1]:g} s")
     print(f"  wrote {os.path.join(args.out, 'ssp_results.csv')}")
     return 0
 
@@ -303,43 +209,13 @@ def _interfaces(args):
     return 0
 
 
-def main(argv=None):
-    """Run ``python -m cosim`` with ``argv`` (default: the process's); returns the exit status."""
-    args = build_parser().parse_args(argv)
-    return guarded(args.run, args)
-
-
-def guarded(run, *args, outputs="no results were written"):
-    """``run(*args)`` with every error a user can cause turned into one line on stderr and an exit status.
-
-    Returns the exit status: ``run``'s (0 if it returns None), 2 for a
-    :class:`CosimError` or memory exhaustion, 130 for Ctrl-C. ``outputs``
-    says, in the message, what was not left behind.
-    """
-    try:
-        return run(*args) or 0
-    except CosimError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"error: interrupted; {outputs}", file=sys.stderr)
-        return 130
-    except BrokenPipeError:
-        # The reader of our output went away (e.g. `| head`): nothing left to say to it.
-        sys.stdout = None
-        return 0
-    except MemoryError:
-        print(f"error: out of memory; {outputs}: use a larger --step or a shorter --duration", file=sys.stderr)
-        return 2
-
-
-def _simulate(args):
+def _simulate(spec, args):
     from cosim import figures
     from cosim.engine import results
     from cosim.jobs import runs
 
     results.check_out_dir(args.out)  # before the run, not after it
-    res = runs.simulate_run(args, progress=None if args.quiet else _progress_bar)
+    res = runs.simulate_run(spec, progress=None if args.quiet else _progress_bar)
     written = results.write_results(res, args.out, writers=figures.run_writers(
         plot=not args.no_plot, draw_leg=args.draw_leg and not args.no_plot))
     print(res.summary_text())
@@ -347,12 +223,12 @@ def _simulate(args):
         print(f"  wrote {path}")
     return 0
 
-def _walk(args):
+def _walk(spec, args):
     from cosim.engine import results
     from cosim.jobs import runs
 
     results.check_out_dir(args.out)  # before the run, not after it
-    res = runs.walk_run(args, progress=None if args.quiet else _progress_bar)
+    res = runs.walk_run(spec, progress=None if args.quiet else _progress_bar)
     written = results.write_results(res, args.out, writers=_walk_writers(args))
     print(res.summary_text())
     for path in written:
@@ -360,19 +236,18 @@ def _walk(args):
     return 0
 
 
-def _payload(args):
+def _payload(spec, args):
     import os
     import time
 
     from cosim.engine import results
     from cosim.hexapod import payload
+    from cosim.jobs import runs
 
     results.check_out_dir(args.out)  # before the walks, not after them
-    if args.cycles is None and args.distance is None:
-        args.cycles = 1.0
     t0 = time.perf_counter()
     report = None if args.quiet else (lambda line: print(line, flush=True))
-    found, meta = payload.payload_run(args, report=report)
+    found, meta = runs.payload_run(spec, report=report)
     data = payload.payload_json(found, meta, time.perf_counter() - t0)
     names = ["payload.json"] + ([] if args.no_plot else ["payload.png"])
     with results.atomic_outputs(args.out) as target:
@@ -399,14 +274,14 @@ def _walk_writers(args):
     return (hexapod.walk_writer,)
 
 
-def _urdf(args):
+def _urdf(spec, args):
     import os
 
     from cosim.engine.results import atomic_outputs
     from cosim.hexapod import robot, urdf
 
-    r = robot.load_robot(args.robot)
-    text = urdf.urdf_text(r, urdf.link_inertials(args.dynamic_fmu, r))
+    r = robot.load_robot(spec.robot)
+    text = urdf.urdf_text(r, urdf.link_inertials(spec.dynamic_fmu, r))
     if os.path.isdir(args.out):
         raise CosimError(f"--out {args.out} is a directory; pass the URDF file to write, "
                          f"e.g. {os.path.join(args.out, 'hexapod.urdf')}")
@@ -417,25 +292,16 @@ def _urdf(args):
     return 0
 
 
-def _design(args):
+def _design(spec, args):
     from cosim.design import gain as design
-
-    if not (args.step > 0):
-        raise CosimError(f"step must be a positive number of seconds, got {args.step:g}")
-    if not (args.target_step > 0):
-        raise CosimError(f"target step must be a positive number of mm, got {args.target_step:g}")
-    if not (0 <= args.phase_margin < 180):
-        raise CosimError(f"--phase-margin must be between 0 and 180 deg, got {args.phase_margin:g}")
-    if not (args.gain_margin >= 0):
-        raise CosimError(f"--gain-margin must be >= 0 dB, got {args.gain_margin:g}")
     from cosim.engine.results import check_out_dir
 
     check_out_dir(args.out)
-    result = design.run_design(args.fmu, args.out, step=args.step,
-                               spec={"crossover_hz": args.crossover, "phase_margin_deg": args.phase_margin,
-                                     "gain_margin_db": args.gain_margin},
-                               amplitude=args.target_step * 1e-3, plot=not args.no_plot,
-                               delay_steps=args.delay_steps)
+    result = design.run_design(spec.fmu, args.out, step=spec.step,
+                               spec={"crossover_hz": spec.crossover, "phase_margin_deg": spec.phase_margin,
+                                     "gain_margin_db": spec.gain_margin},
+                               amplitude=spec.target_step, plot=not args.no_plot,
+                               delay_steps=spec.delay_steps)
     print(design.summary_text(result))
     for path in result["written"]:
         print(f"  wrote {path}")
@@ -458,30 +324,28 @@ def _progress_bar(n_steps):
     return _Bar()
 
 
-def _kinematics(args):
+def _kinematics(spec, args):
     from cosim.leg import kinematics as kin
+    from cosim.leg.description import Leg
 
-    q = np.deg2rad(args.q) if args.deg else np.asarray(args.q, dtype=float)
-    lengths = kin.STUDY_LENGTHS if args.lengths is None else args.lengths
-    try:
-        lengths_of(lengths)
-    except ValueError as exc:
-        raise CosimError(str(exc)) from None
-    J = kin.geometric_jacobian(q, lengths)
+    q = np.asarray(spec.q, dtype=float)
+    leg = kin.STUDY_LEG if spec.lengths is None else Leg(spec.lengths)
+    lengths = leg.lengths
+    J = kin.geometric_jacobian(q, leg)
     Jv = J[:3]
     out = {
         "q_rad": q.tolist(),
         "lengths_m": list(map(float, lengths)),
-        "T_links": [A.tolist() for A in kin.link_transforms(q, lengths)],
-        "T_frames": [T.tolist() for T in kin.frame_transforms(q, lengths)],
-        "T": kin.forward_kinematics(q, lengths).tolist(),
+        "T_links": [A.tolist() for A in kin.link_transforms(q, leg)],
+        "T_frames": [T.tolist() for T in kin.frame_transforms(q, leg)],
+        "T": kin.forward_kinematics(q, leg).tolist(),
         "J": J.tolist(),
         "Jv": Jv.tolist(),
         "det_Jv": float(np.linalg.det(Jv)),
-        "rank_Jv": kin.matrix_rank(Jv, lengths),
-        "rank_J": kin.matrix_rank(J, lengths),
-        "manipulability": kin.manipulability(q, lengths),
-        "sigma_min_Jv": kin.smallest_singular_value(q, lengths),
+        "rank_Jv": kin.matrix_rank(Jv, leg),
+        "rank_J": kin.matrix_rank(J, leg),
+        "manipulability": kin.manipulability(q, leg),
+        "sigma_min_Jv": kin.smallest_singular_value(q, leg),
     }
     if args.json:
         print(json.dumps(out, indent=2))

@@ -11,7 +11,12 @@
 Each law is also a pure function (:func:`open_command`,
 :func:`closed_command`) over its checked parameters (:class:`OpenParams`,
 :class:`ClosedParams`), which the compiled loop shares.
+
+:data:`CONTROLLERS` names them for the command line and the master: a new
+law added there is a choice of ``--controller`` everywhere.
 """
+
+from dataclasses import dataclass
 
 from cosim.control.base import CallableController, Controller
 from cosim.control.open_loop import InverseJacobianController, OpenParams, open_command
@@ -25,10 +30,35 @@ from cosim.control.resolved_rate import (
     closed_command,
 )
 from cosim.control.signal_log import SignalLog
-from cosim.leg.description import DEFAULT_JOINT_LIMITS
+
+
+@dataclass(frozen=True)
+class Law:
+    """A controller by name in :data:`CONTROLLERS`.
+
+    Attributes
+    ----------
+    make : callable (leg, step) -> Controller
+        The controller for a :class:`~cosim.leg.description.Leg` and the run's communication step (s).
+    description : str
+        One line for ``--help``.
+    """
+
+    make: object
+    description: str
+
+
+#: The named controllers, "closed" first (the default).
+CONTROLLERS = {
+    "closed": Law(lambda leg, step: ResolvedRateController(leg, step=step),
+                  "feedback on the measured foot, damped least squares near singular configurations, joint "
+                  "speed and angle limits"),
+    "open": Law(lambda leg, step: InverseJacobianController(leg), "the study's J_v^-1 xdot_d"),
+}
 
 __all__ = [
+    "CONTROLLERS", "Law",
     "CallableController", "Controller", "InverseJacobianController", "OpenParams", "open_command",
-    "DEFAULT_GAIN", "DEFAULT_SPEED_LIMIT", "DEFAULT_JOINT_LIMITS", "DIAGNOSTICS", "LOG_FIELDS",
+    "DEFAULT_GAIN", "DEFAULT_SPEED_LIMIT", "DIAGNOSTICS", "LOG_FIELDS",
     "ClosedParams", "ResolvedRateController", "closed_command", "SignalLog",
 ]

@@ -14,10 +14,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cosim import tables
 from cosim.control.base import Controller
 from cosim.errors import SingularityError
 from cosim.leg import kinematics
-from cosim.leg.description import STUDY_LENGTHS, lengths_of
+from cosim.leg.description import STUDY_LEG, checked_leg, lengths_of
 
 
 @dataclass(frozen=True)
@@ -33,8 +34,8 @@ class OpenParams:
         ``|det J_v| / (L2 L3 (L1 + L2 + L3))`` (dimensionless).
     """
 
-    lengths: tuple = STUDY_LENGTHS
-    singular_tol: float = 1e-3
+    lengths: tuple = STUDY_LEG.lengths
+    singular_tol: float = tables.OPEN.singular_tol
 
     def __post_init__(self):
         object.__setattr__(self, "lengths", lengths_of(self.lengths))
@@ -87,8 +88,8 @@ class InverseJacobianController(Controller):
 
     Parameters
     ----------
-    lengths : Leg or sequence of 3 floats
-        Link lengths (L1, L2, L3) in m; must be the FMU's.
+    leg : Leg
+        Its link lengths (L1, L2, L3, m) are the ones the law uses; they must be the FMU's.
     singular_tol : float
         Smallest admitted value of the normalised determinant
         ``|det J_v| / (L2 L3 (L1 + L2 + L3))`` = ``|sin theta_3| * reach / (L1+L2+L3)``.
@@ -99,9 +100,9 @@ class InverseJacobianController(Controller):
 
     name = "open"
 
-    def __init__(self, lengths=STUDY_LENGTHS, singular_tol=1e-3):
-        self.params = OpenParams(lengths_of(lengths), singular_tol)
-        self.lengths = self.params.lengths
+    def __init__(self, leg=STUDY_LEG, singular_tol=tables.OPEN.singular_tol):
+        self.leg = checked_leg(leg)
+        self.params = OpenParams(leg.lengths, singular_tol)
         self.singular_tol = self.params.singular_tol
         self._last_det_sign = 0.0
 
@@ -111,7 +112,7 @@ class InverseJacobianController(Controller):
 
     def normalised_det(self, q):
         """Det J_v / (L2 L3 (L1 + L2 + L3)), dimensionless, at joint angles ``q`` (rad)."""
-        return kinematics.det_linear_jacobian(q, self.lengths) / self.params.det_scale
+        return kinematics.det_linear_jacobian(q, self.leg) / self.params.det_scale
 
     def __call__(self, t, q, x, x_d, xdot_d):
         """Joint speeds (rad/s, shape (3,)) that move the foot at ``xdot_d`` (m/s).

@@ -49,23 +49,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cosim import tables
 from cosim.control.base import Controller
 from cosim.control.signal_log import SignalLog, intervals
 from cosim.errors import ConfigError
 from cosim.leg import kinematics
-from cosim.leg.description import DEFAULT_JOINT_LIMITS, STUDY_LENGTHS, joint_limits, lengths_of
+from cosim.leg.description import STUDY_LEG, checked_leg, joint_limits, lengths_of
 
-#: Joint speed limit of the servos (rad/s), the same for the three joints: 5 rad/s = 286 deg/s,
-#: a hobby servo's no-load speed (0.2 s per 60 deg) with a margin.
-DEFAULT_SPEED_LIMIT = 5.0
+#: Joint speed limit of the servos (rad/s), the same for the three joints (:class:`cosim.tables.ClosedDefaults`).
+DEFAULT_SPEED_LIMIT = tables.CLOSED.speed_limit
 
 #: Task-space feedback gain K (1/s) of the default controller, designed by
-#: :func:`cosim.design.gain.design_gain` for the default 1 ms step (a test checks
-#: that the design reproduces it): loop crossover 4 Hz, phase margin >= 60 deg.
-DEFAULT_GAIN = 25.0
+#: :func:`cosim.design.gain.design_gain` for the default step (:class:`cosim.tables.ClosedDefaults`).
+DEFAULT_GAIN = tables.CLOSED.gain
 
 #: The law's diagnostics per call, in order (see :func:`closed_command`).
-DIAGNOSTICS = ("sigma_min", "damping", "speed_scale", "limit_blocked", "velocity_deficit")
+DIAGNOSTICS = tables.CLOSED_DIAGNOSTICS
 
 #: The controller's per-call log: the time, then the diagnostics.
 LOG_FIELDS = ("t",) + DIAGNOSTICS
@@ -77,7 +76,7 @@ class ClosedParams:
 
     Parameters
     ----------
-    lengths : Leg or sequence of 3 floats
+    lengths : sequence of 3 floats
         Link lengths (L1, L2, L3) in m; must be the FMU's.
     gain : float or 1D array_like of shape (3,)
         Feedback gain K in 1/s, per foot axis (x, y, z of the base frame).
@@ -103,13 +102,13 @@ class ClosedParams:
         (K h >= 2).
     """
 
-    lengths: tuple = STUDY_LENGTHS
+    lengths: tuple = STUDY_LEG.lengths
     gain: tuple = DEFAULT_GAIN
-    step: float = 1e-3
+    step: float = tables.CLOSED.step
     speed_limit: tuple = DEFAULT_SPEED_LIMIT
-    joint_limits: tuple = DEFAULT_JOINT_LIMITS
-    sigma_0: float = 0.01
-    lambda_max: float = 0.005
+    joint_limits: tuple = STUDY_LEG.qlim
+    sigma_0: float = tables.CLOSED.sigma_0
+    lambda_max: float = tables.CLOSED.lambda_max
 
     def __post_init__(self):
         set_ = object.__setattr__  # frozen: normalise once, here
@@ -140,11 +139,12 @@ class ClosedParams:
 
         Returns
         -------
-        1D array, shape (19,)
-            L1, L2, L3, K_x, K_y, K_z, h, speed limits (3), lower (3), upper (3), sigma_0, lambda_max.
+        1D array, shape (18,)
+            :data:`cosim.tables.CLOSED_LAYOUT`: L1, L2, L3, K_x, K_y, K_z, h, speed limits (3),
+            lower (3), upper (3), sigma_0, lambda_max.
         """
-        return np.array(self.lengths + self.gain + (self.step,) + self.speed_limit + self.lower + self.upper
-                        + (self.sigma_0, self.lambda_max))
+        return np.array(tables.CLOSED_LAYOUT.pack(**{f.name: getattr(self, f.name)
+                                                     for f in tables.CLOSED_LAYOUT.fields}))
 
 
 def damping(sigma_min, params):
@@ -298,13 +298,15 @@ class ResolvedRateController(Controller):
 
     Parameters
     ----------
-    lengths : Leg or sequence of 3 floats
-        Link lengths (L1, L2, L3) in m; must be the FMU's.
-    gain, step, speed_limit, joint_limits, sigma_0, lambda_max
+    leg : Leg
+        Its link lengths (m; must be the FMU's) and joint limits (rad, never
+        crossed) are the law's.
+    gain, step, speed_limit, sigma_0, lambda_max
         As :class:`ClosedParams`.
 
     Attributes
     ----------
+    leg : Leg
     params : ClosedParams
     log : dict of str to 1D float array, each of shape (calls,)
         Per call: ``t`` (s; NaN for ``t=None``) and the diagnostics of
@@ -317,12 +319,11 @@ class ResolvedRateController(Controller):
 
     name = "closed"
 
-    def __init__(self, lengths=STUDY_LENGTHS, gain=DEFAULT_GAIN, step=1e-3,
-                 speed_limit=DEFAULT_SPEED_LIMIT, joint_limits=DEFAULT_JOINT_LIMITS,
-                 sigma_0=0.01, lambda_max=0.005):
-        self.params = ClosedParams(lengths, gain, step, speed_limit, joint_limits, sigma_0, lambda_max)
+    def __init__(self, leg=STUDY_LEG, gain=DEFAULT_GAIN, step=tables.CLOSED.step, speed_limit=DEFAULT_SPEED_LIMIT,
+                 sigma_0=tables.CLOSED.sigma_0, lambda_max=tables.CLOSED.lambda_max):
+        self.leg = checked_leg(leg)
+        self.params = ClosedParams(leg.lengths, gain, step, speed_limit, leg.qlim, sigma_0, lambda_max)
         p = self.params
-        self.lengths = p.lengths
         self.gain = np.array(p.gain)
         self.step = p.step
         self.speed_limit = np.array(p.speed_limit)

@@ -48,7 +48,7 @@ import numpy as np
 from cosim.engine.results import jsonable
 from cosim.errors import ConfigError
 from cosim.leg import kinematics
-from cosim.leg.description import lengths_of
+from cosim.leg.description import Leg
 
 #: The default design specification: loop crossover (Hz), least phase margin (deg), least gain margin (dB).
 SPEC = {"crossover_hz": 4.0, "phase_margin_deg": 60.0, "gain_margin_db": 10.0}
@@ -78,7 +78,7 @@ class Design:
     closed_loop : control.StateSpace -- ``(I + L)^-1 L`` for the chosen K, 3x3
     plant : cosim.fmi.linearise.LinearModel
     fmu : str
-    q0, lengths : tuples (rad, m)
+    leg : Leg -- the operating point's leg: its lengths (m) and initial angles (rad), also as ``lengths``, ``q0``
     start_values : dict -- the trimmed FMU start values (servo integrators) of the operating point
     """
 
@@ -96,9 +96,18 @@ class Design:
     closed_loop: object
     plant: object
     fmu: str
-    q0: tuple
-    lengths: tuple
+    leg: Leg
     start_values: dict = field(default_factory=dict)
+
+    @property
+    def q0(self):
+        """Initial joint angles of the operating point, tuple of 3 floats, rad."""
+        return self.leg.q0
+
+    @property
+    def lengths(self):
+        """Link lengths of the operating point, tuple of 3 floats, m."""
+        return self.leg.lengths
 
     def predicted_step(self, axis=0, amplitude=1e-3, duration=0.5):
         """Foot response (m) along ``axis`` to a step of its target by ``amplitude`` (m), predicted.
@@ -134,24 +143,29 @@ class Design:
         }
 
 
-def linear_plant(fmu_path, q0=None, lengths=None):
-    """The leg FMU linearised at its initial configuration; trimmed if it has servo integrators.
+def linear_plant(fmu_path, leg=None):
+    """The leg FMU linearised at the initial configuration of ``leg``; trimmed if it has servo integrators.
+
+    Parameters
+    ----------
+    fmu_path : str
+    leg : Leg, optional
+        Lengths (m) and initial angles (rad) set in the FMU; default the FMU's own.
 
     Returns
     -------
     plant : cosim.fmi.linearise.LinearModel
         Inputs the joint speed commands, outputs the foot position.
-    q0, lengths : tuples (rad, m)
+    leg : Leg
+        The operating point's.
     start_values : dict of str to float
         The trimmed states (servo integrators, N m) by name, {} for the kinematic leg.
     """
     from cosim.fmi import leg_fmu
     from cosim.fmi.linearise import linearise
 
-    lengths_fmu, default_q0 = leg_fmu.fmu_defaults(fmu_path)
-    lengths = lengths_of(lengths_fmu if lengths is None else lengths)
-    q0 = tuple(float(a) for a in (default_q0 if q0 is None else q0))
-    start = {**dict(zip(leg_fmu.LENGTHS, lengths)), **dict(zip(leg_fmu.INITIAL_ANGLES, q0))}
+    leg = leg_fmu.leg_from_fmu(fmu_path) if leg is None else leg
+    start = leg_fmu.start_values(leg)
     from cosim.fmi.fmu import read_model_description
 
     md = read_model_description(fmu_path)
@@ -159,23 +173,23 @@ def linear_plant(fmu_path, q0=None, lengths=None):
     trim = TRIM if all(s in states for s in TRIM[0] + TRIM[1]) else None
     plant = linearise(fmu_path, leg_fmu.COMMANDS, leg_fmu.FOOT, start_values=start, trim=trim)
     trimmed = {} if trim is None else {s: float(plant.x0[plant.states.index(s)]) for s in TRIM[0]}
-    return plant, q0, lengths, trimmed
+    return plant, leg, trimmed
 
 
-def unit_loop(plant, q0, lengths, step, delay_steps=0):
+def unit_loop(plant, leg, step, delay_steps=0):
     """The sampled loop for K = 1: ``z^-d P_zoh(z) J_v^-1(q0)``, a discrete 3x3 StateSpace.
 
     Parameters
     ----------
     plant : cosim.fmi.linearise.LinearModel
-    q0, lengths : joint angles (rad) and link lengths (m) of the operating point
+    leg : Leg -- joint angles (rad) and link lengths (m) of the operating point
     step : float -- h, s
     delay_steps : int -- d >= 0
     """
     import control
 
     P = control.c2d(plant.state_space(), step, method="zoh")
-    M = np.linalg.inv(kinematics.linear_jacobian(q0, lengths))
+    M = np.linalg.inv(kinematics.linear_jacobian(leg.q0, leg))
     L = P * control.ss([], [], [], M, dt=step)
     if delay_steps:
         # d unit delays per channel: a shift register in front of the plant.
@@ -275,7 +289,7 @@ def _gain_at(L1, f_hz):
 
 def design_gain(fmu_path=DEFAULT_DYNAMIC_FMU, step=1e-3, crossover_hz=SPEC["crossover_hz"],
                 phase_margin_deg=SPEC["phase_margin_deg"], gain_margin_db=SPEC["gain_margin_db"],
-                delay_steps=0, q0=None, lengths=None):
+                delay_steps=0, leg=None):
     """Choose K for a crossover of ``crossover_hz`` with the stated margins.
 
     Parameters
@@ -292,6 +306,9 @@ def design_gain(fmu_path=DEFAULT_DYNAMIC_FMU, step=1e-3, crossover_hz=SPEC["cros
         axis meets them.
     delay_steps : int
         Steps of delay beyond the ZOH's (0 for this master).
+    leg : Leg, optional
+        The operating point (lengths, m, and initial angles, rad, set in the
+        FMU); default the FMU's own.
 
     Returns
     -------
@@ -304,8 +321,8 @@ def design_gain(fmu_path=DEFAULT_DYNAMIC_FMU, step=1e-3, crossover_hz=SPEC["cros
     if not (0 < crossover_hz < 0.5 / step):
         raise ConfigError(f"crossover must be between 0 and the Nyquist frequency {0.5 / step:g} Hz, "
                           f"got {crossover_hz!r} Hz")
-    plant, q0, lengths, trimmed = linear_plant(fmu_path, q0, lengths)
-    L1 = unit_loop(plant, q0, lengths, step, delay_steps)
+    plant, leg, trimmed = linear_plant(fmu_path, leg)
+    L1 = unit_loop(plant, leg, step, delay_steps)
     grid = frequency_grid(L1)
     f = float(crossover_hz)
     for _ in range(400):
@@ -328,7 +345,7 @@ def design_gain(fmu_path=DEFAULT_DYNAMIC_FMU, step=1e-3, crossover_hz=SPEC["cros
                         "gain_margin_db": float(gain_margin_db)},
                   crossover_hz=wc, phase_margin_deg=pm, gain_margin_db=gm, phase_crossover_hz=wpc,
                   coupling=coupling, servo=servo_loops(fmu_path, plant) if trimmed else None,
-                  loop_unit=L1, closed_loop=T, plant=plant, fmu=str(fmu_path), q0=q0, lengths=lengths,
+                  loop_unit=L1, closed_loop=T, plant=plant, fmu=str(fmu_path), leg=leg,
                   start_values=trimmed)
 
 
@@ -396,15 +413,15 @@ def cosimulated_step(design, fmu_path=None, axis=0, amplitude=1e-3, duration=0.5
         return trajectory.Trajectory([trajectory.Line(target, target, 0.0, duration, "step")], "target step",
                                      [("step target", target)])
 
-    ctrl = ResolvedRateController(design.lengths, gain=design.gain, step=design.step)
+    ctrl = ResolvedRateController(design.leg, gain=design.gain, step=design.step)
     if design.delay_steps == 1:
         from cosim.exchange.ecos import OneStepDelay
 
         ctrl = OneStepDelay(ctrl)
     elif design.delay_steps:
         raise ConfigError(f"a co-simulated check exists for 0 or 1 steps of delay, not {design.delay_steps}")
-    res = master.simulate(fmu_path, make, step=design.step, duration=duration, q0=design.q0,
-                          lengths=design.lengths, controller=ctrl, start_values=design.start_values)
+    res = master.simulate(fmu_path, make, step=design.step, duration=duration, leg=design.leg,
+                          controller=ctrl, start_values=design.start_values)
     return res.time, res.foot[:, axis] - res.foot[0, axis], res
 
 

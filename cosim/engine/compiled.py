@@ -54,26 +54,28 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cosim import tables
 from cosim.errors import CosimError, FMICallError, FMUError, SingularityError
 
-#: The C sources, in cosim/engine/native/, in the order they are compiled (the header first: it is hashed, not compiled).
+#: The C sources, in cosim/engine/native/, in the order they are compiled (the headers first: hashed, not compiled).
 NATIVE_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "native")
-HEADER = "cosim_native.h"
+#: cosim_layout.h is generated from cosim.tables by `make generate` (the parameter vectors' layout).
+HEADERS = ("cosim_native.h", "cosim_layout.h")
 SOURCES = ("controllers.c", "loop.c")
 #: Compiler flags. -ffp-contract=off: no fused multiply-add, so the C arithmetic is Python's.
 CFLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off", "-std=c99", "-Wall")
 #: Must equal COSIM_ABI_VERSION in cosim_native.h (the structs below mirror it).
 ABI_VERSION = 1
 
-#: Number of diagnostics per command (the columns of :attr:`Instance.D`).
-N_DIAG = 5
 #: Names of the closed controller's diagnostics, the columns of D (SI; limit_blocked is a count).
-CLOSED_DIAGNOSTICS = ("sigma_min", "damping", "speed_scale", "limit_blocked", "velocity_deficit")
+CLOSED_DIAGNOSTICS = tables.CLOSED_DIAGNOSTICS
 #: The open controller's diagnostics: D[:, 0] is the normalised det J_v, the rest (0, 1, 0, 0).
-OPEN_DIAGNOSTICS = ("normalised_det", "damping", "speed_scale", "limit_blocked", "velocity_deficit")
-#: Length of the parameter vectors.
-N_CLOSED_PARAMS = 18
-N_OPEN_PARAMS = 4
+OPEN_DIAGNOSTICS = tables.OPEN_DIAGNOSTICS
+#: Number of diagnostics per command (the columns of :attr:`Instance.D`).
+N_DIAG = len(CLOSED_DIAGNOSTICS)
+#: Length of the parameter vectors (cosim.tables.CLOSED_LAYOUT, OPEN_LAYOUT).
+N_CLOSED_PARAMS = tables.CLOSED_LAYOUT.size
+N_OPEN_PARAMS = tables.OPEN_LAYOUT.size
 KINDS = {"open": 0, "closed": 1}
 
 # Loop status codes (cosim_native.h) and FMI functions by code.
@@ -115,7 +117,7 @@ def build_key():
     digest = hashlib.sha256()
     digest.update(repr((CFLAGS, platform.machine(), sys.platform)).encode())
     inc = fmi_include_dir()
-    files = [os.path.join(NATIVE_DIR, f) for f in (HEADER,) + SOURCES]
+    files = [os.path.join(NATIVE_DIR, f) for f in HEADERS + SOURCES]
     files += [os.path.join(inc, f) for f in ("fmi3FunctionTypes.h", "fmi3PlatformTypes.h")]
     for path in files:
         with open(path, "rb") as fh:
@@ -228,7 +230,7 @@ def available():
 # -- the command functions ------------------------------------------------------------------
 
 def closed_params(lengths, gain, step, speed_limit, joint_limits, sigma_0, lambda_max):
-    """The closed controller's parameter vector, shape (18,), as cosim_native.h orders it.
+    """The closed controller's parameter vector, shape (18,), as :data:`cosim.tables.CLOSED_LAYOUT` orders it.
 
     Parameters
     ----------
@@ -246,14 +248,16 @@ def closed_params(lengths, gain, step, speed_limit, joint_limits, sigma_0, lambd
         Damping threshold and maximum damping, m/rad.
     """
     limits = np.asarray(joint_limits, dtype=float).reshape(3, 2)
-    return np.concatenate([np.asarray(lengths, dtype=float).reshape(3), np.broadcast_to(np.asarray(gain, float), 3),
-                           [float(step)], np.broadcast_to(np.asarray(speed_limit, float), 3),
-                           limits[:, 0], limits[:, 1], [float(sigma_0), float(lambda_max)]])
+    return np.array(tables.CLOSED_LAYOUT.pack(
+        lengths=np.asarray(lengths, dtype=float).reshape(3), gain=np.broadcast_to(np.asarray(gain, float), 3),
+        step=step, speed_limit=np.broadcast_to(np.asarray(speed_limit, float), 3), lower=limits[:, 0],
+        upper=limits[:, 1], sigma_0=sigma_0, lambda_max=lambda_max))
 
 
 def open_params(lengths, singular_tol):
-    """The open controller's parameter vector, shape (4,): L1, L2, L3 (m), singular_tol."""
-    return np.concatenate([np.asarray(lengths, dtype=float).reshape(3), [float(singular_tol)]])
+    """The open controller's parameter vector, shape (4,): L1, L2, L3 (m), singular_tol (:data:`cosim.tables.OPEN_LAYOUT`)."""
+    return np.array(tables.OPEN_LAYOUT.pack(lengths=np.asarray(lengths, dtype=float).reshape(3),
+                                            singular_tol=singular_tol))
 
 
 def controller_spec(controller):

@@ -31,20 +31,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cosim.control import CallableController, Controller, InverseJacobianController, ResolvedRateController
+from cosim.control import CONTROLLERS, CallableController, Controller
 from cosim.engine.results import Results, file_sha256
 from cosim.errors import ConfigError, FMUError
 from cosim.fmi.fmu import CoSimulationFMU
 from cosim.fmi.leg_fmu import COMMANDS, JOINTS_DRAWN, STANDARD_OUTPUTS, leg_from_fmu
 from cosim.fmi.leg_fmu import start_values as leg_start_values
 from cosim.leg import kinematics
-from cosim.leg.description import Leg
+from cosim.leg.description import checked_leg
 
 #: Most communication steps in one run (5000 s at 1 ms): its arrays and CSV stay within a few GB.
 MAX_STEPS = 5_000_000
-
-#: Controllers by the names the command line uses.
-CONTROLLERS = ("closed", "open")
 
 #: Loop engines: ``python`` (this module) and ``compiled`` (:mod:`cosim.engine.compiled`).
 ENGINES = ("python", "compiled")
@@ -71,20 +68,17 @@ def make_controller(controller, leg, step):
     controller : str, Controller, callable or None
         A plain callable ``f(t, q, x, x_d, xdot_d)`` is wrapped in
         :class:`~cosim.control.CallableController`.
-    leg : Leg or sequence of 3 floats
-        The closed controller takes the leg's lengths and joint limits (the
-        default limits for bare lengths, m).
+    leg : Leg
+        A named controller is built for the leg's lengths (and joint limits).
     step : float
         Communication step, s.
     """
-    if not isinstance(leg, Leg):
-        leg = Leg(leg)
-    if controller is None or controller == "closed":
-        return ResolvedRateController(leg.lengths, step=step, joint_limits=leg.qlim)
-    if controller == "open":
-        return InverseJacobianController(leg.lengths)
+    if controller is None:
+        controller = next(iter(CONTROLLERS))
     if isinstance(controller, str):
-        raise ConfigError(f"unknown controller {controller!r}; choose one of {', '.join(CONTROLLERS)}")
+        if controller not in CONTROLLERS:
+            raise ConfigError(f"unknown controller {controller!r}; choose one of {', '.join(CONTROLLERS)}")
+        return CONTROLLERS[controller].make(leg, step)
     if isinstance(controller, Controller):
         return controller
     if callable(controller):
@@ -273,7 +267,7 @@ def opened(fmu_path, start_values, instance_name="leg", pool=None):
         yield fmu
 
 
-def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None, lengths=None,
+def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None,
              controller=None, progress=None, start_values=None, leg=None, pool=None, engine="python"):
     """Run one co-simulation of the leg FMU following a desired foot path.
 
@@ -290,14 +284,12 @@ def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None, lengt
         Simulated time in s, a whole number of steps; default: the
         trajectory's own duration, rounded up to a whole number of steps.
     q0 : sequence of 3 floats, optional
-        Initial joint angles in rad; default: the leg's, else the FMU's start values.
-    lengths : sequence of 3 floats, optional
-        Link lengths in m, set in the FMU; default: the leg's, else the FMU's.
+        Initial joint angles in rad; default: the leg's.
     controller : Controller, callable, "open" or "closed", optional
         Default ``"closed"``: :class:`ResolvedRateController` with the
         leg's lengths and joint limits and the run's step; ``"open"``: the
         study's :class:`InverseJacobianController`. The path is checked
-        against the controller's ``joint_limits`` before the run; its
+        against the leg's reach and the controller's ``joint_limits`` before the run; its
         ``report()`` and ``signals()`` go into the results.
     progress : callable (n_steps) -> object with update(k) and close(), optional
         Progress display; None for silence.
@@ -305,8 +297,9 @@ def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None, lengt
         Further FMU start values by name (SI), e.g. a dynamic leg's servo
         integrator states to start it holding still, or its parameters.
     leg : Leg, optional
-        The leg description (lengths, joint limits, initial angles);
-        default: the FMU's. ``lengths`` and ``q0`` override its fields.
+        The leg description (lengths, set in the FMU; joint limits; initial
+        angles); default: the FMU's lengths and start values
+        (:func:`~cosim.fmi.leg_fmu.leg_from_fmu`). ``q0`` overrides its own.
     pool : FMUPool, optional
         Reuse an open instance of the FMU (reset) instead of loading it.
     engine : {"python", "compiled"}
@@ -316,7 +309,7 @@ def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None, lengt
     Results
     """
     check_step(step)
-    leg = _run_leg(fmu_path, leg, lengths, q0)
+    leg = _run_leg(fmu_path, leg, q0)
     controller = make_controller(controller, leg, step)
     if controller.step is not None and not math.isclose(controller.step, step, rel_tol=1e-12):
         raise ConfigError(f"the controller was set up for a {controller.step:g} s step but the run uses {step:g} s; "
@@ -327,9 +320,9 @@ def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None, lengt
         outputs = STANDARD_OUTPUTS + extra_outputs(fmu)
         p0 = fmu.get(outputs[3:6])
         traj = make_trajectory(p0)
-        traj.check_reach(leg.lengths)
+        traj.check_reach(leg)
         if controller.joint_limits is not None:
-            traj.check_limits(leg.lengths, np.array(leg.q0), controller.joint_limits)
+            traj.check_limits(leg.replace(qlim=controller.joint_limits))
         time = time_grid(step, duration, traj.duration)
         p_des, v_des = sampled_path(traj, time, step)
         channel = Channel(fmu, outputs, controller, p_des, v_des)
@@ -337,21 +330,15 @@ def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None, lengt
     return leg_results(channel, time, step, leg, fmu_path, scenario=traj.name)
 
 
-def _run_leg(fmu_path, leg, lengths, q0):
-    """The run's Leg: ``leg`` (or the FMU's) with ``lengths`` and ``q0`` overriding its fields."""
-    if leg is None:
-        leg = leg_from_fmu(fmu_path)
-    elif not isinstance(leg, Leg):
-        raise ConfigError(f"leg must be a cosim.leg.description.Leg, got {type(leg).__name__}")
-    changes = {}
-    if lengths is not None:
-        changes["lengths"] = lengths
-    if q0 is not None:
-        q0 = np.asarray(q0, dtype=float)
-        if q0.shape != (3,) or not np.all(np.isfinite(q0)):
-            raise ConfigError(f"initial joint angles must be three finite numbers, got {q0.tolist()}")
-        changes["q0"] = q0
-    return leg.replace(**changes) if changes else leg
+def _run_leg(fmu_path, leg, q0):
+    """The run's Leg: ``leg`` (or the FMU's) with ``q0`` overriding its initial angles."""
+    leg = leg_from_fmu(fmu_path) if leg is None else checked_leg(leg)
+    if q0 is None:
+        return leg
+    q0 = np.asarray(q0, dtype=float)
+    if q0.shape != (3,) or not np.all(np.isfinite(q0)):
+        raise ConfigError(f"initial joint angles must be three finite numbers, got {q0.tolist()}")
+    return leg.replace(q0=q0)
 
 
 def leg_results(channel, time, step, leg, fmu_path, scenario):
@@ -370,7 +357,7 @@ def leg_results(channel, time, step, leg, fmu_path, scenario):
     """
     Y, U, controller = channel.Y, channel.U, channel.controller
     n = len(time) - 1
-    det = np.array([kinematics.det_linear_jacobian(q, leg.lengths) for q in Y[:, 0:3]])
+    det = np.array([kinematics.det_linear_jacobian(q, leg) for q in Y[:, 0:3]])
     meta = {
         "scenario": scenario,
         "controller": controller.name,

@@ -32,8 +32,9 @@ import zipfile
 from dataclasses import dataclass, field
 from xml.etree import ElementTree as ET
 
+from cosim import tables
 from cosim.errors import CosimError, FMUError
-from cosim.leg.description import lengths_of
+from cosim.leg.description import STUDY_LEG
 
 SSD_NAME = "SystemStructure.ssd"
 NS = {
@@ -312,11 +313,11 @@ def _float(text):
     return v if math.isfinite(v) else None
 
 
-def closed_loop(step=1e-3, duration=2.0, q0=None, lengths=None, speed=0.02, stroke=0.04, direction=(1.0, 0.0, 0.0),
+def closed_loop(step=1e-3, duration=2.0, leg=STUDY_LEG, speed=0.02, stroke=0.04, direction=(1.0, 0.0, 0.0),
                 sources=None):
     """The stroke scenario's closed loop as a SystemStructure (SI units).
 
-    The trajectory starts at the foot position of ``q0`` (forward
+    The trajectory starts at the foot position of ``leg.q0`` (forward
     kinematics of :mod:`cosim.leg.kinematics`), as the Python master's
     :func:`cosim.leg.trajectory.stroke` starts at the foot position it reads.
 
@@ -324,10 +325,9 @@ def closed_loop(step=1e-3, duration=2.0, q0=None, lengths=None, speed=0.02, stro
     ----------
     step, duration : float
         Communication step and stop time, in s.
-    q0 : sequence of 3 floats, optional
-        Initial joint angles in rad; default the study's (90, 50, 90 deg).
-    lengths : sequence of 3 floats, optional
-        L1, L2, L3 in m, given to both the controller and the leg; default the study's.
+    leg : Leg
+        Its L1, L2, L3 (m) go to both the controller and the leg, its initial
+        angles (rad) to the leg; default the study's.
     speed, stroke : float
         Foot speed (m/s) and stroke length (m).
     direction : sequence of 3 floats
@@ -340,11 +340,10 @@ def closed_loop(step=1e-3, duration=2.0, q0=None, lengths=None, speed=0.02, stro
     from cosim.fmi import leg_fmu
     from cosim.leg import kinematics
 
-    q0 = np.asarray(kinematics.STUDY_Q0 if q0 is None else q0, dtype=float)
-    lengths = lengths_of(kinematics.STUDY_LENGTHS if lengths is None else lengths)
-    p0 = kinematics.foot_position(q0, lengths)
+    q0 = np.asarray(leg.q0, dtype=float)
+    p0 = kinematics.foot_position(q0, leg)
     sources = {**DEFAULT_SOURCES, **(sources or {})}
-    L = dict(zip(leg_fmu.LENGTHS, map(float, lengths)))
+    L = dict(zip(leg_fmu.LENGTHS, leg.lengths))
     trajectory = Component("trajectory", sources["trajectory"],
                            {f"foot_v{a}_des": "output" for a in "xyz"},
                            {"speed": speed, "stroke": stroke,
@@ -355,12 +354,12 @@ def closed_loop(step=1e-3, duration=2.0, q0=None, lengths=None, speed=0.02, stro
                             **{f"foot_v{a}_des": "input" for a in "xyz"},
                             **{f"qdot_cmd_{i}": "output" for i in (1, 2, 3)}},
                            dict(L))
-    leg = Component("leg", sources["leg"],
-                    {**{f"qdot_cmd_{i}": "input" for i in (1, 2, 3)},
-                     **{n: "output" for n in leg_fmu.JOINT_ANGLES + leg_fmu.FOOT}},
-                    {**L, **dict(zip(leg_fmu.INITIAL_ANGLES, map(float, q0)))})
+    plant = Component("leg", sources["leg"],
+                      {**{f"qdot_cmd_{i}": "input" for i in (1, 2, 3)},
+                       **{n: "output" for n in leg_fmu.JOINT_ANGLES + leg_fmu.FOOT}},
+                      {**L, **dict(zip(leg_fmu.INITIAL_ANGLES, map(float, q0)))})
     return SystemStructure(
-        "HexapodLegStroke", [trajectory, controller, leg], CLOSED_LOOP_CONNECTIONS, float(step), 0.0, float(duration),
+        "HexapodLegStroke", [trajectory, controller, plant], CLOSED_LOOP_CONNECTIONS, float(step), 0.0, float(duration),
         "stroke", "Hexapod leg, the study's forward stroke: trajectory -> inverse-Jacobian controller -> leg -> controller")
 
 
@@ -378,9 +377,10 @@ HEXAPOD_SOURCES = {
     "leg": "resources/HexapodLeg.fmu",
 }
 
-#: Parameters of the closed controller FMU beside the lengths, SI, as its defaults (those of
-#: cosim.control.resolved_rate: gain 1/s, sigma_0 and lambda_max m/rad, speed limit rad/s).
-CLOSED_CONTROLLER_DEFAULTS = {"K": 25.0, "sigma_0": 0.01, "lambda_max": 0.005, "speed_limit": 5.0}
+#: Parameters of the closed controller FMU beside the lengths, SI, as its defaults: the closed law's
+#: (cosim.tables.CLOSED: gain K 1/s, sigma_0 and lambda_max m/rad, speed limit rad/s), by the FMU's names.
+CLOSED_CONTROLLER_DEFAULTS = {fmu_name: float(getattr(tables.CLOSED, name))
+                              for name, fmu_name in tables.CLOSED_FMU_PARAMETERS.items()}
 
 
 def hexapod_connections(n_legs=6):

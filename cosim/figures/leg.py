@@ -26,6 +26,7 @@ from matplotlib.ticker import MaxNLocator
 from cosim.figures.common import equal_axes_3d, new_figure, run_caption, save
 from cosim.fmi.params import body_coms, com_positions
 from cosim.leg import kinematics
+from cosim.leg.description import STUDY_LEG, Leg
 
 MM = 1e3
 #: Colours of the triad axes x, y, z.
@@ -53,7 +54,7 @@ def _rod(ax, p0, p1, radius, colour, alpha, n=10):
     ax.plot_surface(pts[0], pts[1], pts[2], color=colour, alpha=alpha, linewidth=0, shade=True)
 
 
-def draw_leg(ax, q, lengths, frames=True, com=None, points=None, alpha=1.0, triad=None, radius=None,
+def draw_leg(ax, q, leg, frames=True, com=None, points=None, alpha=1.0, triad=None, radius=None,
              base=True, labels=False):
     """Draw one pose of the leg into a 3D axes (axes in mm).
 
@@ -62,8 +63,8 @@ def draw_leg(ax, q, lengths, frames=True, com=None, points=None, alpha=1.0, tria
     ax : mpl_toolkits.mplot3d.Axes3D
     q : sequence of 3 floats
         Joint angles (rad).
-    lengths : sequence of 3 floats
-        Link lengths (m).
+    leg : Leg
+        Its link lengths (m) are drawn.
     frames : bool
         Draw the DH frames 0..3 as small triads.
     com : 2D array, shape (3, 3), optional
@@ -84,9 +85,9 @@ def draw_leg(ax, q, lengths, frames=True, com=None, points=None, alpha=1.0, tria
         Label the joints.
     """
     q = np.asarray(q, dtype=float)
-    T = kinematics.frame_transforms(q, lengths)
+    T = kinematics.frame_transforms(q, leg)
     origins = np.array([t[:3, 3] for t in T]) if points is None else np.asarray(points, dtype=float)
-    reach = float(sum(lengths))
+    reach = float(leg.reach)
     triad = 0.10 * reach if triad is None else triad
     radius = 0.025 * reach if radius is None else radius
     O_mm = MM * origins
@@ -112,7 +113,7 @@ def draw_leg(ax, q, lengths, frames=True, com=None, points=None, alpha=1.0, tria
                 tip = O_mm[i] + MM * triad * T[i][:3, k]
                 ax.plot(*np.array([O_mm[i], tip]).T, color=TRIAD_COLOURS[k], lw=1.2, alpha=alpha)
     if com is not None:
-        C = MM * com_positions(q, lengths, np.asarray(com, dtype=float))
+        C = MM * com_positions(q, leg, np.asarray(com, dtype=float))
         ax.scatter(*C.T, marker="o", s=40, facecolor="w", edgecolor="k", linewidth=1.2, alpha=alpha,
                    depthshade=False)
         ax.scatter(*C.T, marker="o", s=6, color="k", alpha=alpha, depthshade=False)
@@ -135,13 +136,15 @@ def _run_points(results):
     return np.stack([np.zeros((n, 3)), results.knee, results.ankle, results.foot], axis=1)
 
 
-def _run_geometry(results):
-    return tuple(results.meta.get("lengths_m") or kinematics.STUDY_LENGTHS)
+def _run_leg(results):
+    """The leg a run was made with (its lengths; the study's for a run that does not say)."""
+    lengths = results.meta.get("lengths_m")
+    return STUDY_LEG if not lengths else Leg(tuple(lengths))
 
 
 def _bounds(results):
     P = MM * _run_points(results).reshape(-1, 3)
-    reach = MM * float(sum(_run_geometry(results)))
+    reach = MM * float(_run_leg(results).reach)
     plate = np.array([[-0.3 * reach, -0.25 * reach, 0.0], [0.2 * reach, 0.25 * reach, 0.0]])
     return np.vstack([P, MM * results.foot_des, plate])
 
@@ -173,7 +176,7 @@ def stills_figure(results, path, n=6, com=None, view=(22, -60)):
     view : (elevation, azimuth) in degrees
     """
     com = body_coms(results.meta.get("fmu")) if com is None else com
-    lengths = _run_geometry(results)
+    leg = _run_leg(results)
     idx = instants(results, n)
     cols = min(3, len(idx))
     rows = int(np.ceil(len(idx) / cols))
@@ -183,7 +186,7 @@ def stills_figure(results, path, n=6, com=None, view=(22, -60)):
     for j, k in enumerate(idx):
         ax = fig.add_subplot(rows, cols, j + 1, projection="3d")
         _draw_path(ax, results)
-        draw_leg(ax, results.q[k], lengths, com=com, points=pts[k])
+        draw_leg(ax, results.q[k], leg, com=com, points=pts[k])
         _leg_axes(ax, bounds)
         ax.view_init(*view)
         ax.set_title(f"t = {results.time[k]:.2f} s", fontsize=9)
@@ -219,7 +222,7 @@ def animate(results, path, frames=30, fps=8, com=None, view=(22, -60), dpi=90):
     from PIL import Image
 
     com = body_coms(results.meta.get("fmu")) if com is None else com
-    lengths = _run_geometry(results)
+    leg = _run_leg(results)
     idx = instants(results, frames)
     pts = _run_points(results)
     fig = new_figure(figsize=(5.2, 5.2), dpi=dpi)
@@ -236,7 +239,7 @@ def animate(results, path, frames=30, fps=8, com=None, view=(22, -60), dpi=90):
         for artist in ax.lines[fixed_lines:] + ax.collections[fixed_collections:] + ax.texts[:]:
             artist.remove()
         trace.set_data_3d(*(MM * results.foot[:k + 1]).T)
-        draw_leg(ax, results.q[k], lengths, com=com, points=pts[k])
+        draw_leg(ax, results.q[k], leg, com=com, points=pts[k])
         ax.set_title(f"t = {results.time[k]:.2f} s of {results.time[-1]:.2f} s\n"
                      f"{os.path.basename(str(results.meta.get('fmu')))}, scenario "
                      f"'{results.meta.get('scenario')}'", fontsize=8)

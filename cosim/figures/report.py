@@ -15,13 +15,12 @@ from matplotlib.patches import FancyArrowPatch, FancyBboxPatch
 from cosim.figures.common import drawn_png, equal_axes_3d, fmu_label, new_figure, png_bytes
 from cosim.figures.foot_path import foot_path_figure
 from cosim.leg import kinematics, symbolic
-from cosim.leg.description import lengths_of
 from cosim.units import mm_list
 
 JOINT_NAMES = ("hip", "knee", "ankle")
 
 
-def singularity_map(lengths, q0=None, joint_path=None):
+def singularity_map(leg, joint_path=None):
     """The determinant det J_v over theta_2, theta_3 in [-360, 360] deg with every singular family drawn exactly.
 
     The families are solved analytically (see :mod:`cosim.leg.symbolic`):
@@ -32,11 +31,12 @@ def singularity_map(lengths, q0=None, joint_path=None):
 
     Parameters
     ----------
-    lengths : 3 floats, m
-    q0 : 3 floats, rad, optional -- marked
+    leg : Leg
+        Its link lengths (m); its initial angles q0 (rad) are marked.
     joint_path : 2D array (N, 3), rad, optional -- a run's joint angles, drawn
     """
-    L1, L2, L3 = lengths_of(lengths)
+    L1, L2, L3 = leg.lengths
+    q0 = leg.q0
     lim = 2 * np.pi
     fig = new_figure(figsize=(7.6, 6.4), constrained_layout=True)
     ax = fig.add_subplot()
@@ -55,11 +55,11 @@ def singularity_map(lengths, q0=None, joint_path=None):
                    label=None if k not in (0, 1) else ("θ3 = 0 mod 360°: leg stretched (rank J_v = 2)" if stretched
                                                         else "θ3 = 180° mod 360°: leg folded (rank J_v = 2)"))
     first = True
-    for lo, hi in symbolic.hip_axis_theta2_intervals(lengths):
+    for lo, hi in symbolic.hip_axis_theta2_intervals(leg):
         # Cosine spacing resolves the square-root ends of arccos, where the two branches meet.
         s = np.linspace(0.0, 1.0, 1201)
         t2 = lo + (hi - lo) * 0.5 * (1 - np.cos(np.pi * s))
-        plus, minus = symbolic.hip_axis_theta3(t2, lengths)
+        plus, minus = symbolic.hip_axis_theta3(t2, leg)
         for m in range(-2, 3):
             for n in range(-3, 4):
                 for branch in (plus, minus):
@@ -82,9 +82,8 @@ def singularity_map(lengths, q0=None, joint_path=None):
     if joint_path is not None:
         jp = np.rad2deg(np.asarray(joint_path))
         ax.plot(jp[:, 1], jp[:, 2], "-", color="tab:green", lw=3, label="simulated stroke (joint space)")
-    if q0 is not None:
-        ax.plot(np.rad2deg(q0[1]), np.rad2deg(q0[2]), "o", color="tab:green", mec="k", ms=8, ls="none",
-                label=f"initial configuration ({np.rad2deg(q0[1]):.0f}°, {np.rad2deg(q0[2]):.0f}°)")
+    ax.plot(np.rad2deg(q0[1]), np.rad2deg(q0[2]), "o", color="tab:green", mec="k", ms=8, ls="none",
+            label=f"initial configuration ({np.rad2deg(q0[1]):.0f}°, {np.rad2deg(q0[2]):.0f}°)")
     ax.set_xlim(-360, 360)
     ax.set_ylim(-360, 360)
     ax.set_xticks(np.arange(-360, 361, 90))
@@ -93,24 +92,25 @@ def singularity_map(lengths, q0=None, joint_path=None):
     ax.set_ylabel("θ3 (ankle) [deg]")
     ax.set_aspect("equal")
     ax.grid(True, alpha=0.3)
-    ax.set_title(f"Singular configurations of J_v (any θ1), L1, L2, L3 = {mm_list(lengths)} mm", fontsize=10)
+    ax.set_title(f"Singular configurations of J_v (any θ1), L1, L2, L3 = {mm_list(leg.lengths)} mm", fontsize=10)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), fontsize=8, ncol=1, framealpha=0.95)
     return png_bytes(fig)
 
 
-def leg_drawing(q, lengths, triad=None):
+def leg_drawing(q, leg, triad=None):
     """The leg at joint angles ``q`` (rad) with DH frames 0..3 as x/y/z triads: 3D view and leg-plane view.
 
     Parameters
     ----------
     q : 3 floats, rad
-    lengths : 3 floats, m
+    leg : Leg
+        Its link lengths, m.
     triad : float, optional
         Triad axis length in m (default a fifth of the leg's length).
     """
-    frames = kinematics.frame_transforms(q, lengths)
+    frames = kinematics.frame_transforms(q, leg)
     P = 1e3 * np.array([T[:3, 3] for T in frames])
-    size = 1e3 * (triad or sum(lengths) / 5)
+    size = 1e3 * (triad or leg.reach / 5)
     colors = ("tab:red", "tab:green", "tab:blue")
     fig = new_figure(figsize=(11, 5.0), constrained_layout=True)
     ax = fig.add_subplot(1, 2, 1, projection="3d")
@@ -158,7 +158,7 @@ def leg_drawing(q, lengths, triad=None):
     ax2.set_title("Leg plane (axes normal to it: ⊙ out of, × into the page)", fontsize=10)
     ax2.legend(loc="best", fontsize=7.5)
     deg = ", ".join(f"{x:.0f}" for x in np.rad2deg(q))
-    fig.suptitle(f"Leg at q = ({deg})°, L1, L2, L3 = {mm_list(lengths)} mm; DH frames: x red, y green, z blue",
+    fig.suptitle(f"Leg at q = ({deg})°, L1, L2, L3 = {mm_list(leg.lengths)} mm; DH frames: x red, y green, z blue",
                  fontsize=10)
     return png_bytes(fig)
 

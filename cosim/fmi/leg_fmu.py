@@ -8,7 +8,7 @@ leg has more outputs, which the master records as they are.
 from __future__ import annotations
 
 from cosim.fmi.fmu import read_model_description, value_references, variable
-from cosim.leg.description import DEFAULT_JOINT_LIMITS, Leg
+from cosim.leg.description import STUDY_LEG, Leg
 
 #: Sensed joint angles theta_1..theta_3, rad.
 JOINT_ANGLES = ("q_1", "q_2", "q_3")
@@ -50,7 +50,7 @@ def fmu_defaults(fmu_path):
     return lengths, q0
 
 
-def leg_from_fmu(fmu_path, lengths=None, q0=None, qlim=DEFAULT_JOINT_LIMITS, name="leg"):
+def leg_from_fmu(fmu_path, lengths=None, q0=None, qlim=STUDY_LEG.qlim, name="leg"):
     """The :class:`~cosim.leg.description.Leg` of the FMU at ``fmu_path``, with any field overridden.
 
     Parameters
@@ -61,7 +61,7 @@ def leg_from_fmu(fmu_path, lengths=None, q0=None, qlim=DEFAULT_JOINT_LIMITS, nam
     q0 : sequence of 3 floats, optional
         Initial joint angles in rad; default the FMU's start values.
     qlim : 2D array_like, shape (3, 2)
-        Joint limits in rad.
+        Joint limits in rad; default the study's.
     name : str
 
     Returns

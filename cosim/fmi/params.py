@@ -111,7 +111,7 @@ def instance_stall_torques(instance):
     return instance.get(names) if all(n in known for n in names) else None
 
 
-def com_positions(q, lengths, coms_local):
+def com_positions(q, leg, coms_local):
     """Centres of mass in the base frame.
 
     Link i's joint frame is DH frame i-1 turned by theta_i about its z axis.
@@ -119,7 +119,8 @@ def com_positions(q, lengths, coms_local):
     Parameters
     ----------
     q : sequence of 3 floats, rad
-    lengths : sequence of 3 floats, m
+    leg : Leg
+        Its link lengths, m.
     coms_local : 2D array, shape (3, 3), m
         Row i: link i+1's centre of mass in its joint frame (:func:`body_coms`).
 
@@ -129,4 +130,4 @@ def com_positions(q, lengths, coms_local):
     """
     from cosim.leg.kinematics import link_com_positions
 
-    return link_com_positions(np.asarray(q, dtype=float)[None, :], lengths, coms_local)[0]
+    return link_com_positions(np.asarray(q, dtype=float)[None, :], leg, coms_local)[0]

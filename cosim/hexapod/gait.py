@@ -451,7 +451,7 @@ def check_targets(robot, foot_leg, time):
     failures = []  # (time index, message) of each leg's first failure: the earliest is reported
     for i, rl in enumerate(robot.legs):
         leg = rl.leg
-        Q = kinematics.inverse_kinematics_all(foot_leg[i], leg.lengths)  # (n+1, 4, 3)
+        Q = kinematics.inverse_kinematics_all(foot_leg[i], leg)  # (n+1, 4, 3)
         # The branch of the standing pose: the one nearest the robot's q0 at the first target.
         first = Q[0]
         d = np.where(np.all(np.isfinite(first), axis=1), np.sum((first - np.asarray(leg.q0)) ** 2, axis=1), np.inf)

@@ -242,53 +242,50 @@ def search(walk_at, start_kg, tolerance_kg=0.01, tolerance_rel=0.01, report=None
     return Payload(lo.body_mass_kg, hi.body_mass_kg, lo.worst, steps, hi.body_mass_kg - lo.body_mass_kg)
 
 
-def payload_run(args, report=None, pool=None, start_values=None):
-    """The search from the arguments of ``python -m cosim payload`` (those of ``walk``, and the tolerances).
+def find_payload(robot, g, command, walk_at, start_kg=None, tolerance_kg=0.01, tolerance_rel=0.01, report=None,
+                 settings=None):
+    """The search (:func:`search`) for ``robot`` in gait ``g``, and what payload.json says of it.
 
-    One cycle of walking by default (``--cycles 1``): it holds every phase
-    of the gait, each leg's stance and swing, and the start and stop ramps.
+    Parameters
+    ----------
+    robot : Robot
+        The robot walked (its body mass is where the search starts, unless ``start_kg``).
+    g : Gait
+    command : WalkCommand
+        What every walk is asked to do.
+    walk_at : callable (mass kg) -> WalkResults
+        One walk of ``robot`` in ``g`` at ``command``, with that body mass.
+    start_kg : float, optional
+        The first body mass walked, kg; default ``robot.body_mass``.
+    tolerance_kg, tolerance_rel, report
+        As for :func:`search`.
+    settings : dict, optional
+        More of how the walks run, for payload.json (e.g. ``step_s``, ``controller``).
 
     Returns
     -------
     payload : Payload
     meta : dict
-        The gait, commands, robot, FMU (and its SHA-256) and stall torques, for payload.json.
-
-    ``pool`` reuses FMU instances across the walks (and across calls, in a
-    sweep); ``start_values`` go to every instance of every walk (SI).
+        The gait, commands, settings, robot, FMU (and its SHA-256) and stall torques, for payload.json.
     """
-    import argparse
-
-    from cosim.fmi.fmu import FMUPool
-    from cosim.hexapod import gait, robot
-    from cosim.jobs import runs
-
-    r = robot.load_robot(args.robot)
-    start = r.body_mass if args.body_mass is None else args.body_mass
+    start = robot.body_mass if start_kg is None else start_kg
     if not start >= 0:
-        raise ConfigError(f"--body-mass must be >= 0 kg, got {start:g}")
-    g = gait.gait(args.gait, r)  # an unknown gait fails here, before any walk
-    command = runs.walk_command(args)
+        raise ConfigError(f"the first body mass must be >= 0 kg, got {start:g}")
     last = {}
 
-    def walk_at(mass):
-        walk_args = argparse.Namespace(**{**vars(args), "body_mass": mass})
-        res = runs.walk_run(walk_args, pool=pool, start_values=start_values)
+    def walk_and_keep(mass):
+        res = walk_at(mass)
         last["meta"] = res.meta
         return res
 
-    if pool is None:
-        with FMUPool() as pool:
-            found = search(walk_at, start, args.tolerance_kg, args.tolerance_rel, report)
-    else:
-        found = search(walk_at, start, args.tolerance_kg, args.tolerance_rel, report)
+    found = search(walk_and_keep, start, tolerance_kg, tolerance_rel, report)
     m = last["meta"]
     meta = {"gait": {"name": g.name, "duty": g.duty, "offsets": list(g.offsets)},
-            "command": command.as_dict(), "step_s": args.step, "controller": args.controller,
-            "robot": {"name": r.name, "source": r.source, "body_mass_kg": r.body_mass},
+            "command": command.as_dict(), **(settings or {}),
+            "robot": {"name": robot.name, "source": robot.source, "body_mass_kg": robot.body_mass},
             "legs_kg": m["mass"]["legs_kg"], "fmu": m["fmu"], "fmu_sha256": m["fmu_sha256"],
             "stall_torque_Nm": m["stall_torque_Nm"], "leg_names": m["leg_names"],
-            "tolerance": {"kg": args.tolerance_kg, "rel": args.tolerance_rel}}
+            "tolerance": {"kg": tolerance_kg, "rel": tolerance_rel}}
     return found, meta
 
 

@@ -24,7 +24,7 @@ import numpy as np
 from cosim.errors import ConfigError
 from cosim.hexapod.frames import body_transform  # noqa: F401  (re-exported: part of the robot's API)
 from cosim.leg import kinematics
-from cosim.leg.description import DEFAULT_JOINT_LIMITS, STUDY_LENGTHS, Leg
+from cosim.leg.description import STUDY_LEG, Leg
 
 #: The robot file used when none is given.
 DEFAULT_ROBOT = os.path.join(os.path.dirname(__file__), "robots", "default.toml")
@@ -181,7 +181,7 @@ def standing_angles(leg, foot):
     ConfigError
         If no branch reaches ``foot`` inside the limits.
     """
-    Q = kinematics.inverse_kinematics(foot, leg.lengths)
+    Q = kinematics.inverse_kinematics(foot, leg)
     ok = [q for q in Q if leg.within_limits(q)]
     if not ok:
         where = ", ".join(f"{1e3 * v:.1f}" for v in foot)
@@ -286,8 +286,8 @@ def robot_from_dict(data, source="<dict>"):
         if missing:
             fail(f"leg {name!r} mount lacks {', '.join(missing)} (x, y, z in m, yaw in rad)")
         mount = Mount(*(number(m[k], f"leg {name!r} mount {k}") for k in ("x", "y", "z", "yaw")))
-        lengths = vector(entry.get("lengths", list(STUDY_LENGTHS)), 3, f"leg {name!r} lengths (m)")
-        limits = entry.get("limits", [list(p) for p in DEFAULT_JOINT_LIMITS])
+        lengths = vector(entry.get("lengths", list(STUDY_LEG.lengths)), 3, f"leg {name!r} lengths (m)")
+        limits = entry.get("limits", [list(p) for p in STUDY_LEG.qlim])
         if not isinstance(limits, list) or len(limits) != 3:
             fail(f"leg {name!r} limits must be three [lower, upper] pairs in rad, got {limits!r}")
         limits = [vector(p, 2, f"leg {name!r} limits (rad)") for p in limits]

@@ -365,7 +365,7 @@ def robot_com(robot, body_T, Q, mass):
     R, t = body_T[:, :3, :3], body_T[:, :3, 3]
     total = mass.body * (np.einsum("kij,j->ki", R, np.asarray(robot.body_com, dtype=float)) + t)
     for i, rl in enumerate(robot.legs):
-        P = link_com_positions(Q[i], rl.leg.lengths, mass.coms[i])  # (N, 3, 3), leg base frame
+        P = link_com_positions(Q[i], rl.leg, mass.coms[i])  # (N, 3, 3), leg base frame
         for j in range(3):
             p_body = rl.leg_to_body(P[:, j])
             total += mass.links[i, j] * (np.einsum("kij,kj->ki", R, p_body) + t)
@@ -407,7 +407,7 @@ def holding_start_values(fmu, leg, f_leg):
     from cosim.leg import kinematics
 
     g = fmu.get(["tau_grav_1", "tau_grav_2", "tau_grav_3"])
-    tau = g - kinematics.linear_jacobian(np.array(leg.q0), leg.lengths).T @ np.asarray(f_leg, dtype=float)
+    tau = g - kinematics.linear_jacobian(np.array(leg.q0), leg).T @ np.asarray(f_leg, dtype=float)
     return {f"{j}_servo.tau_i": float(x) for j, x in zip(("hip", "knee", "ankle"), tau)}
 
 

@@ -1,28 +1,20 @@
-"""The runs behind the command line, without file output: parsed arguments in, results out.
+"""The runs behind the command line, without file output: a spec in (:mod:`cosim.jobs.specs`), results out.
 
-``python -m cosim simulate|walk`` call these and then write files; a design
-sweep (:mod:`cosim.sweep`) calls them on its workers with the same parsed
-arguments, so a sweep point and the command line compute the same numbers.
+``python -m cosim simulate|walk|payload`` call these and then write files; a
+design sweep (:mod:`cosim.sweep`) calls them on its workers with the specs
+of its points, so a sweep point and the command line compute the same
+numbers.
 """
 
 from __future__ import annotations
 
-import math
 
-import numpy as np
-
-from cosim.errors import ConfigError
-
-MM = 1e-3
-
-
-def simulate_run(args, pool=None, start_values=None, progress=None):
-    """One leg along a foot path, from the arguments of ``python -m cosim simulate``.
+def simulate_run(spec, pool=None, start_values=None, progress=None):
+    """One leg along a foot path.
 
     Parameters
     ----------
-    args : argparse.Namespace
-        As :func:`cosim.app.cli.build_parser` parses ``simulate``.
+    spec : SimulateSpec
     pool : FMUPool, optional
         Reuse an open FMU instance (reset) instead of loading it.
     start_values : dict of str to float, optional
@@ -35,63 +27,95 @@ def simulate_run(args, pool=None, start_values=None, progress=None):
     Results
     """
     from cosim.engine import master
+    from cosim.fmi import leg_fmu
     from cosim.leg import trajectory
 
-    # Checked here in the units the user typed (mm, mm/s), before they become m and m/s.
-    for name, value, unit in (("speed", args.speed, "mm/s"), ("stroke", args.stroke, "mm")):
-        if not value > 0:
-            raise ConfigError(f"--{name} must be a positive number of {unit}, got {value:g}")
-    if args.trajectory:
+    if spec.trajectory:
         def make(p0):
-            return trajectory.from_toml(args.trajectory, p0)
-    elif args.scenario == "stroke":
-        def make(p0):
-            return trajectory.stroke(p0, args.stroke * MM, args.speed * MM)
+            return trajectory.from_toml(spec.trajectory, p0)
     else:
+        scenario = trajectory.SCENARIOS[spec.scenario]
+
         def make(p0):
-            return trajectory.step_cycle(p0, args.stroke * MM, args.speed * MM, args.lift * MM,
-                                         args.swing_time, args.cycles)
+            return scenario.build(p0, length=spec.stroke, speed=spec.speed, lift=spec.lift,
+                                  swing_time=spec.swing_time, cycles=spec.cycles)
 
-    q0 = None if args.q0 is None else np.deg2rad(args.q0)
-    return master.simulate(args.fmu, make, step=args.step, duration=args.duration, q0=q0,
-                           lengths=args.lengths, controller=args.controller, progress=progress,
-                           start_values=start_values, pool=pool, engine=getattr(args, "engine", "python"))
-
-
-def walk_command(args):
-    """The :class:`~cosim.hexapod.gait.WalkCommand` of ``python -m cosim walk`` arguments (mm, deg -> m, rad)."""
-    from cosim.hexapod.gait import WalkCommand
-
-    if args.stride is not None and args.cycle_time is not None:
-        raise ConfigError("give --stride or --cycle-time, not both")
-    if args.cycles is not None and args.distance is not None:
-        raise ConfigError("give --cycles or --distance, not both")
-    stride = 40.0 if args.stride is None and args.cycle_time is None else args.stride
-    return WalkCommand(
-        speed=args.speed * MM, heading=math.radians(args.heading), yaw_rate=math.radians(args.yaw_rate),
-        step_height=args.step_height * MM, stride=None if stride is None else stride * MM,
-        cycle_time=args.cycle_time, body_height=None if args.body_height is None else args.body_height * MM,
-        roll=math.radians(args.roll), pitch=math.radians(args.pitch), yaw=math.radians(args.yaw),
-        shift=tuple(MM * v for v in args.shift),
-        cycles=3.0 if args.cycles is None and args.distance is None else args.cycles,
-        distance=None if args.distance is None else args.distance * MM,
-    )
+    leg = leg_fmu.leg_from_fmu(spec.fmu, lengths=spec.lengths)
+    return master.simulate(spec.fmu, make, step=spec.step, duration=spec.duration, q0=spec.q0,
+                           leg=leg, controller=spec.controller, progress=progress,
+                           start_values=start_values, pool=pool, engine=spec.engine)
 
 
-def walk_run(args, pool=None, start_values=None, progress=None):
-    """The hexapod walking, from the arguments of ``python -m cosim walk``.
+def walk_robot(spec):
+    """The robot a walk spec walks: its robot file, with the spec's leg lengths (and body mass, if it has one)."""
+    from cosim.hexapod import robot
+
+    r = robot.load_robot(spec.robot)
+    if getattr(spec, "body_mass", None) is not None:
+        r = r.with_body_mass(spec.body_mass)
+    if spec.lengths is not None:
+        r = r.with_leg_lengths(spec.lengths)
+    return r
+
+
+def walk_run(spec, pool=None, start_values=None, progress=None, robot=None):
+    """The hexapod walking.
+
+    Parameters
+    ----------
+    spec : WalkSpec or PayloadSpec
+    pool, start_values, progress
+        As for :func:`simulate_run`.
+    robot : Robot, optional
+        The robot to walk; default :func:`walk_robot` of ``spec``.
 
     Returns
     -------
     WalkResults
     """
-    from cosim.hexapod import gait, robot, walk
+    from cosim.hexapod import gait, walk
 
-    r = robot.load_robot(args.robot)
-    if getattr(args, "body_mass", None) is not None:
-        r = r.with_body_mass(args.body_mass)
-    if getattr(args, "lengths", None) is not None:
-        r = r.with_leg_lengths(args.lengths)
-    return walk.walk(r, gait.gait(args.gait, r), walk_command(args), args.fmu, step=args.step,
-                     controller=args.controller, progress=progress, start_values=start_values, pool=pool,
-                     engine=getattr(args, "engine", "python"))
+    r = walk_robot(spec) if robot is None else robot
+    return walk.walk(r, gait.gait(spec.gait, r), spec.walk_command(), spec.fmu, step=spec.step,
+                     controller=spec.controller, progress=progress, start_values=start_values, pool=pool,
+                     engine=spec.engine)
+
+
+def payload_run(spec, report=None, pool=None, start_values=None):
+    """The largest payload (:func:`cosim.hexapod.payload.find_payload`) for a :class:`PayloadSpec`.
+
+    Parameters
+    ----------
+    spec : PayloadSpec
+    report : callable (str) -> None, optional
+        Called with a progress line after every walk.
+    pool : FMUPool, optional
+        Reuses FMU instances across the walks (and across calls, in a sweep);
+        default: one pool for this search.
+    start_values : dict of str to float, optional
+        Go to every instance of every walk (SI).
+
+    Returns
+    -------
+    payload : Payload
+    meta : dict
+        For payload.json (see :func:`cosim.hexapod.payload.find_payload`).
+    """
+    from cosim.fmi.fmu import FMUPool
+    from cosim.hexapod import gait, payload
+
+    r = walk_robot(spec.replace(body_mass=None))
+    g = gait.gait(spec.gait, r)  # an unknown gait fails here, before any walk
+
+    def search(pool):
+        def walk_at(mass):
+            return walk_run(spec, pool=pool, start_values=start_values, robot=r.with_body_mass(mass))
+
+        return payload.find_payload(r, g, spec.walk_command(), walk_at, start_kg=spec.body_mass,
+                                    tolerance_kg=spec.tolerance_kg, tolerance_rel=spec.tolerance_rel,
+                                    report=report, settings={"step_s": spec.step, "controller": spec.controller})
+
+    if pool is None:
+        with FMUPool() as pool:
+            return search(pool)
+    return search(pool)

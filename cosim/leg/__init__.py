@@ -3,6 +3,6 @@
 :class:`Leg` and the study's leg are defined in :mod:`cosim.leg.description`.
 """
 
-from cosim.leg.description import DEFAULT_JOINT_LIMITS, STUDY_LENGTHS, Leg, joint_limits, lengths_of
+from cosim.leg.description import DEFAULT_JOINT_LIMITS, STUDY_LEG, STUDY_LENGTHS, Leg, joint_limits, lengths_of
 
-__all__ = ["DEFAULT_JOINT_LIMITS", "STUDY_LENGTHS", "Leg", "joint_limits", "lengths_of"]
+__all__ = ["DEFAULT_JOINT_LIMITS", "STUDY_LEG", "STUDY_LENGTHS", "Leg", "joint_limits", "lengths_of"]

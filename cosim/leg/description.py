@@ -2,7 +2,10 @@
 
 A :class:`Leg` is what the kinematics, trajectories, controllers and the
 report take instead of bare tuples (as a robotics toolbox keeps ``qlim`` on
-the link): made once, validated when made, immutable after. The hexapod
+the link): made once, validated when made, immutable after; the functions
+that take one do not check it again. :data:`STUDY_LEG`, the study's leg, is
+the default where a leg may be left out, and :class:`Leg`'s field defaults
+are the one place its numbers are written. The hexapod
 holds six of them, each with its mount on the body (:mod:`cosim.hexapod.robot`).
 
 Units: m and rad. Joint order: hip, knee, ankle (theta_1..theta_3 of the
@@ -11,42 +14,26 @@ study's DH table, :func:`cosim.leg.kinematics.dh_table`).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from cosim.errors import ConfigError
 
-#: Link lengths of the study, in m (L1 = 50, L2 = 100, L3 = 100 mm).
-STUDY_LENGTHS = (0.05, 0.10, 0.10)
 
-#: Initial joint angles of the study, in rad (90 deg, 50 deg, 90 deg).
-STUDY_Q0 = tuple(float(x) for x in np.deg2rad([90.0, 50.0, 90.0]))
-
-#: Joint angle limits (rad), one (lower, upper) row per joint: hip 0..180 deg
-#: (the leg swings +-90 deg about its sideways rest direction), knee -90..120
-#: deg, ankle 0..160 deg (it bends one way only; 0 is the leg stretched).
-DEFAULT_JOINT_LIMITS = tuple(tuple(float(x) for x in np.deg2rad(row))
-                             for row in ((0.0, 180.0), (-90.0, 120.0), (0.0, 160.0)))
+def _radians(degrees):
+    """Nested tuples of degrees as the same nesting of floats in rad (for the field defaults below)."""
+    return tuple(_radians(x) if isinstance(x, tuple) else float(np.deg2rad(x)) for x in degrees)
 
 
 def lengths_of(value):
-    """``value`` (a :class:`Leg` or three numbers, m) as a checked tuple of three floats.
+    """``value`` (three numbers, m) as a checked tuple of three floats, as a :class:`Leg` keeps them.
 
     Raises
     ------
     ConfigError
         Unless three positive finite numbers.
     """
-    if type(value) is Leg:
-        return value.lengths
-    # Fast path, taken by per-step callers: a tuple of positive floats passes unchanged.
-    if type(value) is tuple and len(value) == 3:
-        L1, L2, L3 = value
-        if (type(L1) is float and type(L2) is float and type(L3) is float
-                and 0.0 < L1 < math.inf and 0.0 < L2 < math.inf and 0.0 < L3 < math.inf):
-            return value
     try:
         L = np.asarray(value, dtype=float).reshape(-1)
     except (TypeError, ValueError):
@@ -95,9 +82,13 @@ class Leg:
     ``ValueError``).
     """
 
-    lengths: tuple = STUDY_LENGTHS
-    qlim: tuple = DEFAULT_JOINT_LIMITS
-    q0: tuple = STUDY_Q0
+    # The study's leg, the one place its numbers are written: L1 = 50, L2 = 100,
+    # L3 = 100 mm; hip 0..180 deg (the leg swings +-90 deg about its sideways
+    # rest direction), knee -90..120 deg, ankle 0..160 deg (it bends one way
+    # only; 0 is the leg stretched); initial angles 90, 50, 90 deg.
+    lengths: tuple = (0.05, 0.10, 0.10)
+    qlim: tuple = _radians(((0.0, 180.0), (-90.0, 120.0), (0.0, 160.0)))
+    q0: tuple = _radians((90.0, 50.0, 90.0))
     name: str = "leg"
 
     def __post_init__(self):
@@ -134,3 +125,23 @@ class Leg:
     def within_limits(self, q, tol=1e-9):
         """Whether the joint angles ``q`` (rad, shape (3,)) are inside the limits, ``tol`` rad of slack."""
         return all(lo - tol <= float(x) <= hi + tol for x, (lo, hi) in zip(q, self.qlim))
+
+
+def checked_leg(leg):
+    """``leg`` if it is a :class:`Leg`, else TypeError naming the fix.
+
+    For constructors that keep a leg and read its fields every step without
+    checking them again (the controllers); a function called per step does
+    not call this.
+    """
+    if not isinstance(leg, Leg):
+        raise TypeError(f"expected a cosim.leg.Leg, got {type(leg).__name__} {leg!r}; "
+                        "build one with Leg(lengths=...)")
+    return leg
+
+
+#: The study's leg (:class:`Leg`'s defaults): what a function taking a leg uses when given none.
+STUDY_LEG = Leg()
+
+#: The study's leg's fields by name: link lengths (m), initial angles (rad), joint limits (rad).
+STUDY_LENGTHS, STUDY_Q0, DEFAULT_JOINT_LIMITS = STUDY_LEG.lengths, STUDY_LEG.q0, STUDY_LEG.qlim

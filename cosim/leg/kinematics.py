@@ -5,8 +5,10 @@ Conventions used throughout (SI, as inside every module of this package):
 * lengths in metres, angles in radians;
 * ``q`` is a 1D array of shape (3,): (theta_1, theta_2, theta_3) for hip,
   knee and ankle;
-* ``lengths`` is a :class:`cosim.leg.description.Leg` or the three link lengths
-  (L1, L2, L3) in m, checked by :func:`cosim.leg.description.lengths_of`;
+* ``leg`` is a :class:`cosim.leg.description.Leg` (its ``lengths``, L1, L2,
+  L3 in m, are what these functions read), :data:`STUDY_LEG` by default; it
+  was checked when made and is not checked again here (the master calls some
+  of these every step);
 * frames 0..3 are the DH frames of the study: frame 0 is the base frame fixed
   on the robot body, frame i is attached to link i, frame 3 is the foot.
 
@@ -22,8 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-# The study's leg is defined in cosim.leg.description; its constants are re-exported here.
-from cosim.leg.description import STUDY_LENGTHS, STUDY_Q0, lengths_of  # noqa: F401
+# The study's leg is defined in cosim.leg.description; re-exported here as the functions' default.
+from cosim.leg.description import STUDY_LEG
 
 
 @dataclass(frozen=True)
@@ -48,19 +50,19 @@ class DHRow:
     theta_offset: float = 0.0
 
 
-def dh_table(lengths=STUDY_LENGTHS):
+def dh_table(leg=STUDY_LEG):
     """The leg's DH table (study, Table 1), one :class:`DHRow` per joint.
 
     Parameters
     ----------
-    lengths : sequence of 3 floats
-        Link lengths (L1, L2, L3), in m.
+    leg : Leg
+        Its link lengths (L1, L2, L3), in m.
 
     Returns
     -------
     tuple of 3 DHRow
     """
-    L1, L2, L3 = _lengths(lengths)
+    L1, L2, L3 = leg.lengths
     return (
         DHRow(a=L1, alpha=-np.pi / 2),
         DHRow(a=L2, alpha=0.0),
@@ -90,13 +92,13 @@ def dh_transform(row: DHRow, theta: float) -> np.ndarray:
     )
 
 
-def link_transforms(q, lengths=STUDY_LENGTHS):
+def link_transforms(q, leg=STUDY_LEG):
     """The three link transforms (T_1^0, T_2^1, T_3^2), each of shape (4, 4)."""
     q = _angles(q)
-    return tuple(dh_transform(row, th) for row, th in zip(dh_table(lengths), q))
+    return tuple(dh_transform(row, th) for row, th in zip(dh_table(leg), q))
 
 
-def frame_transforms(q, lengths=STUDY_LENGTHS):
+def frame_transforms(q, leg=STUDY_LEG):
     """Transforms of every frame in the base frame: (T_0^0, T_1^0, T_2^0, T_3^0).
 
     Returns
@@ -104,27 +106,27 @@ def frame_transforms(q, lengths=STUDY_LENGTHS):
     tuple of 4 arrays, each of shape (4, 4)
     """
     frames = [np.eye(4)]
-    for A in link_transforms(q, lengths):
+    for A in link_transforms(q, leg):
         frames.append(frames[-1] @ A)
     return tuple(frames)
 
 
-def forward_kinematics(q, lengths=STUDY_LENGTHS) -> np.ndarray:
+def forward_kinematics(q, leg=STUDY_LEG) -> np.ndarray:
     """Foot transform T_3^0 (shape (4, 4); translation in m)."""
-    return frame_transforms(q, lengths)[-1]
+    return frame_transforms(q, leg)[-1]
 
 
-def foot_position(q, lengths=STUDY_LENGTHS) -> np.ndarray:
+def foot_position(q, leg=STUDY_LEG) -> np.ndarray:
     """Foot (frame 3 origin) position in the base frame, shape (3,), in m."""
-    return forward_kinematics(q, lengths)[:3, 3]
+    return forward_kinematics(q, leg)[:3, 3]
 
 
-def frame_origins(q, lengths=STUDY_LENGTHS) -> np.ndarray:
+def frame_origins(q, leg=STUDY_LEG) -> np.ndarray:
     """Origins t_0..t_3 of the four frames in the base frame, shape (4, 3), in m."""
-    return np.array([T[:3, 3] for T in frame_transforms(q, lengths)])
+    return np.array([T[:3, 3] for T in frame_transforms(q, leg)])
 
 
-def geometric_jacobian(q, lengths=STUDY_LENGTHS) -> np.ndarray:
+def geometric_jacobian(q, leg=STUDY_LEG) -> np.ndarray:
     """Geometric Jacobian of the foot in the base frame, by the direct method.
 
     Column i is ``[z_{i-1} x (t_3 - t_{i-1}); z_{i-1}]`` for revolute joint i.
@@ -135,7 +137,7 @@ def geometric_jacobian(q, lengths=STUDY_LENGTHS) -> np.ndarray:
         Rows 0-2: linear velocity per joint speed (m/rad); rows 3-5: angular
         velocity per joint speed (dimensionless).
     """
-    frames = frame_transforms(q, lengths)
+    frames = frame_transforms(q, leg)
     t_n = frames[-1][:3, 3]
     J = np.empty((6, 3))
     for i in range(3):
@@ -146,7 +148,7 @@ def geometric_jacobian(q, lengths=STUDY_LENGTHS) -> np.ndarray:
     return J
 
 
-def linear_jacobian(q, lengths=STUDY_LENGTHS) -> np.ndarray:
+def linear_jacobian(q, leg=STUDY_LEG) -> np.ndarray:
     """Linear part J_v of the Jacobian, closed form of the study's ``inv_jacobian``.
 
     This is the 3x3 matrix the controller solves with; it equals rows 0-2 of
@@ -156,7 +158,7 @@ def linear_jacobian(q, lengths=STUDY_LENGTHS) -> np.ndarray:
     -------
     Jv : 2D array, shape (3, 3), in m/rad
     """
-    c1, s1, reach, ((a, b), (c, d)) = linear_jacobian_factors(q, lengths)
+    c1, s1, reach, ((a, b), (c, d)) = linear_jacobian_factors(q, leg)
     # J_v = R B written out (see linear_jacobian_factors).
     return np.array(
         [
@@ -167,7 +169,7 @@ def linear_jacobian(q, lengths=STUDY_LENGTHS) -> np.ndarray:
     )
 
 
-def linear_jacobian_factors(q, lengths=STUDY_LENGTHS):
+def linear_jacobian_factors(q, leg=STUDY_LEG):
     """J_v factored as ``R(theta_1) B``: a rotation about z_0 times a block-diagonal matrix.
 
     The hip turns the leg's vertical plane about z_0; the knee and ankle move
@@ -191,8 +193,8 @@ def linear_jacobian_factors(q, lengths=STUDY_LENGTHS):
     ----------
     q : 1D array_like, shape (3,)
         Joint angles in rad.
-    lengths : sequence of 3 floats
-        Link lengths (L1, L2, L3) in m.
+    leg : Leg
+        Its link lengths (L1, L2, L3), in m.
 
     Returns
     -------
@@ -203,7 +205,7 @@ def linear_jacobian_factors(q, lengths=STUDY_LENGTHS):
     A : tuple of 2 tuples of 2 floats
         ((a, b), (c, d)) in m/rad.
     """
-    L1, L2, L3 = _lengths(lengths)
+    L1, L2, L3 = leg.lengths
     t1, t2, t3 = _angles(q).tolist()
     return jacobian_factors(t1, t2, t3, L1, L2, L3)
 
@@ -232,25 +234,25 @@ def jacobian_factors(t1, t2, t3, L1, L2, L3):
     return math.cos(t1), math.sin(t1), reach, ((-height, -L3 * s23), (-L3 * c23 - L2 * c2, -L3 * c23))
 
 
-def det_linear_jacobian(q, lengths=STUDY_LENGTHS) -> float:
+def det_linear_jacobian(q, leg=STUDY_LEG) -> float:
     """det(J_v) in m^3; factorised: L2 L3 sin(theta_3) (L1 + L2 cos theta_2 + L3 cos(theta_2+theta_3))."""
-    L1, L2, L3 = _lengths(lengths)
+    L1, L2, L3 = leg.lengths
     _, t2, t3 = _angles(q).tolist()
     return float(L2 * L3 * math.sin(t3) * (L1 + L2 * math.cos(t2) + L3 * math.cos(t2 + t3)))
 
 
-def manipulability(q, lengths=STUDY_LENGTHS) -> float:
+def manipulability(q, leg=STUDY_LEG) -> float:
     """Yoshikawa manipulability sqrt(det(J_v J_v^T)) = |det J_v|, in m^3."""
-    Jv = linear_jacobian(q, lengths)
+    Jv = linear_jacobian(q, leg)
     return float(np.sqrt(max(np.linalg.det(Jv @ Jv.T), 0.0)))
 
 
-def smallest_singular_value(q, lengths=STUDY_LENGTHS) -> float:
+def smallest_singular_value(q, leg=STUDY_LEG) -> float:
     """Smallest singular value of J_v, in m/rad: the worst-case foot speed per joint speed."""
-    return float(np.linalg.svd(linear_jacobian(q, lengths), compute_uv=False)[-1])
+    return float(np.linalg.svd(linear_jacobian(q, leg), compute_uv=False)[-1])
 
 
-def matrix_rank(J, lengths=STUDY_LENGTHS) -> int:
+def matrix_rank(J, leg=STUDY_LEG) -> int:
     """Numerical rank of a Jacobian, with a tolerance scaled to the leg's size.
 
     The tolerance is 1e-9 of the total leg length (m/rad) for linear rows; the
@@ -258,20 +260,20 @@ def matrix_rank(J, lengths=STUDY_LENGTHS) -> int:
     values of a matrix whose linear rows are divided by the leg length.
     """
     J = np.asarray(J, dtype=float)
-    scale = float(sum(_lengths(lengths)))
+    scale = float(leg.reach)
     Js = J.copy()
     Js[:3] /= scale
     return int(np.linalg.matrix_rank(Js, tol=1e-9))
 
 
-def reachable(p, lengths=STUDY_LENGTHS) -> bool:
+def reachable(p, leg=STUDY_LEG) -> bool:
     """Whether the foot position ``p`` (shape (3,), m) is in the leg's workspace.
 
     The hip rotates the knee's vertical plane about z_0; in that plane the
     ankle circle of radius L2 around the knee and the foot circle of radius L3
     must meet, for either hip branch (knee towards or away from the foot).
     """
-    L1, L2, L3 = _lengths(lengths)
+    L1, L2, L3 = leg.lengths
     p = np.asarray(p, dtype=float)
     r = float(np.hypot(p[0], p[1]))
     lo, hi = abs(L2 - L3), L2 + L3
@@ -281,11 +283,6 @@ def reachable(p, lengths=STUDY_LENGTHS) -> bool:
         if lo - eps <= d <= hi + eps:
             return True
     return False
-
-
-def _lengths(lengths):
-    # A Leg, or three numbers (m), checked by cosim.leg.description (a tuple of floats passes at once).
-    return lengths_of(lengths)
 
 
 def _angles(q):
@@ -302,7 +299,7 @@ def _angles(q):
     return q
 
 
-def inverse_kinematics(p, lengths=STUDY_LENGTHS) -> np.ndarray:
+def inverse_kinematics(p, leg=STUDY_LEG) -> np.ndarray:
     """Every joint configuration that puts the foot at ``p``, in closed form.
 
     The hip angle turns the leg's vertical plane towards the foot (knee
@@ -316,8 +313,8 @@ def inverse_kinematics(p, lengths=STUDY_LENGTHS) -> np.ndarray:
     ----------
     p : 1D array_like, shape (3,)
         Foot position in the base frame, in m.
-    lengths : sequence of 3 floats
-        Link lengths (L1, L2, L3), in m.
+    leg : Leg
+        Its link lengths (L1, L2, L3), in m.
 
     Returns
     -------
@@ -329,11 +326,11 @@ def inverse_kinematics(p, lengths=STUDY_LENGTHS) -> np.ndarray:
     p = np.asarray(p, dtype=float).reshape(-1)
     if p.shape != (3,) or not np.all(np.isfinite(p)):
         raise ValueError(f"foot position must be three finite numbers in m, got {p.tolist()}")
-    Q = inverse_kinematics_all(p[None, :], lengths)[0]
+    Q = inverse_kinematics_all(p[None, :], leg)[0]
     return Q[np.all(np.isfinite(Q), axis=1)]
 
 
-def inverse_kinematics_all(P, lengths=STUDY_LENGTHS) -> np.ndarray:
+def inverse_kinematics_all(P, leg=STUDY_LEG) -> np.ndarray:
     """The four inverse-kinematics branches at many foot positions at once.
 
     Parameters
@@ -348,7 +345,7 @@ def inverse_kinematics_all(P, lengths=STUDY_LENGTHS) -> np.ndarray:
         the foot, elbow +), (towards, -), (away, +), (away, -); NaN where a
         branch does not reach the point. See :func:`inverse_kinematics`.
     """
-    L1, L2, L3 = _lengths(lengths)
+    L1, L2, L3 = leg.lengths
     P = np.asarray(P, dtype=float).reshape(-1, 3)
     r = np.hypot(P[:, 0], P[:, 1])
     h = -P[:, 2]  # foot z = -(L2 sin theta_2 + L3 sin(theta_2 + theta_3))
@@ -371,15 +368,15 @@ def _wrap(a):
     return -((np.pi - np.asarray(a, dtype=float)) % (2.0 * np.pi) - np.pi)
 
 
-def link_com_positions(Q, lengths, rc):
+def link_com_positions(Q, leg, rc):
     """Centres of mass of a leg's three links in its base frame, for many configurations.
 
     Parameters
     ----------
     Q : 2D array, shape (n, 3)
         Joint angles, rad.
-    lengths : tuple of 3 floats
-        L1, L2, L3, m.
+    leg : Leg
+        Its link lengths L1, L2, L3, m.
     rc : 2D array, shape (3, 3)
         Row i: link i's centre of mass in its joint frame (x along the link,
         z on the axis of the joint that turns it), m.
@@ -394,7 +391,7 @@ def link_com_positions(Q, lengths, rc):
     n = len(Q)
     F = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()  # frame i-1 in the base frame
     out = np.empty((n, 3, 3))
-    for i, row in enumerate(dh_table(lengths)):
+    for i, row in enumerate(dh_table(leg)):
         th = Q[:, i] + row.theta_offset
         ct, st = np.cos(th), np.sin(th)
         # The joint frame of link i: frame i-1 turned by theta_i about its z.

@@ -19,7 +19,7 @@ import numpy as np
 import sympy as sp
 
 from cosim.leg import kinematics
-from cosim.leg.description import lengths_of
+from cosim.leg.description import STUDY_LEG, Leg
 
 #: Joint angles theta_1, theta_2, theta_3 (rad).
 THETA = sp.symbols("theta_1:4", real=True)
@@ -59,7 +59,7 @@ class SymbolicDHRow:
 def symbolic_dh_table():
     """The DH table of :func:`cosim.leg.kinematics.dh_table`, with symbolic lengths.
 
-    ``dh_table`` takes numbers, so its rows are probed: each of ``a`` and
+    ``dh_table`` takes a leg of numbers, so its rows are probed: each of ``a`` and
     ``d`` is read as an affine function of (L1, L2, L3) from four evaluations,
     and the angles are recognised as rational multiples of pi. A table that
     is not of this form raises ValueError rather than being misread.
@@ -70,7 +70,7 @@ def symbolic_dh_table():
     """
     base = np.ones(3)
     probes = [base] + [base + e for e in np.eye(3)]
-    tables = [kinematics.dh_table(tuple(p)) for p in probes]
+    tables = [kinematics.dh_table(Leg(tuple(p))) for p in probes]
     rows = []
     for i in range(3):
         # Both helpers are called at once, inside this iteration: binding i late is what is meant.
@@ -277,8 +277,8 @@ class SingularFamily:
     example_q: tuple | None
 
 
-def singular_families(lengths=kinematics.STUDY_LENGTHS):
-    """Every configuration family where J_v loses rank, for these link lengths (m).
+def singular_families(leg=STUDY_LEG):
+    """Every configuration family where J_v loses rank, for the link lengths (m) of ``leg`` (a Leg).
 
     Returns
     -------
@@ -286,12 +286,12 @@ def singular_families(lengths=kinematics.STUDY_LENGTHS):
         theta_3 = 0 (stretched), theta_3 = pi (folded), foot on the hip axis
         (rank 2), and the rank-1 intersections that exist for these lengths.
     """
-    L1, L2, L3 = lengths_of(lengths)
+    L1, L2, L3 = leg.lengths
     fams = [
         SingularFamily("leg stretched (knee-ankle-foot aligned)", "θ3 = 0 (mod 2π)", 2, (0.0, 0.3, 0.0)),
         SingularFamily("leg folded back on itself", "θ3 = π (mod 2π)", 2, (0.0, 0.3, np.pi)),
     ]
-    on_axis = hip_axis_theta3(np.array([np.pi / 2]), lengths)
+    on_axis = hip_axis_theta3(np.array([np.pi / 2]), leg)
     q_axis = None
     if np.isfinite(on_axis[0][0]):
         q_axis = (0.0, np.pi / 2, float(on_axis[0][0]))
@@ -300,7 +300,7 @@ def singular_families(lengths=kinematics.STUDY_LENGTHS):
         ok = np.abs(L1 + L2 * c2) <= L3
         if ok.any():
             t2 = float(np.arccos(c2[ok][0]))
-            q_axis = (0.0, t2, float(hip_axis_theta3(np.array([t2]), lengths)[0][0]))
+            q_axis = (0.0, t2, float(hip_axis_theta3(np.array([t2]), leg)[0][0]))
     fams.append(SingularFamily("foot on the hip axis z0", "L1 + L2 cos θ2 + L3 cos(θ2+θ3) = 0", 2, q_axis))
     for t3, name, denom in ((0.0, "stretched leg with the foot on the hip axis", L2 + L3),
                             (np.pi, "folded leg with the foot on the hip axis", L2 - L3)):
@@ -311,7 +311,7 @@ def singular_families(lengths=kinematics.STUDY_LENGTHS):
     return fams
 
 
-def hip_axis_theta3(theta2, lengths=kinematics.STUDY_LENGTHS):
+def hip_axis_theta3(theta2, leg=STUDY_LEG):
     """The foot-on-hip-axis curve solved for theta_3: both branches, in rad.
 
     ``L1 + L2 cos t2 + L3 cos(t2 + t3) = 0`` gives
@@ -321,12 +321,14 @@ def hip_axis_theta3(theta2, lengths=kinematics.STUDY_LENGTHS):
     Parameters
     ----------
     theta2 : 1D array, rad
+    leg : Leg
+        Its link lengths L1, L2, L3, m.
 
     Returns
     -------
     (plus, minus) : two 1D arrays like ``theta2``, rad
     """
-    L1, L2, L3 = lengths_of(lengths)
+    L1, L2, L3 = leg.lengths
     theta2 = np.asarray(theta2, dtype=float)
     u = -(L1 + L2 * np.cos(theta2)) / L3
     with np.errstate(invalid="ignore"):
@@ -335,8 +337,8 @@ def hip_axis_theta3(theta2, lengths=kinematics.STUDY_LENGTHS):
     return phi - theta2, -phi - theta2
 
 
-def hip_axis_theta2_intervals(lengths=kinematics.STUDY_LENGTHS):
-    """The theta_2 intervals in [0, 2 pi) where the foot can reach the hip axis (rad).
+def hip_axis_theta2_intervals(leg=STUDY_LEG):
+    """The theta_2 intervals in [0, 2 pi) where the foot of ``leg`` (a Leg) can reach the hip axis (rad).
 
     ``|L1 + L2 cos t2| <= L3``, i.e. cos t2 in [(-L3 - L1)/L2, (L3 - L1)/L2].
 
@@ -344,7 +346,7 @@ def hip_axis_theta2_intervals(lengths=kinematics.STUDY_LENGTHS):
     -------
     list of (lo, hi) pairs, rad; empty if the foot can never reach the axis
     """
-    L1, L2, L3 = lengths_of(lengths)
+    L1, L2, L3 = leg.lengths
     lo_c, hi_c = max((-L3 - L1) / L2, -1.0), min((L3 - L1) / L2, 1.0)
     if lo_c > hi_c:
         return []

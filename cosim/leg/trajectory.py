@@ -20,6 +20,7 @@ import numpy as np
 
 from cosim.errors import ConfigError, UnreachableError
 from cosim.leg import kinematics
+from cosim.leg.description import STUDY_LEG
 
 EX = np.array([1.0, 0.0, 0.0])
 EZ = np.array([0.0, 0.0, 1.0])
@@ -137,54 +138,51 @@ class Trajectory:
             out[sel] = getattr(self.segments[i], what)(t[sel])
         return out
 
-    def check_reach(self, lengths, spacing=1e-4):
-        """Raise UnreachableError at the first waypoint or path point out of reach.
+    def check_reach(self, leg, spacing=1e-4):
+        """Raise UnreachableError at the first waypoint or path point out of the reach of ``leg`` (a Leg).
 
         The path is sampled at most ``spacing`` (m) apart, so a straight
         segment between two reachable waypoints that leaves the workspace
         is caught too.
         """
         for label, p in self.waypoints:
-            if not kinematics.reachable(p, lengths):
+            if not kinematics.reachable(p, leg):
                 raise UnreachableError(
                     f"{label} at {_mm(p)} mm is out of the leg's reach "
-                    f"(L1, L2, L3 = {_mm(lengths)} mm); move it closer to the hip"
+                    f"(L1, L2, L3 = {_mm(leg.lengths)} mm); move it closer to the hip"
                 )
         for seg in self.segments:
             length = float(np.linalg.norm(seg.p1 - seg.p0)) + 2 * getattr(seg, "lift", 0.0)
             n = max(2, int(math.ceil(length / spacing)) + 1)
             ts = np.linspace(seg.t0, seg.t1, n)
             for t, p in zip(ts, seg.position(ts)):
-                if not kinematics.reachable(p, lengths):
+                if not kinematics.reachable(p, leg):
                     raise UnreachableError(
                         f"the {seg.label} segment leaves the leg's reach at t = {t:.3f} s, "
-                        f"foot at {_mm(p)} mm (L1, L2, L3 = {_mm(lengths)} mm); shorten or move the path"
+                        f"foot at {_mm(p)} mm (L1, L2, L3 = {_mm(leg.lengths)} mm); shorten or move the path"
                     )
 
 
-    def check_limits(self, lengths, q0, joint_limits, spacing=5e-4):
-        """Raise UnreachableError at the first waypoint or path point the joint limits forbid.
+    def check_limits(self, leg, spacing=5e-4):
+        """Raise UnreachableError at the first waypoint or path point the joint limits of ``leg`` forbid.
 
         Every waypoint, in order, must have an inverse-kinematics solution
-        with each angle (up to whole turns) inside ``joint_limits``; the
-        error names the first that has none. Then the path, sampled at most
-        ``spacing`` (m) apart, is followed from ``q0`` on the nearest
+        with each angle (up to whole turns) inside ``leg.qlim``; the error
+        names the first that has none. Then the path, sampled at most
+        ``spacing`` (m) apart, is followed from ``leg.q0`` on the nearest
         solution at each sample (the branch a velocity controller stays on),
         and must stay inside the limits throughout.
 
         Parameters
         ----------
-        lengths : sequence of 3 floats
-            Link lengths in m.
-        q0 : 1D array_like, shape (3,)
-            Initial joint angles in rad; must be inside the limits.
-        joint_limits : 2D array_like, shape (3, 2)
-            (lower, upper) angle of each joint, in rad.
+        leg : Leg
+            Its lengths (m), joint limits (rad) and initial angles (rad; must
+            be inside the limits).
         spacing : float
             Largest distance between path samples, in m.
         """
-        limits = np.asarray(joint_limits, dtype=float)
-        q = np.asarray(q0, dtype=float)
+        limits = np.asarray(leg.qlim, dtype=float)
+        q = np.asarray(leg.q0, dtype=float)
         outside = (q < limits[:, 0]) | (q > limits[:, 1])
         if np.any(outside):
             i = int(np.flatnonzero(outside)[0])
@@ -192,11 +190,11 @@ class Trajectory:
                 f"the initial {_JOINTS[i]} angle {np.rad2deg(q[i]):.2f} deg is outside its limits "
                 f"{_deg(limits[i])} deg; start the leg inside its joint limits")
         for label, p in self.waypoints:
-            if not kinematics.reachable(p, lengths):
+            if not kinematics.reachable(p, leg):
                 continue  # check_reach names it
-            sols = [_in_limits(s, limits) for s in kinematics.inverse_kinematics(p, lengths)]
+            sols = [_in_limits(s, limits) for s in kinematics.inverse_kinematics(p, leg)]
             if all(s is None for s in sols):
-                best = _least_violation(kinematics.inverse_kinematics(p, lengths), limits)
+                best = _least_violation(kinematics.inverse_kinematics(p, leg), limits)
                 raise UnreachableError(
                     f"{label} at {_mm(p)} mm is out of the leg's joint limits: the nearest solution needs "
                     f"{_JOINTS[best[0]]} = {np.rad2deg(best[1]):.1f} deg, limits {_deg(limits[best[0]])} deg; "
@@ -206,7 +204,7 @@ class Trajectory:
             n = max(2, int(math.ceil(length / spacing)) + 1)
             ts = np.linspace(seg.t0, seg.t1, n)
             P = seg.position(ts)
-            Q = kinematics.inverse_kinematics_all(P, lengths)
+            Q = kinematics.inverse_kinematics_all(P, leg)
             for t, p, sols in zip(ts, P, Q):
                 sols = sols[np.isfinite(sols[:, 0])]
                 if len(sols) == 0:
@@ -263,7 +261,7 @@ def step_cycle(p0, length=0.04, speed=0.02, lift=0.02, swing_time=1.0, cycles=1)
     return Trajectory(segments, "step", [("end of stance", p1), ("top of swing", apex)])
 
 
-def stretched_path(p0, q0, lengths=kinematics.STUDY_LENGTHS):
+def stretched_path(p0, leg=STUDY_LEG):
     """Straight down from ``p0`` until the leg is stretched (theta_3 = 0), then back up: 2 s each way.
 
     The path the open controller cannot follow: at its low point the foot
@@ -272,18 +270,17 @@ def stretched_path(p0, q0, lengths=kinematics.STUDY_LENGTHS):
     Parameters
     ----------
     p0 : 1D array, shape (3,), m
-        Start (and end) of the path, the foot at ``q0``.
-    q0 : sequence of 3 floats, rad
-        The leg's initial angles; the knee stays where they put it.
-    lengths : sequence of 3 floats, m
+        Start (and end) of the path, the foot at ``leg.q0``.
+    leg : Leg
+        Its lengths (m) and initial angles (rad; the knee stays where they put it).
 
     Returns
     -------
     Trajectory
         Lines "down" (0-2 s) and "up" (2-4 s); waypoint "stretched" at the low point.
     """
-    L1, L2, L3 = lengths
-    knee = kinematics.frame_origins(q0, lengths)[1]
+    L1, L2, L3 = leg.lengths
+    knee = kinematics.frame_origins(leg.q0, leg)[1]
     dz = np.sqrt((L2 + L3) ** 2 - (p0[1] - knee[1]) ** 2 - (p0[0] - knee[0]) ** 2) + p0[2] - knee[2]
     low = p0 - np.array([0.0, 0.0, dz])
     return Trajectory([Line(p0, low, 0.0, 2.0, "down"), Line(low, p0, 2.0, 4.0, "up")], "stretch",
@@ -421,3 +418,31 @@ def _least_violation(solutions, limits):
         if best is None or worst[0] < best[0]:
             best = worst
     return best[1], best[2]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A built-in foot path, by name in :data:`SCENARIOS`.
+
+    Attributes
+    ----------
+    build : callable (p0, length, speed, lift, swing_time, cycles) -> Trajectory
+        The path from the foot's initial position ``p0`` (m) and the path
+        parameters (m, m/s, m, s, whole cycles), each scenario using those
+        it has.
+    description : str
+        One line for ``--help``.
+    """
+
+    build: object
+    description: str
+
+
+#: The built-in scenarios, by the names the command line and sweep files use.
+SCENARIOS = {
+    "stroke": Scenario(lambda p0, length, speed, **_: stroke(p0, length, speed),
+                       "the study's strictly forward stroke along x"),
+    "step": Scenario(lambda p0, length, speed, lift, swing_time, cycles, **_:
+                     step_cycle(p0, length, speed, lift, swing_time, cycles),
+                     "stance stroke + swing arc"),
+}

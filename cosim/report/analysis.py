@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim.leg import kinematics, study, symbolic
-from cosim.leg.description import lengths_of
+from cosim.leg.description import STUDY_LEG, Leg
 
 
 @dataclass
@@ -46,6 +46,8 @@ class Analysis:
 
     Attributes
     ----------
+    leg : Leg
+        The leg analysed: its lengths and initial angles are ``lengths`` and ``q0``.
     lengths : tuple of 3 floats, m
     q0 : 1D array (3,), rad
     derivation : cosim.leg.symbolic.Derivation
@@ -62,6 +64,7 @@ class Analysis:
     same_geometry_as_study : bool
     """
 
+    leg: Leg
     lengths: tuple
     q0: np.ndarray
     derivation: object
@@ -76,20 +79,20 @@ class Analysis:
     same_geometry_as_study: bool
 
 
-def analyse(lengths=kinematics.STUDY_LENGTHS, q0=kinematics.STUDY_Q0):
+def analyse(leg=STUDY_LEG):
     """Compute every value of the report's sections 1-5.
 
     Parameters
     ----------
-    lengths : 3 floats, m
-    q0 : 3 floats, rad
+    leg : Leg
+        Its link lengths (m) and initial angles q0 (rad).
 
     Returns
     -------
     Analysis
     """
-    lengths = lengths_of(lengths)
-    q0 = np.asarray(q0, dtype=float)
+    lengths = leg.lengths
+    q0 = np.asarray(leg.q0, dtype=float)
     d = symbolic.derive()
     sing = symbolic.singularity_analysis()
     checks = [
@@ -107,13 +110,13 @@ def analyse(lengths=kinematics.STUDY_LENGTHS, q0=kinematics.STUDY_Q0):
         sign = 0
     checks.append(("det J", sign != 0, {1: "equals det J_v (same sign)", -1: "equals −det J_v (opposite sign)",
                                         0: "differs from ±det J_v"}[sign]))
-    J = kinematics.geometric_jacobian(q0, lengths)
+    J = kinematics.geometric_jacobian(q0, leg)
     same = bool(np.allclose(lengths, np.array(study.LENGTHS_MM) * 1e-3, rtol=0, atol=1e-12)
-                and np.allclose(q0, kinematics.STUDY_Q0, atol=1e-12))
+                and np.allclose(q0, STUDY_LEG.q0, atol=1e-12))
     return Analysis(
-        lengths=lengths, q0=q0, derivation=d, singularities=sing,
-        families=symbolic.singular_families(lengths), study_checks=checks, det_sign_vs_study=sign,
-        frames_q0=kinematics.frame_transforms(q0, lengths), links_q0=kinematics.link_transforms(q0, lengths),
+        leg=leg, lengths=lengths, q0=q0, derivation=d, singularities=sing,
+        families=symbolic.singular_families(leg), study_checks=checks, det_sign_vs_study=sign,
+        frames_q0=kinematics.frame_transforms(q0, leg), links_q0=kinematics.link_transforms(q0, leg),
         J_q0=J, entry_checks=entry_checks(J) if same else [], same_geometry_as_study=same,
     )
 

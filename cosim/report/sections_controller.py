@@ -6,8 +6,7 @@ check, and the two cases the open-loop controller fails: drift over many
 step cycles and a path into the stretched leg.
 
 The report (``cosim.report.render``) has it as section 10, with the
-report's link lengths: ``controller_section(ideal_fmu, dynamic_fmu, step,
-lengths=lengths)``.
+report's leg: ``controller_section(ideal_fmu, dynamic_fmu, step, leg=leg)``.
 """
 
 from __future__ import annotations
@@ -26,34 +25,34 @@ from cosim.leg import trajectory
 from cosim.report.html import esc, figure, p, table
 
 
-def controller_runs(ideal_fmu, step=1e-3, cycles=100, lengths=None):
+def controller_runs(ideal_fmu, step=1e-3, cycles=100, leg=None):
     """The open and the closed controller on the two cases: drift over ``cycles`` step cycles, stretched leg.
 
-    ``lengths`` (m, 3 floats) are set in the FMU; default: the FMU's.
+    ``leg`` (a Leg: its lengths, m, and initial angles, rad, are set in the
+    FMU); default: the FMU's own.
 
     Returns
     -------
     dict
         ``drift``: name -> Results of the step cycles; ``stretch``: name -> Results.
     """
-    lengths_fmu, q0 = leg_fmu.fmu_defaults(ideal_fmu)
-    lengths = tuple(lengths_fmu if lengths is None else (float(x) for x in lengths))
+    leg = leg_fmu.leg_from_fmu(ideal_fmu) if leg is None else leg
     drift = {name: master.simulate(ideal_fmu, lambda p0: trajectory.step_cycle(p0, cycles=cycles), step=step,
-                                   lengths=lengths, controller=name) for name in ("open", "closed")}
-    path = lambda p0: trajectory.stretched_path(p0, q0, lengths)  # noqa: E731
+                                   leg=leg, controller=name) for name in ("open", "closed")}
+    path = lambda p0: trajectory.stretched_path(p0, leg)  # noqa: E731
     try:
-        stretch = {"open": master.simulate(ideal_fmu, path, step=step, lengths=lengths,
-                                           controller=InverseJacobianController(lengths, singular_tol=0.0)),
-                   "closed": master.simulate(ideal_fmu, path, step=step, lengths=lengths)}
+        stretch = {"open": master.simulate(ideal_fmu, path, step=step, leg=leg,
+                                           controller=InverseJacobianController(leg, singular_tol=0.0)),
+                   "closed": master.simulate(ideal_fmu, path, step=step, leg=leg)}
     except UnreachableError as exc:
         # The path is the report's, not the user's: say which lengths to change, not which waypoint.
-        mm = ", ".join(f"{1e3 * x:g}" for x in lengths)
+        mm = ", ".join(f"{1e3 * x:g}" for x in leg.lengths)
         raise UnreachableError(f"the report's path into the stretched leg cannot run at L1, L2, L3 = {mm} mm: "
                                f"{str(exc).split(';')[0]}; choose other link lengths") from exc
     return {"drift": drift, "stretch": stretch, "cycles": cycles}
 
 
-def controller_section(ideal_fmu, dynamic_fmu, step=1e-3, cycles=100, figure_number="10", lengths=None):
+def controller_section(ideal_fmu, dynamic_fmu, step=1e-3, cycles=100, figure_number="10", leg=None):
     """The section's HTML.
 
     Parameters
@@ -67,13 +66,13 @@ def controller_section(ideal_fmu, dynamic_fmu, step=1e-3, cycles=100, figure_num
         Step cycles of the drift comparison.
     figure_number : str
         Prefix of the figure numbers.
-    lengths : 3 floats, m, optional
-        Link lengths set in both FMUs (the design's operating point and the
-        runs); default: the FMUs' own.
+    leg : Leg, optional
+        Lengths (m) and initial angles (rad) set in both FMUs (the design's
+        operating point and the runs); default: the design FMU's own.
     """
-    d = design.design_gain(dynamic_fmu or ideal_fmu, step=step, lengths=lengths)
+    d = design.design_gain(dynamic_fmu or ideal_fmu, step=step, leg=leg)
     c = design.compare_step(d)
-    runs = controller_runs(ideal_fmu, step, cycles, lengths=d.lengths)
+    runs = controller_runs(ideal_fmu, step, cycles, leg=d.leg)
     mm = ", ".join(f"{1e3 * x:g}" for x in d.lengths)
     # Which computation produced the figures: the FMU file and its hash, the step, the lengths.
     made_by = (f"FMU <code>{esc(d.fmu)}</code> SHA-256 <code>{file_sha256(d.fmu)}</code>, communication step "

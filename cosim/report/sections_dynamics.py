@@ -6,7 +6,7 @@ against the servos' stall torque, where the torque saturates, and the servo
 lag (the delay between commanded and sensed joint speed).
 
 The report (``cosim.report.render``) has it as section 9: it runs
-:func:`comparison_runs` with the report's link lengths and adds
+:func:`comparison_runs` with the report's leg and adds
 ``ideal_vs_dynamic(pairs, figure_number="9")``.
 """
 
@@ -31,12 +31,13 @@ SCENARIOS = {
 }
 
 
-def holding_start_values(dynamic_fmu, lengths=None):
+def holding_start_values(dynamic_fmu, leg=None):
     """Start values of the servo integrators that hold the leg still at its initial angles.
 
     The integrators start at 0 by default (servos switched on unloaded), so the
     leg first sags under gravity; started at the gravity torques g(q0), read
     from the FMU's ``tau_grav_i`` outputs, the servos hold it from t = 0.
+    ``leg`` (a Leg, optional) sets the lengths and initial angles; default the FMU's own.
 
     Returns
     -------
@@ -45,14 +46,17 @@ def holding_start_values(dynamic_fmu, lengths=None):
     """
     from cosim.fmi.fmu import CoSimulationFMU
 
-    start = {} if lengths is None else dict(zip(leg_fmu.LENGTHS, lengths))
+    start = {} if leg is None else leg_fmu.start_values(leg)
     with CoSimulationFMU(dynamic_fmu, start_values=start) as fmu:
         g = fmu.get(["tau_grav_1", "tau_grav_2", "tau_grav_3"])
     return {f"{name}_servo.tau_i": float(x) for name, x in zip(JOINTS, g)}
 
 
-def comparison_runs(ideal_fmu, dynamic_fmu, lengths=None, step=1e-3, controller="open", hold=True):
+def comparison_runs(ideal_fmu, dynamic_fmu, leg=None, step=1e-3, controller="open", hold=True):
     """Each scenario of :data:`SCENARIOS` on both FMUs.
+
+    ``leg`` (a Leg, optional): the lengths (m) and initial angles (rad) of
+    both; default each FMU's own.
 
     With ``hold``, the dynamic leg's servos start holding it against gravity
     (:func:`holding_start_values`), so the comparison shows the servo lag and
@@ -62,14 +66,14 @@ def comparison_runs(ideal_fmu, dynamic_fmu, lengths=None, step=1e-3, controller=
     -------
     list of (name, ideal Results, dynamic Results)
     """
-    held = holding_start_values(dynamic_fmu, lengths) if hold else None
+    held = holding_start_values(dynamic_fmu, leg) if hold else None
     out = []
     for name, (stroke, speed, lift, swing) in SCENARIOS.items():
         def make(p0, a=stroke, v=speed, h=lift, s=swing):
             return trajectory.step_cycle(p0, a, v, h, s, 1)
 
-        ideal = master.simulate(ideal_fmu, make, step=step, lengths=lengths, controller=controller)
-        dyn = master.simulate(dynamic_fmu, make, step=step, lengths=lengths, controller=controller,
+        ideal = master.simulate(ideal_fmu, make, step=step, leg=leg, controller=controller)
+        dyn = master.simulate(dynamic_fmu, make, step=step, leg=leg, controller=controller,
                               start_values=held)
         dyn.meta["servo_start"] = "holding g(q0)" if hold else "unloaded"
         out.append((name, ideal, dyn))

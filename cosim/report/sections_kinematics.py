@@ -31,7 +31,7 @@ def dof_and_dh(a):
     """Section 1: degrees of freedom and the DH table."""
     rows = []
     sym = a.derivation.table
-    for i, (row, srow) in enumerate(zip(kinematics.dh_table(a.lengths), sym)):
+    for i, (row, srow) in enumerate(zip(kinematics.dh_table(a.leg), sym)):
         rows.append([
             f"{i + 1} ({('hip', 'knee', 'ankle')[i]})",
             f'<math>{mm.inner(srow.a)}</math> = {1e3 * row.a:g} mm',
@@ -178,10 +178,10 @@ def singularities(a, joint_path=None):
             rows.append([esc(f.name), esc(f.condition), str(f.rank_Jv), "3", "none for these lengths", "–", "–"])
             continue
         q = np.array(f.example_q)
-        Jv = kinematics.linear_jacobian(q, a.lengths)
-        J = kinematics.geometric_jacobian(q, a.lengths)
+        Jv = kinematics.linear_jacobian(q, a.leg)
+        J = kinematics.geometric_jacobian(q, a.leg)
         rows.append([esc(f.name), esc(f.condition), str(f.rank_Jv), "3", f"({_deg(q)})°",
-                     f"{kinematics.matrix_rank(Jv, a.lengths)} / {kinematics.matrix_rank(J, a.lengths)}",
+                     f"{kinematics.matrix_rank(Jv, a.leg)} / {kinematics.matrix_rank(J, a.leg)}",
                      f"{1e9 * abs(np.linalg.det(Jv)):.1e}"])
     out.append("<h3>Singular families (θ1 free in each)</h3>")
     out.append(table(["family", "condition", "rank J_v", "rank J", "example q", "numeric rank J_v / J",
@@ -199,9 +199,9 @@ def singularities(a, joint_path=None):
            "and that of J is always 3.")))
     out.append(p("The foot reaches the hip axis only for θ2 with |L1 + L2 cos θ2| ≤ L3: "
                  + (", ".join(f"[{np.rad2deg(lo):.2f}°, {np.rad2deg(hi):.2f}°]"
-                              for lo, hi in symbolic.hip_axis_theta2_intervals(a.lengths)) or "never")
+                              for lo, hi in symbolic.hip_axis_theta2_intervals(a.leg)) or "never")
                  + " (mod 360°). On it, θ3 = ±arccos(−(L1 + L2 cos θ2)/L3) − θ2."))
-    png = figures.singularity_map(a.lengths, a.q0, joint_path)
+    png = figures.singularity_map(a.leg, joint_path)
     out.append(figure(png, (
         "<b>Figure 2</b> (study's Figure 2, redone): singular configurations of J<sub>v</sub> over θ2, θ3 ∈ "
         f"[−360°, 360°], for L1, L2, L3 = {mm_list(a.lengths)} mm (any θ1). Curves solved analytically "

@@ -46,14 +46,14 @@ def model(a, stroke, model_path=None):
         out.append(p("Frame chain (equations <code>r_0</code> and <code>R</code> of one frame set equal to the next): "
                      + " → ".join(f"<code>{esc(x)}</code>" for x in [joins[0][0]] + [j[1] for j in joins])
                      + "; <code>link3.frame_b</code> is the foot frame 3."))
-    frames = kinematics.frame_transforms(a.q0, a.lengths)
+    frames = kinematics.frame_transforms(a.q0, a.leg)
     check = ""
     if stroke is not None:
         sim = np.array([stroke.knee[0], stroke.ankle[0], stroke.foot[0]])
         ref = np.array([T[:3, 3] for T in frames[1:]])
         check = (f" The FMU's knee, ankle and foot outputs at t = 0 of the stroke run agree with these frame "
                  f"origins to {np.abs(sim - ref).max():.1e} m.")
-    png = figures.leg_drawing(a.q0, a.lengths)
+    png = figures.leg_drawing(a.q0, a.leg)
     out.append(figure(png, (
         f"<b>Figure 6</b>: the leg in its initial configuration q0 = "
         f"({', '.join(f'{x:g}' for x in np.rad2deg(a.q0))})°, L1, L2, L3 = "

@@ -198,7 +198,7 @@ def _run_points(client, sweep, todo, files, store, total, quiet, batch=None):
     def submit(points):
         first = points[0]
         names = {dest: (sweep.file_sha256[path], os.path.basename(path)) for dest, path in first.files.items()}
-        fut = client.submit(run_points, sweep.command, [(p.argv, p.start_values) for p in points], names,
+        fut = client.submit(run_points, sweep.command, [(p.spec, p.start_values) for p in points], names,
                             *(data[path] for path in first.files.values()), pure=False)
         futures[fut] = points
         return fut
@@ -373,9 +373,9 @@ def _utc(t):
 
 def main(argv=None):
     """``python -m cosim.sweep ARGS``: the sweep command on its own, until ``python -m cosim sweep`` has it."""
-    from cosim.app.cli import _Parser, guarded
+    from cosim.jobs.commandline import OneLineParser, guarded
 
-    parser = _Parser(prog="python -m cosim")
-    add_parser(parser.add_subparsers(dest="command", required=True, parser_class=_Parser))
+    parser = OneLineParser(prog="python -m cosim")
+    add_parser(parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser))
     args = parser.parse_args(["sweep", *(sys.argv[1:] if argv is None else argv)])
     return guarded(args.run, args)

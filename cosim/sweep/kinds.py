@@ -1,16 +1,18 @@
-"""What a sweep point can run: a command of ``python -m cosim`` mapped to its run function.
+"""What a sweep point can run: a command of ``python -m cosim``, its spec and its run function.
 
-A point is a command line (``simulate --fmu ... --speed 30 ...``) parsed by
-the workbench's own parser, so a point accepts and rejects exactly what the
-command does; its run function does the command's work without writing
-files and returns an object with ``summary()`` (a :class:`cosim.engine.results.Results`).
-The hexapod commands (``walk``, ``payload``) add an entry to :data:`KINDS`.
+A point is a spec (:mod:`cosim.jobs.specs`) made from the sweep file's
+options through the spec's own fields, so a point accepts and rejects
+exactly what the command does; its run function does the command's work
+without writing files and returns an object with ``summary()`` (a
+:class:`cosim.engine.results.Results`).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+
+from cosim.jobs import specs
 
 #: Options a point never takes: the sweep writes one table, not a directory per point.
 OUTPUT_OPTIONS = ("out", "no_plot", "draw_leg", "quiet")
@@ -22,40 +24,40 @@ class PointKind:
 
     Attributes
     ----------
-    command : str
-        The ``python -m cosim`` command whose options a point takes.
-    run : callable (args, start_values, pool) -> Results
-        Runs the parsed command line ``args`` (argparse.Namespace) with the
-        extra FMU start values ``start_values`` (dict of str to float, SI),
-        reusing FMU instances from ``pool`` (None: a fresh instance), and
-        writes nothing.
-    file_options : tuple of str
-        Destinations of options that name input files; the files travel to
-        the workers as bytes.
+    spec_class : type
+        The spec (a :class:`cosim.jobs.specs.Spec` subclass) of the command a point runs.
+    run : callable (spec, start_values, pool) -> Results
+        Runs ``spec`` with the extra FMU start values ``start_values`` (dict
+        of str to float, SI), reusing FMU instances from ``pool`` (None: a
+        fresh instance), and writes nothing.
     fmu_option : str
-        The option naming the FMU that ``start_values`` go to.
+        The field naming the FMU that ``start_values`` go to.
     reserved_start_values : tuple of (str, str)
         FMU variables the command sets itself, each with the option to use
         instead (sweeping them as start values would bypass the command).
     """
 
-    command: str
+    spec_class: type
     run: Callable
-    file_options: tuple
-    fmu_option: str
+    fmu_option: str = "fmu"
     reserved_start_values: tuple = ()
 
+    @property
+    def command(self):
+        """The ``python -m cosim`` command."""
+        return self.spec_class.COMMAND
 
-def _run_simulate(args, start_values, pool):
+
+def _run_simulate(spec, start_values, pool):
     from cosim.jobs.runs import simulate_run
 
-    return simulate_run(args, pool=pool, start_values=start_values)
+    return simulate_run(spec, pool=pool, start_values=start_values)
 
 
-def _run_walk(args, start_values, pool):
+def _run_walk(spec, start_values, pool):
     from cosim.jobs.runs import walk_run
 
-    return walk_run(args, pool=pool, start_values=start_values)
+    return walk_run(spec, pool=pool, start_values=start_values)
 
 
 class PayloadOutcome:
@@ -69,12 +71,11 @@ class PayloadOutcome:
         return {k: v for k, v in self.data.items() if k != "steps"}
 
 
-def _run_payload(args, start_values, pool):
+def _run_payload(spec, start_values, pool):
     from cosim.hexapod import payload
+    from cosim.jobs.runs import payload_run
 
-    if args.cycles is None and args.distance is None:
-        args.cycles = 1.0  # as the payload command does
-    found, meta = payload.payload_run(args, pool=pool, start_values=start_values)
+    found, meta = payload_run(spec, pool=pool, start_values=start_values)
     return PayloadOutcome(payload.payload_json(found, meta, 0.0))
 
 
@@ -84,25 +85,11 @@ _HEXAPOD_RESERVED = (("L1", "--lengths"), ("L2", "--lengths"), ("L3", "--lengths
 
 KINDS = {
     "simulate": PointKind(
-        command="simulate",
+        spec_class=specs.SimulateSpec,
         run=_run_simulate,
-        file_options=("fmu", "trajectory"),
-        fmu_option="fmu",
         reserved_start_values=(("L1", "--lengths"), ("L2", "--lengths"), ("L3", "--lengths"),
                                ("hip.phi", "--q0"), ("knee.phi", "--q0"), ("ankle.phi", "--q0")),
     ),
-    "walk": PointKind(
-        command="walk",
-        run=_run_walk,
-        file_options=("fmu", "robot"),
-        fmu_option="fmu",
-        reserved_start_values=_HEXAPOD_RESERVED,
-    ),
-    "payload": PointKind(
-        command="payload",
-        run=_run_payload,
-        file_options=("fmu", "robot"),
-        fmu_option="fmu",
-        reserved_start_values=_HEXAPOD_RESERVED,
-    ),
+    "walk": PointKind(spec_class=specs.WalkSpec, run=_run_walk, reserved_start_values=_HEXAPOD_RESERVED),
+    "payload": PointKind(spec_class=specs.PayloadSpec, run=_run_payload, reserved_start_values=_HEXAPOD_RESERVED),
 }

@@ -30,23 +30,21 @@ The file, in full (every table but ``[options]`` and one of ``[grid]`` /
     best = 5                                       # how many best designs to list
 
 With both a grid and samples, every grid combination runs with every sample.
-Each point's command line is parsed by the command's own parser before the
-sweep starts, so a value the command would reject is reported at once.
+Options are the fields of the command's spec (:mod:`cosim.jobs.specs`), in
+the units its command line takes (mm, mm/s, deg where it does). Each
+point's spec is made, and so checked, before the sweep starts: a value the
+command would reject is reported at once.
 """
 
 from __future__ import annotations
 
-import argparse
-import contextlib
-import hashlib
-import io
-import json
 import math
 import os
 import tomllib
 from dataclasses import dataclass
 
 from cosim.errors import ConfigError
+from cosim.jobs import specs
 from cosim.sweep.kinds import KINDS, OUTPUT_OPTIONS
 
 #: Prefix of a parameter that is an FMU variable rather than a command-line option.
@@ -64,7 +62,7 @@ class Parameter:
         As written in the sweep file: an option (``speed``), one value of a
         multi-value option (``L2``) or ``start.NAME`` (an FMU variable).
     dest : str or None
-        The option's argparse destination; None for an FMU variable.
+        The spec field it sets; None for an FMU variable.
     index : int or None
         Position within a multi-value option (0-based), else None.
     start : str or None
@@ -82,7 +80,7 @@ class Parameter:
 
 @dataclass
 class Point:
-    """One design: its parameter values, command line and FMU start values.
+    """One design: its parameter values, spec and FMU start values.
 
     Attributes
     ----------
@@ -90,23 +88,32 @@ class Point:
         Position in the sweep (0-based), the order points are listed in.
     values : dict of str to float, int, str or bool
         The swept parameters' values, by parameter name.
-    argv : list of str
-        The command line, starting with the command.
+    options : dict
+        The point's options as typed (the file's ``[options]`` with the swept
+        values in), by spec field.
+    spec : cosim.jobs.specs.Spec
+        What the point runs (picklable: it travels to the workers).
     start_values : dict of str to float
         FMU start values (the file's ``[start_values]`` and swept ``start.*``).
     files : dict of str to str
-        Input file per option destination (paths as given).
+        Input file per spec field (paths as given).
     key : str
-        Hex digest identifying the point for ``--resume``: its command line
+        Hex digest identifying the point for ``--resume``: its spec's fields
         and start values, with every input file replaced by its SHA-256.
     """
 
     index: int
     values: dict
-    argv: list
+    options: dict
+    spec: specs.Spec
     start_values: dict
     files: dict
     key: str = ""
+
+    @property
+    def argv(self):
+        """The ``python -m cosim`` command line that runs this point (without the start values)."""
+        return specs.command_line(type(self.spec), self.options)
 
 
 @dataclass
@@ -183,16 +190,13 @@ def from_dict(data, path="<sweep>"):
     command = data.get("command")
     if command not in KINDS:
         raise ConfigError(f"{where}: command must be one of {', '.join(map(repr, KINDS))}, got {command!r}")
-    from cosim.app.cli import build_parser
-
-    parser = _subparser(build_parser(), command)
-    actions = _actions(parser)
+    fields = {f.name: (f, o) for f, o in specs.options(KINDS[command].spec_class)}
 
     options = _table(data, "options", where)
     base = {}
     for name, value in options.items():
-        action = _option(actions, name, where, "[options]")
-        base[action.dest] = _option_value(action, value, f"{where}, [options] {name}")
+        dest = _option(fields, name, where, "[options]")
+        base[dest] = _option_value(fields[dest][1], value, f"{where}, [options] {name}")
     base_start = {}
     for name, value in _table(data, "start_values", where).items():
         base_start[name] = _number(value, f"{where}, [start_values] {name}")
@@ -209,10 +213,10 @@ def from_dict(data, path="<sweep>"):
     if both:
         raise ConfigError(f"{where}: {both[0]!r} is both in [grid] and in [samples] ranges; keep one")
 
-    elements = _elements(actions)
+    elements = _elements(fields)
     params = {}
     for name in list(grid) + list(ranges):
-        params[name] = _parameter(name, actions, elements, where)
+        params[name] = _parameter(name, fields, elements, where)
 
     grid_values = {}
     for name, values in grid.items():
@@ -220,7 +224,7 @@ def from_dict(data, path="<sweep>"):
             raise ConfigError(f"{where}: [grid] {name} must be a list of values, got {values!r}")
         if not values:
             raise ConfigError(f"{where}: [grid] {name} is an empty list; give at least one value")
-        grid_values[name] = [_param_value(params[name], actions, v, f"{where}, [grid] {name}") for v in values]
+        grid_values[name] = [_param_value(params[name], fields, v, f"{where}, [grid] {name}") for v in values]
 
     seed = None
     samples_rows = [{}]
@@ -233,7 +237,7 @@ def from_dict(data, path="<sweep>"):
             raise ConfigError(f"{where}: [samples] seed must be a whole number >= 0, got {seed!r}")
         if not ranges:
             raise ConfigError(f"{where}: [samples] has no ranges; add ranges = {{ NAME = [LOW, HIGH] }}")
-        bounds = {name: _range(params[name], actions, r, f"{where}, [samples] ranges {name}")
+        bounds = {name: _range(params[name], fields, r, f"{where}, [samples] ranges {name}")
                   for name, r in ranges.items()}
         from cosim.sweep.points import latin_hypercube
 
@@ -242,7 +246,7 @@ def from_dict(data, path="<sweep>"):
     from cosim.sweep.points import grid_product
 
     combos = [{**g, **s} for g in grid_product(grid_values) for s in samples_rows]
-    points = [_point(i, values, params, base, base_start, actions, parser, command, where)
+    points = [_point(i, values, params, base, base_start, fields, command, where)
               for i, values in enumerate(combos)]
 
     kind = KINDS[command]
@@ -277,85 +281,58 @@ def from_dict(data, path="<sweep>"):
 
 
 def point_key(point, file_sha):
-    """The point's identity for ``--resume``: SHA-256 of its command line and start values, files by content."""
-    paths = set(point.files.values())
-    argv = [f"sha256:{file_sha[a]}" if a in paths else a for a in point.argv]
-    text = json.dumps({"argv": argv, "start_values": sorted(point.start_values.items())}, sort_keys=True)
-    return hashlib.sha256(text.encode()).hexdigest()[:24]
+    """The point's identity for ``--resume``: SHA-256 of its spec's fields and start values, files by content."""
+    return specs.spec_key(point.spec, file_sha, point.start_values)
 
 
-def parse_point(argv):
-    """``cosim.app.cli.build_parser().parse_args(argv)``, with the parser's one-line error as a ConfigError."""
-    from cosim.app.cli import build_parser
-
-    return _parse(build_parser(), argv)
-
-
-# -- the command's parser ------------------------------------------------------
-
-def _subparser(parser, command):
-    for action in parser._actions:
-        if isinstance(action, argparse._SubParsersAction):
-            return action.choices[command]
-    raise ConfigError(f"the command line has no subcommands; cannot sweep {command!r}")
-
-
-def _actions(parser):
-    return [a for a in parser._actions if a.option_strings and not isinstance(a, argparse._HelpAction)]
-
+# -- the command's options: the fields of its spec -------------------------------------
 
 def _normal(name):
     return name.lstrip("-").replace("-", "_")
 
 
-def _option(actions, name, where, table):
-    for a in actions:
-        if _normal(name) == a.dest or any(_normal(s) == _normal(name) for s in a.option_strings):
-            if a.dest in OUTPUT_OPTIONS:
-                raise ConfigError(f"{where}: {table} {name}: a sweep writes one table, not files per point; "
-                                  "drop it (use sweep's --out)")
-            return a
-    names = ", ".join(a.option_strings[0].lstrip("-") for a in actions if a.dest not in OUTPUT_OPTIONS)
-    raise ConfigError(f"{where}: {table} {name!r} is not an option of this command; it has {names}")
+def _names(fields):
+    return ", ".join(n for n in fields)
 
 
-def _elements(actions):
-    """Names of single values of multi-value options (their metavars: L1, L2, ...) -> (action, index)."""
-    out = {}
-    for a in actions:
-        if isinstance(a.metavar, tuple) and a.dest not in OUTPUT_OPTIONS:
-            for i, m in enumerate(a.metavar):
-                out[m] = (a, i)
-    return out
+def _option(fields, name, where, table):
+    """The spec field the sweep file's ``name`` sets."""
+    dest = _normal(name)
+    if dest in OUTPUT_OPTIONS:
+        raise ConfigError(f"{where}: {table} {name}: a sweep writes one table, not files per point; "
+                          "drop it (use sweep's --out)")
+    if dest not in fields:
+        raise ConfigError(f"{where}: {table} {name!r} is not an option of this command; it has {_names(fields)}")
+    return dest
 
 
-def _parameter(name, actions, elements, where):
+def _elements(fields):
+    """Names of single values of multi-value options (L1, L2, ...) -> (field name, index)."""
+    return {m: (dest, i) for dest, (_, o) in fields.items() for i, m in enumerate(o.names)}
+
+
+def _parameter(name, fields, elements, where):
     if name.startswith(START):
         var = name[len(START):]
         if not var:
             raise ConfigError(f"{where}: {name!r} names no FMU variable; write start.NAME")
         return Parameter(name=name, start=var)
     if name in elements:
-        a, i = elements[name]
-        return Parameter(name=name, dest=a.dest, index=i, integer=a.type is int)
+        dest, i = elements[name]
+        return Parameter(name=name, dest=dest, index=i, integer=fields[dest][1].type is int)
     try:
-        a = _option(actions, name, where, "parameter")
+        dest = _option(fields, name, where, "parameter")
     except ConfigError:
-        options = ", ".join(a.option_strings[0].lstrip("-") for a in actions if a.dest not in OUTPUT_OPTIONS)
-        raise ConfigError(f"{where}: unknown parameter {name!r}; sweep an option ({options}), one value of a "
+        raise ConfigError(f"{where}: unknown parameter {name!r}; sweep an option ({_names(fields)}), one value of a "
                           f"multi-value option ({', '.join(elements)}) or an FMU variable as start.NAME") from None
-    if isinstance(a.metavar, tuple) or a.nargs not in (None, 0):
-        parts = ", ".join(a.metavar) if isinstance(a.metavar, tuple) else "its values"
-        raise ConfigError(f"{where}: {name!r} takes several values; sweep them one by one ({parts})")
-    return Parameter(name=name, dest=a.dest, integer=a.type is int)
+    o = fields[dest][1]
+    if o.names:
+        raise ConfigError(f"{where}: {name!r} takes several values; sweep them one by one ({', '.join(o.names)})")
+    return Parameter(name=name, dest=dest, integer=o.type is int)
 
 
-def _option_value(action, value, where):
-    if action.nargs == 0:
-        if not isinstance(value, bool):
-            raise ConfigError(f"{where}: a flag takes true or false, got {value!r}")
-        return value
-    if isinstance(action.metavar, tuple) or action.nargs not in (None,):
+def _option_value(o, value, where):
+    if o.names:
         if not isinstance(value, list):
             raise ConfigError(f"{where}: takes a list of values, got {value!r}")
         return [_scalar(v, where) for v in value]
@@ -376,19 +353,16 @@ def _number(value, where):
     return float(value)
 
 
-def _param_value(param, actions, value, where):
+def _param_value(param, fields, value, where):
     if param.start is not None:
         return _number(value, where)
-    action = next(a for a in actions if a.dest == param.dest)
-    if param.index is None and action.nargs == 0:
-        return _option_value(action, value, where)
     return _scalar(value, where)
 
 
-def _range(param, actions, r, where):
+def _range(param, fields, r, where):
     if param.start is None:
-        action = next(a for a in actions if a.dest == param.dest)
-        if action.choices is not None or action.nargs == 0:
+        o = fields[param.dest][1]
+        if o.allowed() is not None or o.type is str:
             raise ConfigError(f"{where}: {param.name} takes one of a set of values; put it in [grid]")
     if not (isinstance(r, list) and len(r) == 2):
         raise ConfigError(f"{where}: a range is [LOW, HIGH], got {r!r}")
@@ -419,7 +393,7 @@ def _table(data, key, where):
 
 # -- points ----------------------------------------------------------------------
 
-def _point(index, values, params, base, base_start, actions, parser, command, where):
+def _point(index, values, params, base, base_start, fields, command, where):
     opts = {k: (list(v) if isinstance(v, list) else v) for k, v in base.items()}
     start = dict(base_start)
     for name, value in values.items():
@@ -427,56 +401,27 @@ def _point(index, values, params, base, base_start, actions, parser, command, wh
         if p.start is not None:
             start[p.start] = value
         elif p.index is not None:
-            action = next(a for a in actions if a.dest == p.dest)
+            f, o = fields[p.dest]
             current = opts.get(p.dest)
+            if current is None and f.default is not None:
+                current = o.to_user(f.default)
             if current is None:
-                current = action.default
-            if current is None:
-                raise ConfigError(f"{where}: sweeping {name} needs the other values of --{p.dest.replace('_', '-')}: "
-                                  f"give {p.dest} = [{', '.join(action.metavar)}] in [options]")
+                raise ConfigError(f"{where}: sweeping {name} needs the other values of {specs.flag(p.dest)}: "
+                                  f"give {p.dest} = [{', '.join(o.names)}] in [options]")
             current = list(current)
             current[p.index] = value
             opts[p.dest] = current
         else:
             opts[p.dest] = value
-    argv = [command]
-    for a in actions:  # the parser's own order: one point, one command line
-        if a.dest not in opts:
-            continue
-        v = opts[a.dest]
-        if a.nargs == 0:
-            if v:
-                argv.append(a.option_strings[0])
-            continue
-        argv.append(a.option_strings[-1] if a.option_strings[-1].startswith("--") else a.option_strings[0])
-        argv += [_text(x) for x in (v if isinstance(v, list) else [v])]
     try:
-        args = _parse(parser, argv[1:])
+        spec = specs.from_user(KINDS[command].spec_class, opts)
     except ConfigError as exc:
         raise ConfigError(f"{where}: point {index + 1} ({_describe(values)}): {exc}") from None
-    kind = KINDS[command]
-    files = {d: getattr(args, d) for d in kind.file_options if getattr(args, d, None) is not None}
-    return Point(index=index, values=dict(values), argv=argv, start_values=start, files=files)
-
-
-def _text(x):
-    # repr of a float round-trips exactly, so the point runs the very number in the table.
-    return repr(float(x)) if isinstance(x, float) else str(x)
+    return Point(index=index, values=dict(values), options=opts, spec=spec, start_values=start, files=spec.files())
 
 
 def _describe(values):
     return ", ".join(f"{k} = {v!r}" for k, v in values.items())
-
-
-def _parse(parser, argv):
-    err = io.StringIO()
-    try:
-        with contextlib.redirect_stderr(err):
-            return parser.parse_args(argv)
-    except SystemExit:
-        text = err.getvalue().strip().splitlines()
-        message = text[-1] if text else "rejected by the command line"
-        raise ConfigError(message.removeprefix("error: ")) from None
 
 
 def _check_files(points, kind, base_start, params):

@@ -1,4 +1,4 @@
-"""What runs on a Dask worker: one point, from its command line to a row of numbers.
+"""What runs on a Dask worker: one point, from its spec to a row of numbers.
 
 Nothing here writes results: the worker returns the row and the client
 writes it. Input files arrive as bytes, keyed by SHA-256, and each worker
@@ -17,7 +17,6 @@ import numpy as np
 from cosim.errors import ConfigError, CosimError
 from cosim.fmi.fmu import first_line
 
-_parser = None
 _pool = None
 
 
@@ -35,19 +34,19 @@ def fmu_pool():
     return _pool
 
 
-def run_point(command, argv, start_values, file_names, *file_data):
+def run_point(command, spec, start_values, file_names, *file_data):
     """Run one point and return its row (everything but the parameters).
 
     Parameters
     ----------
     command : str
         A key of :data:`cosim.sweep.kinds.KINDS`.
-    argv : list of str
-        The point's command line, starting with ``command``.
+    spec : cosim.jobs.specs.Spec
+        The point's run, its input files named by the paths on the client.
     start_values : dict of str to float
         FMU start values (SI).
     file_names : dict of str to (str, str)
-        Per option destination: (SHA-256, file name) of an input file.
+        Per spec field: (SHA-256, file name) of an input file.
     *file_data : bytes
         The files' contents, in the order of ``file_names``.
 
@@ -63,10 +62,9 @@ def run_point(command, argv, start_values, file_names, *file_data):
     t0 = time.perf_counter()
     status, error, metrics = "ok", "", {}
     try:
-        args = _parse(argv)
-        for (dest, (sha, name)), data in zip(file_names.items(), file_data):
-            setattr(args, dest, local_file(sha, name, data))
-        res = KINDS[command].run(args, dict(start_values), fmu_pool())
+        local = {field: local_file(sha, name, data)
+                 for (field, (sha, name)), data in zip(file_names.items(), file_data)}
+        res = KINDS[command].run(spec.replace(**local) if local else spec, dict(start_values), fmu_pool())
         metrics = flatten(res.summary())
     except CosimError as exc:
         status, error = "error", first_line(exc)
@@ -78,8 +76,8 @@ def run_point(command, argv, start_values, file_names, *file_data):
 
 
 def run_points(command, points, file_names, *file_data):
-    """:func:`run_point` for each (argv, start_values) of ``points``, in order; returns their rows."""
-    return [run_point(command, argv, start_values, file_names, *file_data) for argv, start_values in points]
+    """:func:`run_point` for each (spec, start_values) of ``points``, in order; returns their rows."""
+    return [run_point(command, spec, start_values, file_names, *file_data) for spec, start_values in points]
 
 
 def flatten(summary, prefix=""):
@@ -146,15 +144,3 @@ def worker_name():
         return get_worker().address
     except (ImportError, ValueError):
         return f"local-{os.getpid()}"
-
-
-def _parse(argv):
-    # One parser per process: building it costs about as much as parsing.
-    global _parser
-    from cosim.sweep.spec import _parse as parse_with
-
-    if _parser is None:
-        from cosim.app.cli import build_parser
-
-        _parser = build_parser()
-    return parse_with(_parser, argv)

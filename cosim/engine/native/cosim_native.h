@@ -20,23 +20,9 @@
 
 #define COSIM_ABI_VERSION 1
 
-/* Parameters of the closed controller (ResolvedRateController), in this order. */
-enum {
-    CLOSED_L1, CLOSED_L2, CLOSED_L3,
-    CLOSED_GAIN,            /* 3 values, 1/s, per foot axis */
-    CLOSED_STEP = CLOSED_GAIN + 3,  /* h of the angle-limit look-ahead, s */
-    CLOSED_SPEED_LIMIT,     /* 3 values, rad/s */
-    CLOSED_LOWER = CLOSED_SPEED_LIMIT + 3,  /* 3 values, rad */
-    CLOSED_UPPER = CLOSED_LOWER + 3,        /* 3 values, rad */
-    CLOSED_SIGMA_0 = CLOSED_UPPER + 3,      /* m/rad */
-    CLOSED_LAMBDA_MAX,                      /* m/rad */
-    CLOSED_N_PARAMS
-};
+/* The controllers' parameter vectors (CLOSED_*, OPEN_*) and COSIM_N_DIAG, generated from cosim/tables.py. */
+#include "cosim_layout.h"
 
-/* Parameters of the open controller (InverseJacobianController). */
-enum { OPEN_L1, OPEN_L2, OPEN_L3, OPEN_SINGULAR_TOL, OPEN_N_PARAMS };
-
-#define COSIM_N_DIAG 5
 enum { CONTROLLER_OPEN = 0, CONTROLLER_CLOSED = 1 };
 
 /* Loop status codes. */
