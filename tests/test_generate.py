@@ -39,9 +39,9 @@ def test_committed_outputs_are_what_make_generate_writes(tmp_path):
     proc = run_generate("--out", tmp_path)
     assert proc.returncode == 0, proc.stderr
     written = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*") if p.is_file())
-    # The header, the FMU list, and one Modelica source per template.
+    # The header, the FMU list, the docs page with the gait table, and one Modelica source per template.
     templates = sorted(p.name[:-3] for p in (ROOT / "modelica" / "templates").glob("*.mo.in"))
-    assert written == sorted([generate.HEADER_OUT, generate.MAKE_OUT]
+    assert written == sorted([generate.HEADER_OUT, generate.MAKE_OUT, generate.GAIT_DOC]
                              + [f"{generate.MODELICA_OUT}/{t}" for t in templates])
     stale = [rel for rel in written if (tmp_path / rel).read_bytes() != (ROOT / rel).read_bytes()]
     assert stale == [], f"run 'make generate' and commit: {stale}"
@@ -217,3 +217,13 @@ def test_the_ssp_that_make_builds_follows_the_table_gain(tmp_path):
     assert proc.returncode == 0, proc.stderr
     s = ssp.read_ssp(str(out))
     assert [s.component(f"controller{i}").parameters["K"] for i in range(1, 7)] == [gain] * 6
+
+
+def test_a_gait_added_to_the_registry_is_a_row_of_the_generated_gait_table(monkeypatch):
+    from cosim.hexapod import gait
+
+    monkeypatch.setitem(gait.GAITS, "crawl", gait.Gait("crawl", 0.75, (0.0, 0.25, 0.5, 0.5, 0.75, 0.0), "two by two"))
+    rows = generate.gait_table().splitlines()
+    # Feet down by hand: each leg swings a quarter cycle, at most two at once (the pairs of offset 0 and of 1/2).
+    assert rows[-1] == "| `crawl` | 3/4 | 0, 1/4, 1/2, 1/2, 3/4, 0 | two by two | 4 |"
+    assert generate.differences(ROOT, generate.docs_outputs()) == [generate.GAIT_DOC]

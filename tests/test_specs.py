@@ -246,3 +246,15 @@ def test_walk_and_payload_share_the_walk_options(capsys):
         assert text in walk and text in payload, f.name
     assert [f.name for f, _ in specs.options(WalkSpec)][:len(shared)] == shared
     assert [f.name for f, _ in specs.options(PayloadSpec)][:len(shared)] == shared
+
+
+def test_a_gait_added_at_run_time_is_in_the_report(crawl, tmp_path):
+    from cosim.hexapod.robot import load_robot
+    from cosim.report import sections_hexapod
+
+    robot = load_robot()
+    shares = sections_hexapod.inertial_share(robot)
+    assert list(shares) == ["tripod", "ripple", "amble", "wave", "crawl"]
+    # The crawl is the wave under another name: the same planned walk, the same accelerations.
+    assert shares["crawl"] == shares["wave"]
+    assert "crawl" in sections_hexapod.read_payloads(__file__, directory=str(tmp_path))

@@ -23,6 +23,7 @@ import argparse
 import importlib.util
 import math
 import os
+import re
 import sys
 from types import SimpleNamespace
 
@@ -208,9 +209,44 @@ def make_text():
     return "\n".join(lines) + "\n"
 
 
+GAIT_DOC = "docs/hexapod.md"
+_GAIT_TABLE = re.compile(r"(<!-- BEGIN GENERATED gait table[^\n]*-->\n)(.*?)(\n<!-- END GENERATED gait table -->)", re.S)
+
+
+def _fraction(x):
+    """A phase or duty factor as a person writes it: ``0.5`` -> ``"1/2"``, ``0`` -> ``"0"``."""
+    from fractions import Fraction
+
+    f = Fraction(float(x)).limit_denominator(24)
+    return str(f.numerator) if f.denominator == 1 else f"{f.numerator}/{f.denominator}"
+
+
+def gait_table():
+    """docs/hexapod.md's gait table (markdown rows) from :data:`cosim.hexapod.gait.GAITS`."""
+    from cosim.hexapod.gait import GAITS
+
+    rows = ["| gait | duty β | offsets | pattern | feet down |", "| --- | --- | --- | --- | --- |"]
+    for name, g in GAITS.items():
+        rows.append(f"| `{name}` | {_fraction(g.duty)} | {', '.join(_fraction(o) for o in g.offsets)} | "
+                    f"{g.pattern} | {g.feet_down()} |")
+    return "\n".join(rows)
+
+
+def docs_outputs(root=ROOT):
+    """The docs pages with generated parts (between BEGIN/END GENERATED comments), as they would be written."""
+    path = os.path.join(root, GAIT_DOC)
+    with open(path, encoding="utf-8", newline="") as fh:
+        text = fh.read()
+    new, n = _GAIT_TABLE.subn(lambda m: m.group(1) + gait_table() + m.group(3), text)
+    if n != 1:
+        raise TemplateError(f"{GAIT_DOC}: needs one '<!-- BEGIN GENERATED gait table ... -->' ... "
+                            "'<!-- END GENERATED gait table -->' pair, found {n}")
+    return {GAIT_DOC: new}
+
+
 def outputs():
     """Relative path -> text of every generated file."""
-    return {HEADER_OUT: header_text(), MAKE_OUT: make_text(), **modelica_outputs()}
+    return {HEADER_OUT: header_text(), MAKE_OUT: make_text(), **modelica_outputs(), **docs_outputs()}
 
 
 def differences(root=ROOT, texts=None):

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cosim.errors import CosimError
+from cosim.fmi.fmu import file_identity
 
 #: Columns of results.csv, in order.
 CSV_COLUMNS = (
@@ -180,8 +181,28 @@ def csv_text(results):
     return buf.getvalue()
 
 
+#: SHA-256 of files hashed in this process, by :func:`cosim.fmi.fmu.file_identity`.
+_SHA256 = {}
+
+
 def file_sha256(path):
-    """Hex SHA-256 of a file, for recording which FMU produced a result."""
+    """Hex SHA-256 of a file, for recording which FMU produced a result.
+
+    Kept per process by the file's identity (path, inode, size, mtime), so a
+    sweep's points do not hash the same FMU again; a rebuilt file is hashed anew.
+    """
+    key = file_identity(path)
+    if key is not None and key in _SHA256:
+        return _SHA256[key]
+    digest = _hash_file(path)
+    if key is not None:
+        if len(_SHA256) >= 64:
+            _SHA256.clear()
+        _SHA256[key] = digest
+    return digest
+
+
+def _hash_file(path):
     h = hashlib.sha256()
     with open(path, "rb") as f:
         for chunk in iter(lambda: f.read(1 << 20), b""):

@@ -19,8 +19,34 @@ import numpy as np
 from cosim.errors import FMICallError, FMUError
 
 
+#: Model descriptions read in this process, by file identity (see :func:`file_identity`); most recent last.
+_DESCRIPTIONS = {}
+_DESCRIPTIONS_KEPT = 32
+
+
+def file_identity(path):
+    """What identifies a file's contents without reading it: (real path, device, inode, size, mtime in ns).
+
+    A rebuilt or replaced file (``make fmu`` writes a new one and renames it)
+    changes its inode or its mtime, so a cache keyed by this never serves a
+    stale copy. None if ``path`` is not a regular file.
+    """
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    if not os.path.isfile(path):
+        return None
+    return (os.path.realpath(path), st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
+
+
 def read_model_description(path):
-    """Read and check the modelDescription.xml of the FMU at ``path``.
+    """Read and check the modelDescription.xml of the FMU at ``path``, once per process and file.
+
+    Parsing the XML is a few ms, paid again by every sweep point and every
+    walk otherwise; the result is kept by :func:`file_identity`, so a
+    rebuilt FMU is read again. The object returned is shared: read it, never
+    change it.
 
     Returns
     -------
@@ -32,9 +58,22 @@ def read_model_description(path):
         If the file is missing, is not an FMU, is not FMI 3.0, or has no
         Co-Simulation interface.
     """
+    path = os.fspath(path)
+    key = file_identity(path)
+    md = _DESCRIPTIONS.pop(key, None) if key is not None else None
+    if md is None:
+        md = _read_model_description(path)
+    if key is not None:
+        _DESCRIPTIONS[key] = md
+        while len(_DESCRIPTIONS) > _DESCRIPTIONS_KEPT:
+            del _DESCRIPTIONS[next(iter(_DESCRIPTIONS))]
+    return md
+
+
+def _read_model_description(path):
+    """:func:`read_model_description` without the cache."""
     import fmpy
 
-    path = os.fspath(path)
     if not os.path.isfile(path):
         raise FMUError(f"FMU not found: {path} (build it with 'make fmu' or pass --fmu PATH)")
     if not zipfile.is_zipfile(path):

@@ -55,11 +55,14 @@ class Gait:
         Fraction of the cycle each foot is on the ground, in (0, 1).
     offsets : tuple of 6 floats
         Phase offset of each leg (robot-file order), in cycles, in [0, 1).
+    pattern : str
+        The pattern in words, for people (docs/hexapod.md's gait table is generated from it).
     """
 
     name: str
     duty: float
     offsets: tuple
+    pattern: str = ""
 
     def __post_init__(self):
         if not (isinstance(self.duty, (int, float)) and 0.0 < self.duty < 1.0):
@@ -67,21 +70,33 @@ class Gait:
         if len(self.offsets) != 6 or not all(0.0 <= float(o) < 1.0 for o in self.offsets):
             raise ConfigError(f"gait {self.name!r}: needs six phase offsets in [0, 1), got {list(self.offsets)}")
 
+    def feet_down(self):
+        """The fewest feet on the ground over a cycle (leg i in stance while its phase is below the duty factor).
+
+        Exact: the count changes only where a phase crosses 0 or the duty
+        factor, so it is evaluated once between each pair of such events.
+        """
+        events = sorted({float(np.mod(-o, 1.0)) for o in self.offsets} |
+                        {float(np.mod(self.duty - o, 1.0)) for o in self.offsets} | {0.0, 1.0})
+        mid = np.array([(a + b) / 2 for a, b in zip(events, events[1:]) if b > a])
+        return int((self.phase(mid, 1.0) < self.duty).sum(axis=1).min())
+
     def phase(self, t, T):
         """Phase of every leg at times ``t`` (s, shape (n,)) for a cycle ``T`` (s): shape (n, 6), in [0, 1)."""
         return np.mod(np.asarray(t, dtype=float)[:, None] / T + np.asarray(self.offsets)[None, :], 1.0)
 
 
-#: The four standard gaits. Offsets in robot-file order (L1, L2, L3, R1, R2, R3: left/right, front to rear):
-#: tripod: {L1, L3, R2} and {R1, R3, L2} alternate, 3 feet always down;
-#: ripple: each side a back-to-front wave a third of a cycle apart, the sides half a cycle apart;
-#: amble: the diagonal pairs {L1, R2}, {R1, L3}, {L2, R3} swing in turn, 4 feet always down;
-#: wave: one leg at a time, rear to front, right side then left (R3, R2, R1, L3, L2, L1), 5 feet down.
+#: The standard gaits, by name; offsets in robot-file order (L1, L2, L3, R1, R2, R3: left/right, front to rear).
+#: One entry here is a new gait for --gait, the sweeps and the report; `make generate` writes docs/hexapod.md's table.
 GAITS = {
-    "tripod": Gait("tripod", 1.0 / 2.0, (0.0, 0.5, 0.0, 0.5, 0.0, 0.5)),
-    "ripple": Gait("ripple", 2.0 / 3.0, (2.0 / 3.0, 1.0 / 3.0, 0.0, 1.0 / 6.0, 5.0 / 6.0, 1.0 / 2.0)),
-    "amble": Gait("amble", 2.0 / 3.0, (0.0, 2.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0, 0.0, 2.0 / 3.0)),
-    "wave": Gait("wave", 5.0 / 6.0, (0.0, 1.0 / 6.0, 2.0 / 6.0, 3.0 / 6.0, 4.0 / 6.0, 5.0 / 6.0)),
+    "tripod": Gait("tripod", 1.0 / 2.0, (0.0, 0.5, 0.0, 0.5, 0.0, 0.5),
+                   "{L1, L3, R2} and {R1, R3, L2} alternate"),
+    "ripple": Gait("ripple", 2.0 / 3.0, (2.0 / 3.0, 1.0 / 3.0, 0.0, 1.0 / 6.0, 5.0 / 6.0, 1.0 / 2.0),
+                   "each side a back-to-front wave a third of a cycle apart, the sides half a cycle apart"),
+    "amble": Gait("amble", 2.0 / 3.0, (0.0, 2.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0, 0.0, 2.0 / 3.0),
+                  "the diagonal pairs {L1, R2}, {R1, L3}, {L2, R3} swing in turn"),
+    "wave": Gait("wave", 5.0 / 6.0, (0.0, 1.0 / 6.0, 2.0 / 6.0, 3.0 / 6.0, 4.0 / 6.0, 5.0 / 6.0),
+                 "one leg at a time, rear to front, right side then left"),
 }
 
 

@@ -241,6 +241,24 @@ def det_linear_jacobian(q, leg=STUDY_LEG) -> float:
     return float(L2 * L3 * math.sin(t3) * (L1 + L2 * math.cos(t2) + L3 * math.cos(t2 + t3)))
 
 
+def det_linear_jacobian_all(Q, leg=STUDY_LEG) -> np.ndarray:
+    """:func:`det_linear_jacobian` at many configurations at once (the reference is that scalar function).
+
+    Parameters
+    ----------
+    Q : 2D array_like, shape (n, 3)
+        Joint angles, rad (not checked: the rows a run recorded).
+
+    Returns
+    -------
+    1D array, shape (n,), m^3
+    """
+    L1, L2, L3 = leg.lengths
+    Q = np.asarray(Q, dtype=float).reshape(-1, 3)
+    t2, t3 = Q[:, 1], Q[:, 2]
+    return L2 * L3 * np.sin(t3) * (L1 + L2 * np.cos(t2) + L3 * np.cos(t2 + t3))
+
+
 def manipulability(q, leg=STUDY_LEG) -> float:
     """Yoshikawa manipulability sqrt(det(J_v J_v^T)) = |det J_v|, in m^3."""
     Jv = linear_jacobian(q, leg)
@@ -283,6 +301,30 @@ def reachable(p, leg=STUDY_LEG) -> bool:
         if lo - eps <= d <= hi + eps:
             return True
     return False
+
+
+def reachable_all(P, leg=STUDY_LEG) -> np.ndarray:
+    """:func:`reachable` at many foot positions at once (the reference is that scalar function).
+
+    Parameters
+    ----------
+    P : 2D array_like, shape (n, 3)
+        Foot positions, m.
+
+    Returns
+    -------
+    1D bool array, shape (n,)
+    """
+    L1, L2, L3 = leg.lengths
+    P = np.asarray(P, dtype=float).reshape(-1, 3)
+    r = np.hypot(P[:, 0], P[:, 1])
+    lo, hi = abs(L2 - L3), L2 + L3
+    eps = 1e-12
+    ok = np.zeros(len(P), dtype=bool)
+    for rho in (r - L1, -r - L1):
+        d = np.hypot(rho, P[:, 2])
+        ok |= (lo - eps <= d) & (d <= hi + eps)
+    return ok
 
 
 def _angles(q):

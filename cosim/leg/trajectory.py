@@ -138,12 +138,30 @@ class Trajectory:
             out[sel] = getattr(self.segments[i], what)(t[sel])
         return out
 
+    def samples(self, spacing):
+        """Each segment sampled at most ``spacing`` (m) apart along its path (its lift counted twice).
+
+        Returns
+        -------
+        list of (segment, ts, P)
+            ``ts`` shape (n,) in s, ``P`` the points at them, shape (n, 3) in m; n >= 2.
+        """
+        out = []
+        for seg in self.segments:
+            length = float(np.linalg.norm(seg.p1 - seg.p0)) + 2 * getattr(seg, "lift", 0.0)
+            n = max(2, int(math.ceil(length / spacing)) + 1)
+            ts = np.linspace(seg.t0, seg.t1, n)
+            out.append((seg, ts, seg.position(ts)))
+        return out
+
     def check_reach(self, leg, spacing=1e-4):
         """Raise UnreachableError at the first waypoint or path point out of the reach of ``leg`` (a Leg).
 
         The path is sampled at most ``spacing`` (m) apart, so a straight
         segment between two reachable waypoints that leaves the workspace
-        is caught too.
+        is caught too. Every sample of a segment is tested at once
+        (:func:`cosim.leg.kinematics.reachable_all`, equal to
+        :func:`~cosim.leg.kinematics.reachable` point by point).
         """
         for label, p in self.waypoints:
             if not kinematics.reachable(p, leg):
@@ -151,17 +169,14 @@ class Trajectory:
                     f"{label} at {_mm(p)} mm is out of the leg's reach "
                     f"(L1, L2, L3 = {_mm(leg.lengths)} mm); move it closer to the hip"
                 )
-        for seg in self.segments:
-            length = float(np.linalg.norm(seg.p1 - seg.p0)) + 2 * getattr(seg, "lift", 0.0)
-            n = max(2, int(math.ceil(length / spacing)) + 1)
-            ts = np.linspace(seg.t0, seg.t1, n)
-            for t, p in zip(ts, seg.position(ts)):
-                if not kinematics.reachable(p, leg):
-                    raise UnreachableError(
-                        f"the {seg.label} segment leaves the leg's reach at t = {t:.3f} s, "
-                        f"foot at {_mm(p)} mm (L1, L2, L3 = {_mm(leg.lengths)} mm); shorten or move the path"
-                    )
-
+        for seg, ts, P in self.samples(spacing):
+            out = np.flatnonzero(~kinematics.reachable_all(P, leg))
+            if len(out):
+                t, p = ts[out[0]], P[out[0]]
+                raise UnreachableError(
+                    f"the {seg.label} segment leaves the leg's reach at t = {t:.3f} s, "
+                    f"foot at {_mm(p)} mm (L1, L2, L3 = {_mm(leg.lengths)} mm); shorten or move the path"
+                )
 
     def check_limits(self, leg, spacing=5e-4):
         """Raise UnreachableError at the first waypoint or path point the joint limits of ``leg`` forbid.
@@ -170,8 +185,8 @@ class Trajectory:
         with each angle (up to whole turns) inside ``leg.qlim``; the error
         names the first that has none. Then the path, sampled at most
         ``spacing`` (m) apart, is followed from ``leg.q0`` on the nearest
-        solution at each sample (the branch a velocity controller stays on),
-        and must stay inside the limits throughout.
+        solution at each sample (the branch a velocity controller stays on:
+        :func:`nearest_branch_path`), and must stay inside the limits throughout.
 
         Parameters
         ----------
@@ -199,26 +214,120 @@ class Trajectory:
                     f"{label} at {_mm(p)} mm is out of the leg's joint limits: the nearest solution needs "
                     f"{_JOINTS[best[0]]} = {np.rad2deg(best[1]):.1f} deg, limits {_deg(limits[best[0]])} deg; "
                     "move the waypoint or widen the limits")
-        for seg in self.segments:
-            length = float(np.linalg.norm(seg.p1 - seg.p0)) + 2 * getattr(seg, "lift", 0.0)
-            n = max(2, int(math.ceil(length / spacing)) + 1)
-            ts = np.linspace(seg.t0, seg.t1, n)
-            P = seg.position(ts)
-            Q = kinematics.inverse_kinematics_all(P, leg)
-            for t, p, sols in zip(ts, P, Q):
-                sols = sols[np.isfinite(sols[:, 0])]
-                if len(sols) == 0:
-                    continue  # check_reach names it
-                # Whole turns chosen to sit nearest the previous configuration.
-                sols = sols + 2 * np.pi * np.round((q - sols) / (2 * np.pi))
-                q = sols[np.argmin(np.max(np.abs(sols - q), axis=1))]
-                bad = (q < limits[:, 0] - 1e-9) | (q > limits[:, 1] + 1e-9)
-                if bad.any():
-                    i = int(np.flatnonzero(bad)[0])
-                    raise UnreachableError(
-                        f"the {seg.label} segment leaves the {_JOINTS[i]}'s limits {_deg(limits[i])} deg at "
-                        f"t = {t:.3f} s, foot at {_mm(p)} mm ({_JOINTS[i]} = {np.rad2deg(q[i]):.1f} deg); "
-                        "shorten or move the path")
+        pieces = self.samples(spacing)
+        # One path over every segment in order: the branch followed carries over from one to the next.
+        Q = np.concatenate([kinematics.inverse_kinematics_all(P, leg) for _, _, P in pieces])
+        path = nearest_branch_path_all(q, Q)
+        bad = (path < limits[:, 0] - 1e-9) | (path > limits[:, 1] + 1e-9)
+        bad &= np.isfinite(Q[:, :, 0]).any(axis=1)[:, None]  # a point out of reach: check_reach names it
+        rows = np.flatnonzero(bad.any(axis=1))
+        if len(rows):
+            k = int(rows[0])
+            i = int(np.flatnonzero(bad[k])[0])
+            seg, ts, P = _piece_at(pieces, k)
+            t, p = ts, P
+            raise UnreachableError(
+                f"the {seg.label} segment leaves the {_JOINTS[i]}'s limits {_deg(limits[i])} deg at "
+                f"t = {t:.3f} s, foot at {_mm(p)} mm ({_JOINTS[i]} = {np.rad2deg(path[k, i]):.1f} deg); "
+                "shorten or move the path")
+
+
+def _piece_at(pieces, k):
+    """(segment, t, p) of row ``k`` of the samples of ``pieces`` (see :meth:`Trajectory.samples`) laid end to end."""
+    for seg, ts, P in pieces:
+        if k < len(ts):
+            return seg, ts[k], P[k]
+        k -= len(ts)
+    raise IndexError(k)
+
+
+def nearest_branch_path(q0, Q):
+    """The configurations a velocity controller passes through: the reference, one sample at a time.
+
+    From ``q0``, at each sample the inverse-kinematics solution nearest the
+    previous configuration (largest joint difference, after whole turns are
+    chosen to sit nearest it); a sample with no solution keeps the previous
+    configuration. :func:`nearest_branch_path_all` computes the same, faster.
+
+    Parameters
+    ----------
+    q0 : 1D array, shape (3,), rad
+    Q : 3D array, shape (n, 4, 3), rad
+        The branches of :func:`cosim.leg.kinematics.inverse_kinematics_all`, NaN where absent.
+
+    Returns
+    -------
+    2D array, shape (n, 3), rad
+    """
+    q = np.asarray(q0, dtype=float)
+    out = np.empty((len(Q), 3))
+    for k, sols in enumerate(Q):
+        sols = sols[np.isfinite(sols[:, 0])]
+        if len(sols):
+            # Whole turns chosen to sit nearest the previous configuration.
+            sols = sols + 2 * np.pi * np.round((q - sols) / (2 * np.pi))
+            q = sols[np.argmin(np.max(np.abs(sols - q), axis=1))]
+        out[k] = q
+    return out
+
+
+def nearest_branch_path_all(q0, Q):
+    """:func:`nearest_branch_path`, equal to it bit for bit, on whole blocks of samples at once.
+
+    Each step depends on the one before, so a block is first guessed (the
+    branch of its first sample kept throughout, its whole turns summed) and
+    then checked with the reference's own step computed on all its samples
+    at once, each from the guessed configuration before it; the guess holds
+    up to the first sample where the check differs, and the next block
+    starts there from the checked value. A path stays on one branch for
+    long stretches, so this costs a few array operations per block.
+    """
+    Q = np.asarray(Q, dtype=float)
+    n = len(Q)
+    out = np.empty((n, 3))
+    q = np.asarray(q0, dtype=float)
+    valid = np.flatnonzero(np.isfinite(Q[:, :, 0]).any(axis=1))
+    S_all = Q[valid]
+    m = len(valid)
+    chosen_all = np.empty((m, 3))
+    two_pi = 2 * np.pi
+    k, window = 0, 64
+    while k < m:
+        S = S_all[k:k + window]
+        w = len(S)
+        # The reference's step on the first sample fixes the branch to guess.
+        U0 = S[0] + two_pi * np.round((q - S[0]) / two_pi)
+        b = int(np.argmin(_branch_cost(U0, q)))
+        Sb = S[:, b]
+        turns = np.cumsum(np.concatenate([np.round((q - Sb[0]) / two_pi)[None],
+                                          np.round((Sb[:-1] - Sb[1:]) / two_pi)]), axis=0)
+        guess = Sb + two_pi * turns
+        prev = np.concatenate([q[None], guess[:-1]])
+        U = S + two_pi * np.round((prev[:, None, :] - S) / two_pi)
+        cost = np.max(np.abs(U - prev[:, None, :]), axis=2)
+        cost[np.isnan(cost)] = np.inf
+        checked = U[np.arange(w), np.argmin(cost, axis=1)]
+        wrong = np.flatnonzero(np.any(checked != guess, axis=1))
+        good = w if len(wrong) == 0 else int(wrong[0]) + 1  # up to and including the first correction
+        chosen_all[k:k + good] = checked[:good]
+        q = checked[good - 1]
+        k += good
+        window = min(2 * window, 1 << 16) if len(wrong) == 0 else 64
+    # Samples with no solution keep the configuration before them.
+    last = np.full(n, -1)
+    last[valid] = np.arange(m)
+    last = np.maximum.accumulate(last)
+    out[:] = np.asarray(q0, dtype=float)
+    held = last >= 0
+    out[held] = chosen_all[last[held]]
+    return out
+
+
+def _branch_cost(U, q):
+    """Largest joint difference of each branch ``U`` (shape (4, 3)) from ``q``; inf for an absent branch."""
+    cost = np.max(np.abs(U - q), axis=1)
+    cost[np.isnan(cost)] = np.inf
+    return cost
 
 
 def stroke(p0, length=0.04, speed=0.02, direction=EX):
