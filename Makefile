@@ -2,9 +2,11 @@
 #   make simulate   set up (first time), build the FMU, run the default scenario
 #   make test       the test suite (builds what it needs first)
 #   make setup      .venv with pinned packages and rumoca (first time: ~20 min, compiles rumoca)
-#   make fmu        build every fmus/*.fmu from modelica/ (the list: cosim/tables.py, via fmus/fmus.mk)
+#   make fmu        build every fmus/*.fmu (FMI 3.0) and fmus/fmi2/*.fmu (FMI 2.0) from modelica/ (the list:
+#                   cosim/tables.py, via fmus/fmus.mk)
 #   make generate   write cosim/tables.py into C, Modelica and make (committed; tests/test_generate.py checks)
-#   make ssp        the stroke's closed loop (fmus/HexapodLegStroke.ssp) and the walking hexapod (fmus/HexapodTripod.ssp)
+#   make ssp        the stroke's closed loop (fmus/HexapodLegStroke.ssp) and the walking hexapod
+#                   (fmus/HexapodTripod.ssp); their FMI 2.0 variants in fmus/fmi2/
 #   make report     regenerate the study: reports/report.html and .pdf
 #   make design     gain design of the closed-loop controller: reports/design/
 #   make bench      benchmarks: reports/bench/ (print only; never fail)
@@ -30,6 +32,8 @@ GAIT_FMU       := fmus/HexapodLegGait.fmu
 CLOSED_FMU     := fmus/HexapodLegClosedController.fmu
 STROKE_SSP     := fmus/HexapodLegStroke.ssp
 TRIPOD_SSP     := fmus/HexapodTripod.ssp
+STROKE_SSP2    := fmus/fmi2/HexapodLegStroke.ssp
+TRIPOD_SSP2    := fmus/fmi2/HexapodTripod.ssp
 
 # make simulate [SCENARIO=step] [SIM_FMU=fmus/HexapodLegDynamic.fmu] [SIM_ARGS="--speed 10"]
 SCENARIO ?= stroke
@@ -73,29 +77,47 @@ $(STAMP): requirements.txt constraints.txt tools/setup.sh
 generate:
 	$(PY) tools/generate.py
 
-fmu: $(FMUS)
+fmu: $(FMUS) $(FMUS2)
 
 # One rule builds them all, each from its MODEL.<fmu> (fmus/fmus.mk).
 # Order-only on the set-up: a new pin updates .venv but does not rebuild the FMUs.
 $(FMUS): $(MODELICA_SRC) fmus/build_fmu.py | $(STAMP)
 	$(PY) fmus/build_fmu.py --model $(MODEL.$@) --out $@
 
-ssp: $(STROKE_SSP) $(TRIPOD_SSP)
+# The FMI 2.0 builds: rumoca's fmi2 output repaired (fmus/fmi2_repair.py, docs/exchange.md) and checked.
+$(FMUS2): $(MODELICA_SRC) fmus/build_fmu.py fmus/fmi2_repair.py cosim/exchange/libcosim.py | $(STAMP)
+	$(PY) fmus/build_fmu.py --model $(MODEL.$@) --fmi 2 --out $@
+
+ssp: $(STROKE_SSP) $(TRIPOD_SSP) $(STROKE_SSP2) $(TRIPOD_SSP2)
 
 $(STROKE_SSP): $(LEG_FMU) $(CONTROLLER_FMU) $(TRAJECTORY_FMU) fmus/build_ssp.py cosim/exchange/ssp.py cosim/leg/kinematics.py
 	$(PY) fmus/build_ssp.py --out $@
+
+# The same two systems of FMI 2.0 FMUs (fmus/fmi2/; libcosim runs FMI 2 only).
+$(STROKE_SSP2): $(LEG_FMU:fmus/%=fmus/fmi2/%) $(CONTROLLER_FMU:fmus/%=fmus/fmi2/%) $(TRAJECTORY_FMU:fmus/%=fmus/fmi2/%) fmus/build_ssp.py cosim/exchange/ssp.py cosim/leg/kinematics.py
+	$(PY) fmus/build_ssp.py --fmi 2 --out $@
+
+$(TRIPOD_SSP2): $(LEG_FMU:fmus/%=fmus/fmi2/%) $(GAIT_FMU:fmus/%=fmus/fmi2/%) $(CLOSED_FMU:fmus/%=fmus/fmi2/%) fmus/build_ssp.py cosim/exchange/ssp.py cosim/tables.py cosim/hexapod/gait.py cosim/hexapod/robot.py cosim/hexapod/robots/default.toml
+	$(PY) fmus/build_ssp.py --fmi 2 --system tripod --out $@
 
 # The walking hexapod as one system: gait -> six controllers -> six legs -> controllers.
 $(TRIPOD_SSP): $(LEG_FMU) $(GAIT_FMU) $(CLOSED_FMU) fmus/build_ssp.py cosim/exchange/ssp.py cosim/tables.py cosim/hexapod/gait.py cosim/hexapod/robot.py cosim/hexapod/robots/default.toml
 	$(PY) fmus/build_ssp.py --system tripod --out $@
 
-simulate: $(STAMP) $(SIM_FMU)
+# three.js, the 3D viewer's drawing library (walk.html, leg.html, the report's viewer): `npm pack` of one
+# pinned version into cosim/figures/vendor/three/ (git-ignored), never from a CDN (tools/vendor_three.sh).
+THREE_JS := cosim/figures/vendor/three/package.json
+$(THREE_JS): tools/vendor_three.sh
+	bash tools/vendor_three.sh
+	touch $@
+
+simulate: $(STAMP) $(SIM_FMU) $(THREE_JS)
 	$(PY) -m cosim simulate --fmu $(SIM_FMU) --scenario $(SCENARIO) --out reports/simulate --draw-leg $(SIM_ARGS)
 
-test: $(STAMP) $(FMUS) $(STROKE_SSP) $(TRIPOD_SSP)
+test: $(STAMP) $(THREE_JS) $(FMUS) $(FMUS2) $(STROKE_SSP) $(TRIPOD_SSP) $(STROKE_SSP2) $(TRIPOD_SSP2)
 	$(PY) -m pytest -q tests
 
-walk: $(STAMP) $(WALK_FMU)
+walk: $(STAMP) $(WALK_FMU) $(THREE_JS)
 	$(PY) -m cosim walk --fmu $(WALK_FMU) --gait $(GAIT) --out reports/walk $(WALK_ARGS)
 
 urdf: $(STAMP) $(DYN_FMU)
@@ -116,13 +138,13 @@ lint: $(STAMP)
 	.venv/bin/lint-imports
 
 # Sections 9-10 of the report run the dynamic leg too.
-report: $(STAMP) $(LEG_FMU) $(DYN_FMU)
+report: $(STAMP) $(LEG_FMU) $(DYN_FMU) $(THREE_JS)
 	$(PY) -m cosim report --fmu $(LEG_FMU) --dynamic-fmu $(DYN_FMU) --out reports $(REPORT_LENGTHS) $(REPORT_ARGS)
 
 design: $(STAMP) $(DYN_FMU)
 	$(PY) -m cosim design --fmu $(DYN_FMU) --out reports/design
 
-bench: $(STAMP) $(LEG_FMU) $(BENCH_C)
+bench: $(STAMP) $(LEG_FMU) $(BENCH_C) $(THREE_JS)
 	$(PY) bench/run_bench.py --fmu $(LEG_FMU) --c-loop $(BENCH_C) --out $(BENCH_OUT) $(BENCH_ARGS)
 	$(PY) bench/sweep_bench.py --fmu $(LEG_FMU) --json $(BENCH_OUT)/sweep_bench.json $(filter --quick,$(BENCH_ARGS))
 
@@ -136,7 +158,7 @@ interfaces: $(FMUS)
 	$(PY) -m cosim interfaces --out fmus/INTERFACES.md $(FMUS)
 
 clean:
-	rm -rf reports fmus/build fmus/*.fmu fmus/*.ssp .pytest_cache
+	rm -rf reports fmus/build fmus/*.fmu fmus/*.ssp fmus/fmi2 .pytest_cache
 	find . -name __pycache__ -prune -exec rm -rf {} +
 
 distclean: clean

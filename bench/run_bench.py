@@ -40,6 +40,7 @@ import commands  # noqa: E402
 import compiled_bench  # noqa: E402
 import loops  # noqa: E402
 import numpy as np  # noqa: E402
+import viewer_bench  # noqa: E402
 
 from cosim.app.cli import guarded  # noqa: E402
 from cosim.control import InverseJacobianController  # noqa: E402
@@ -238,6 +239,7 @@ def report_text(data):
             f"controller's per-step Python lists {m.get('controller_python_list_entries', 0)} entries, "
             f"{m.get('controller_python_lists_mib', 0.0):.1f} MiB, "
             f"its per-step log as numpy arrays {m.get('controller_log_arrays_mib', 0.0):.1f} MiB")
+    lines += [""] + viewer_bench.lines(data["viewer"], stats, _fmt)
     lines += ["", "where one master step goes (each operation timed alone, us per call):"]
     costs = data["call_costs_us"]
     for name, us in costs.items():
@@ -328,6 +330,8 @@ def _run(argv=None):
                                                       InverseJacobianController(leg))
     log(f"bench: memory of a {cfg['memory_duration']:g} s run")
     data["memory"] = measure_memory(args.fmu, args.step, cfg["memory_duration"])
+    log("bench: the 3D viewer page of the 3-cycle tripod walk")
+    data["viewer"] = viewer_bench.measure_viewer(args.fmu, cfg["command_repeats"], log)
     if args.no_commands:
         data["commands"] = {n: {"samples_s": [], "skipped": "--no-commands"} for n in commands.COMMANDS}
     else:
@@ -357,6 +361,8 @@ def _run(argv=None):
         "make_simulate_s": cmd_med.get("simulate"),
         "make_report_s": cmd_med.get("report"),
         "peak_rss_mib": data["memory"].get("peak_rss_mib"),
+        "walk_page_mb": data["viewer"].get("page_mb"),
+        "walk_page_first_frame_s": stats(data["viewer"].get("first_frame_s", []))["median"],
         "master_setup_s": _setup_s(L["master_total_s"], L["master"], L["n_steps"]),
         "fmpy_setup_s": _setup_s(L["fmpy_total_s"], L["fmpy"], L["n_steps"]),
     }
@@ -371,7 +377,8 @@ def _run(argv=None):
         "memory_duration_s": cfg["memory_duration"],
         "quick": bool(args.quick),
         "scenario": "step_cycle: 40 mm stance stroke at 20 mm/s, 20 mm swing lift in 1 s, repeated",
-        "units": "us per communication step for *_us_per_step; s for make_*_s; MiB for peak_rss_mib",
+        "units": "us per communication step for *_us_per_step; s for make_*_s and *_first_frame_s; MiB for "
+                 "peak_rss_mib; MB (1e6 bytes) for walk_page_mb",
         "python": platform.python_version(),
         "numpy": np.__version__,
         "fmpy": fmpy.__version__,

@@ -9,11 +9,19 @@ counted is from the first submission to the last row written to disk, as in
 ``python -m cosim sweep``. Goal (issue 13): 2 workers >= 1.8 x 1 worker. The
 machine has 2 cores and the client (scheduler, table writer) shares them:
 this prints, it never fails on a figure.
+
+Before the clusters, in this process: a sweep point's time in the worker
+(:func:`cosim.sweep.worker.run_point`: the run, its results and summary)
+over the time of its co-simulation loop (:func:`cosim.engine.master.run_loop`),
+for ``simulate`` (the step scenario) and ``walk`` (tripod), both on the
+compiled engine (goal, issue 23: at most 1.5 for both), and a payload
+search's time over the sum of its walks' loop times.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -41,6 +49,85 @@ def bench_sweep(fmu, points):
             "grid": {"L2": values, "L3": values},
             "metrics": {"keep": ["max_error_m", "max_abs_qdot_rad_s", "min_abs_det_Jv_m3"]}}
     return spec.from_dict(data, "<bench>")
+
+
+#: Goal of a sweep point's time over its loop's time (issue 23), for simulate and walk.
+POINT_GOAL = 1.5
+
+
+@contextlib.contextmanager
+def loop_clock():
+    """Time every :func:`cosim.engine.master.run_loop` call inside the block; yields a list of seconds."""
+    from cosim.engine import master
+
+    inner, times = master.run_loop, []
+
+    def timed(*args, **kwargs):
+        t0 = time.perf_counter()
+        try:
+            return inner(*args, **kwargs)
+        finally:
+            times.append(time.perf_counter() - t0)
+
+    master.run_loop = timed  # simulate and walk both call it through the module
+    try:
+        yield times
+    finally:
+        master.run_loop = inner
+
+
+def point_over_loop(command, make_spec, points):
+    """A sweep point's time in the worker over its loop's time, for ``points`` points of ``command``.
+
+    Parameters
+    ----------
+    command : str
+        A key of :data:`cosim.sweep.kinds.KINDS`.
+    make_spec : callable (i) -> Spec
+        The i-th point's spec (i = 0 is also the warm-up).
+    points : int
+
+    Returns
+    -------
+    dict
+        ``command``, ``points``, ``point_s`` and ``loop_s`` (sums over the points, s), ``loops`` (loop
+        calls), ``ratio`` (point/loop).
+    """
+    from cosim.sweep.worker import run_point
+
+    def run(i):
+        row = run_point(command, make_spec(i), {}, {})
+        if row["status"] != "ok":
+            raise CosimError(f"{command} point {i} failed: {row['error']}")
+        return row["wall_s"]
+
+    run(0)  # warm-up: imports, the FMU loaded into this process's pool, the compiled library
+    with loop_clock() as loops:
+        point_s = sum(run(i) for i in range(points))
+    return {"command": command, "points": points, "point_s": point_s, "loop_s": sum(loops), "loops": len(loops),
+            "ratio": point_s / sum(loops)}
+
+
+def point_figures(fmu, dynamic_fmu, quick):
+    """:func:`point_over_loop` for simulate and walk, and the payload search's, as ``make bench`` prints them."""
+    from cosim.jobs import specs
+
+    n = 4 if quick else 20
+
+    def simulate(i):
+        return specs.SimulateSpec(fmu=fmu, scenario="step", lengths=(0.05, 0.08 + 0.002 * (i % 10), 0.10),
+                                  engine="compiled")
+
+    def walk(i):
+        return specs.WalkSpec(fmu=fmu, gait="tripod", cycles=1.0 if quick else 3.0,
+                              lengths=(0.05, 0.095 + 0.001 * (i % 10), 0.10), engine="compiled")
+
+    def payload(i):
+        return specs.PayloadSpec(fmu=dynamic_fmu, gait="tripod", tolerance_kg=0.2 if quick else 0.01,
+                                 lengths=(0.05, 0.10 + 0.001 * i, 0.10), engine="compiled")
+
+    return [point_over_loop("simulate", simulate, n), point_over_loop("walk", walk, max(2, n // 4)),
+            point_over_loop("payload", payload, 1)]
 
 
 def throughput(sweep, workers):
@@ -83,16 +170,26 @@ def throughput(sweep, workers):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fmu", default=os.path.join(ROOT, "fmus", "HexapodLeg.fmu"))
+    ap.add_argument("--dynamic-fmu", default=os.path.join(ROOT, "fmus", "HexapodLegDynamic.fmu"),
+                    help="the dynamic leg, for the payload search's figure")
     ap.add_argument("--points", type=int, default=100, help="points in the sweep (a square grid; default 100)")
     ap.add_argument("--quick", action="store_true", help="9 points (tests)")
     ap.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     args = ap.parse_args(argv)
     try:
+        per_point = point_figures(args.fmu, args.dynamic_fmu, args.quick)
         sweep = bench_sweep(args.fmu, 9 if args.quick else args.points)
         runs = [throughput(sweep, w) for w in (1, 2)]
     except CosimError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    print(f"a sweep point's time in the worker over its loop's time (compiled engine; goal <= {POINT_GOAL:g} "
+          "for simulate and walk):")
+    what = {"simulate": "simulate, step scenario", "walk": "walk, tripod", "payload": "payload search, tripod"}
+    for p in per_point:
+        print(f"  {what[p['command']]:24s} {1e3 * p['point_s'] / p['points']:9.1f} ms per point, its "
+              f"{p['loops'] // p['points']} loop{'s' if p['loops'] > p['points'] else ''} "
+              f"{1e3 * p['loop_s'] / p['points']:9.1f} ms: ratio {p['ratio']:.2f}")
     ratio = runs[1]["points_per_s"] / runs[0]["points_per_s"]
     print(f"sweep throughput ({runs[0]['points']} points, step scenario, L2 x L3 grid):")
     for r in runs:
@@ -105,7 +202,9 @@ def main(argv=None):
         with open(args.json + ".partial", "w") as f:
             json.dump({"sweep_points_per_s_1": runs[0]["points_per_s"],
                        "sweep_points_per_s_2": runs[1]["points_per_s"],
-                       "sweep_ratio_2_1": ratio, "runs": runs}, f, indent=2)
+                       "sweep_ratio_2_1": ratio, "runs": runs,
+                       **{f"{p['command']}_point_over_loop": p["ratio"] for p in per_point},
+                       "point_over_loop_goal": POINT_GOAL, "points": per_point}, f, indent=2)
         os.replace(args.json + ".partial", args.json)
     return 0
 

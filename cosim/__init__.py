@@ -10,11 +10,11 @@ layers below its own (the import-linter contract in pyproject.toml, checked by
 * :mod:`cosim.jobs` -- typed run specs, one per command, and the runs that take them;
 * :mod:`cosim.design` -- the closed loop's gain design;
 * :mod:`cosim.figures` -- every figure, on matplotlib Figure;
-* :mod:`cosim.exchange` -- SSP files and the Ecos engine;
+* :mod:`cosim.exchange` -- SSP files and the Ecos and libcosim engines;
 * :mod:`cosim.hexapod` -- the robot: robot file, gaits, walk, loads, stability, payload, URDF;
 * :mod:`cosim.engine` -- the fixed-step co-simulation loop in Python and in C, results;
 * :mod:`cosim.control` -- the controller laws (open: the study's; closed: the default);
-* :mod:`cosim.fmi` -- the FMI 3.0 driver (fmpy), variable names, parameters, interfaces, linearisation;
+* :mod:`cosim.fmi` -- the FMI 3.0 and 2.0 driver (fmpy), variable names, parameters, interfaces, linearisation;
 * :mod:`cosim.leg` -- the leg description, DH kinematics, the symbolic derivation, foot paths;
 * :mod:`cosim.units`, :mod:`cosim.errors`, :mod:`cosim.tables` -- conversions for people, the
   error classes, and the data shared with C, Modelica and make (``make generate``).

@@ -15,7 +15,7 @@ class CosimError(Exception):
 
 
 class FMUError(CosimError, RuntimeError):
-    """The FMU file is missing, unreadable, not FMI 3 Co-Simulation, or lacks variables."""
+    """The FMU file is missing, unreadable, not FMI 3 or 2 Co-Simulation, or lacks variables."""
 
 
 class FMICallError(FMUError):

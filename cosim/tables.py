@@ -230,6 +230,35 @@ SERVO = (
 GRAVITY = 9.80665
 
 
+@dataclass(frozen=True)
+class ContactDefaults:
+    """Defaults of the foot-ground contact of the dynamic robot (HexapodLeg.RobotDynamic).
+
+    Attributes
+    ----------
+    stiffness : float
+        Normal stiffness per foot, N/m: the robot's 19 N on three feet sink
+        about 1.3 mm, a rubber foot on a hard floor.
+    damping : float
+        Normal damping per foot, N s/m: with six feet about 0.3 of the
+        critical damping of the standing robot's bounce.
+    mu : float
+        Coulomb friction coefficient, rubber on wood or concrete.
+    v_eps : float
+        Sliding speed, m/s, over which the friction force rises to mu f_n
+        (regularised Coulomb friction: a stance foot creeps at most at this
+        order of speed under a tangential load below mu f_n).
+    """
+
+    stiffness: float = 5000.0
+    damping: float = 50.0
+    mu: float = 0.8
+    v_eps: float = 1e-3
+
+
+CONTACT = ContactDefaults()
+
+
 def _per_link(name, quantity, values, text, parts=("", "", "")):
     return Default(name, quantity, tuple(float(v) for v in values),
                    tuple(text.format(i=i, part=p) for i, p in zip((1, 2, 3), parts)))
@@ -274,16 +303,25 @@ def parameter_name(default, i):
 
 @dataclass(frozen=True)
 class FMU:
-    """One FMU that ``make fmu`` builds: ``fmus/<name>.fmu`` from the Modelica class ``model``."""
+    """One FMU that ``make fmu`` builds: ``fmus/<name>.fmu`` (FMI 3.0) and ``fmus/fmi2/<name>.fmu`` (FMI 2.0).
+
+    ``fmi2`` False: rumoca cannot emit the model as FMI 2.0 (docs/exchange.md says why).
+    """
 
     name: str
     model: str
     description: str
+    fmi2: bool = True
 
     @property
     def path(self):
         """Its path relative to the project root."""
         return f"fmus/{self.name}.fmu"
+
+    @property
+    def path2(self):
+        """The path of its FMI 2.0 build relative to the project root (None when there is none)."""
+        return f"fmus/fmi2/{self.name}.fmu" if self.fmi2 else None
 
 
 #: Every FMU of the project, in the order of modelica/HexapodLeg/package.order.
@@ -296,6 +334,11 @@ FMUS = (
     FMU("HexapodLegGait", "HexapodLeg.Gait", "the hexapod's walk plan: six legs' foot targets as functions of time"),
     FMU("HexapodLegClosedController", "HexapodLeg.ClosedController",
         "the closed-loop resolved-rate controller (damped, speed-limited)"),
+    # FMI 3 only: its stiff contact needs the FMI 3 step's adaptive integrator, and the FMI 2 build would double
+    # the longest compile of the list (about a minute) for no importer that needs it.
+    FMU("HexapodRobotDynamic", "HexapodLeg.RobotDynamic",
+        "the whole hexapod with its own physics: free body, six dynamic legs, foot-ground contact with friction",
+        fmi2=False),
 )
 
 

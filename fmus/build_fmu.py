@@ -115,7 +115,7 @@ def repair_fmi2(src_dir, fmi3_dir):
         with open(md_path, encoding="utf-8") as f:
             repaired = fmi2_repair.repair_model_description(f.read())
         with open(sources[0], encoding="utf-8") as f2, open(sources3[0], encoding="utf-8") as f3:
-            stepped = fmi2_repair.replace_do_step(f2.read(), f3.read())
+            stepped = fmi2_repair.settle_algebraics(fmi2_repair.replace_do_step(f2.read(), f3.read()))
     except (fmi2_repair.RepairError, ValueError) as exc:
         fail(f"cannot repair rumoca's FMI 2 output in {src_dir}: {exc}")
     with open(md_path, "w", encoding="utf-8") as f:

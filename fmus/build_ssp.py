@@ -2,6 +2,7 @@
 
     python fmus/build_ssp.py --out fmus/HexapodLegStroke.ssp
     python fmus/build_ssp.py --system tripod --out fmus/HexapodTripod.ssp
+    python fmus/build_ssp.py --fmi 2 --out fmus/fmi2/HexapodLegStroke.ssp
 
 stroke: trajectory -> controller -> leg -> controller, the study's stroke
 (three FMUs). tripod: the gait generator, six closed-loop controllers and
@@ -9,7 +10,8 @@ six legs (13 instances of three FMUs), every parameter from the robot file
 and the walk plan (cosim.hexapod.gait.plan_walk), stopping when the last swing has
 landed. The archive holds SystemStructure.ssd (wiring, parameters, step size
 and stop time) and the FMUs `make fmu` builds, under resources/, each once.
-Any FMI tool that reads SSP 1.0 runs it; the tests run it in Ecos. The file
+Any FMI tool that reads SSP 1.0 runs it; the tests run it in Ecos (and the
+FMI 2.0 variant, ``--fmi 2``, of the FMUs in fmus/fmi2/, in libcosim). The file
 is written to a temporary name and renamed, so a failed build never leaves a
 half-written .ssp.
 """
@@ -63,6 +65,25 @@ def tripod(args, parser):
     return structure, ssp.hexapod_fmus(args.gait_fmu, args.closed_controller, args.leg)
 
 
+def fmi2_defaults(args):
+    """Point the system's FMU options left at their FMI 3 defaults (fmus/NAME.fmu) at the FMI 2 builds (fmus/fmi2/)."""
+    from cosim import tables
+
+    for option in SYSTEM_FMUS[args.system]:
+        path = getattr(args, option)
+        if os.path.dirname(path) != HERE:
+            continue  # given on the command line: used as it is
+        name = os.path.splitext(os.path.basename(path))[0]
+        if not tables.fmu(name).fmi2:
+            raise CosimError(f"{name} has no FMI 2.0 build (rumoca cannot emit it: docs/exchange.md); "
+                             f"pass --{option.replace('_', '-')} FILE")
+        setattr(args, option, os.path.join(HERE, "fmi2", os.path.basename(path)))
+
+
+#: The FMU options each system reads.
+SYSTEM_FMUS = {"stroke": ("leg", "controller", "trajectory"), "tripod": ("leg", "gait_fmu", "closed_controller")}
+
+
 def main(argv=None):
     p = OneLineParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", required=True, help="path of the .ssp to write")
@@ -70,6 +91,8 @@ def main(argv=None):
                    help="stroke: one leg's closed loop (default); tripod: the walking hexapod")
     p.add_argument("--leg", default=os.path.join(HERE, "HexapodLeg.fmu"), help="leg FMU (default fmus/HexapodLeg.fmu)")
     p.add_argument("--step", type=float, default=1e-3, help="communication step, s (default 0.001)")
+    p.add_argument("--fmi", type=int, choices=(3, 2), default=3,
+                   help="FMI version of the default FMUs: 3 (fmus/, default) or 2 (fmus/fmi2/)")
     speeds = [specs.format_value(specs.to_user(cls())["speed"]) for cls in (specs.SimulateSpec, specs.WalkSpec)]
     p.add_argument("--speed", type=float, default=None, help=f"foot speed (stroke, default {speeds[0]}) or body "
                    f"speed (tripod, default {speeds[1]}), mm/s")
@@ -89,6 +112,8 @@ def main(argv=None):
     try:
         if not (math.isfinite(args.step) and args.step > 0):
             raise CosimError("--step must be a positive number of s")
+        if args.fmi == 2:
+            fmi2_defaults(args)
         structure, fmus = (tripod if args.system == "tripod" else stroke)(args, p)
         ssp.write_ssp(args.out, structure, fmus)
     except CosimError as exc:

@@ -8,8 +8,9 @@ problems. :func:`repair_model_description` restores each rule, named in
 checks the repaired text against the same rules, so a rumoca upgrade that
 changes its output fails the build with one line instead of shipping a
 broken FMU. :func:`replace_do_step` is not a standard rule: it gives the FMI 2
-Co-Simulation step the integrator of rumoca's FMI 3 step, so both versions
-return the same numbers.
+Co-Simulation step the integrator of rumoca's FMI 3 step, and
+:func:`settle_algebraics` the evaluation order of its FMI 3 code, so both
+versions return the same numbers.
 """
 
 from __future__ import annotations
@@ -77,7 +78,7 @@ def repair_model_description(text):
     if structure is None:
         raise RepairError("no <ModelStructure>")
 
-    # 1. derivative attributes
+    # derivative (2.2.8): each state derivative names its state's index
     derivatives = structure.find("Derivatives")
     der_indices = []
     if derivatives is not None:
@@ -90,13 +91,13 @@ def repair_model_description(text):
             var.find("Real").set("derivative", str(index[state]))
             der_indices.append(i)
 
-    # 2. no start on initial="calculated"
+    # no-start-on-calculated (2.2.7): a calculated variable gets its value from the model, not a start
     for var in variables:
         if _initial(var) == "calculated":
             for typed in var:
                 typed.attrib.pop("start", None)
 
-    # 3. unit definitions
+    # unit-definitions (2.2.2): every unit used is defined
     units = sorted({t.get("unit") for v in variables for t in v if t.get("unit")})
     old = root.find("UnitDefinitions")
     if old is not None:
@@ -107,7 +108,7 @@ def repair_model_description(text):
             ET.SubElement(defs, "Unit", name=u)
         root.append(defs)
 
-    # 4. initial unknowns: outputs, derivatives and states with initial approx/calculated
+    # initial-unknowns (2.2.8): outputs, derivatives and states with initial approx/calculated, ascending
     states = {index[_state_of(variables[i - 1].get("name"))] for i in der_indices}
     wanted = set()
     for i, var in enumerate(variables, start=1):
@@ -117,7 +118,7 @@ def repair_model_description(text):
     initial = structure.find("InitialUnknowns")
     if initial is not None:
         structure.remove(initial)
-    # 5. no empty lists
+    # no-empty-lists (2.2.8, the schema): an empty list is left out
     if derivatives is not None and not der_indices:
         structure.remove(derivatives)
     outputs = structure.find("Outputs")
@@ -174,6 +175,47 @@ def check_model_description(text):
                 and i not in listed:
             problems.append(f"initial-unknowns: {v.get('name')} is not listed")
     return problems
+
+
+_ALGEBRAICS = "static void compute_algebraics(ModelInstance* m) {\n"
+_DERIVATIVES = "static void compute_derivatives(ModelInstance* m) {\n"
+_SETTLE = """/* fmus/fmi2_repair.py: rumoca's FMI 2 compute_algebraics evaluates the outputs before the algebraic
+ * variables, each in one pass: a chain output -> algebraic -> output reads values of the previous
+ * evaluation. Repeated until nothing changes (bit for bit), the passes give the values in dependency
+ * order, as rumoca's FMI 3 code computes them; an acyclic chain settles in as many passes as it is long. */
+static void compute_algebraics(ModelInstance* m) {
+#if N_ALGEBRAICS + N_OUTPUTS > 0
+    fmi2Real y0[N_ALGEBRAICS > 0 ? N_ALGEBRAICS : 1];
+    fmi2Real w0[N_OUTPUTS > 0 ? N_OUTPUTS : 1];
+    for (int pass = 0; pass <= N_ALGEBRAICS + N_OUTPUTS; pass++) {
+        memcpy(y0, m->y, sizeof y0);
+        memcpy(w0, m->w, sizeof w0);
+        compute_algebraics_once(m);
+        if (memcmp(y0, m->y, sizeof y0) == 0 && memcmp(w0, m->w, sizeof w0) == 0) break;
+    }
+#else
+    compute_algebraics_once(m);
+#endif
+}
+
+"""
+
+
+def settle_algebraics(fmi2_source):
+    """The FMI 2 C source with ``compute_algebraics`` repeated until its values stop changing.
+
+    rumoca's FMI 2 ``compute_algebraics`` assigns every output first, then
+    every algebraic variable, in one pass each; an output that depends on an
+    algebraic variable that depends on another output (the closed
+    controller's speed scale: outputs sigma_min, damping -> algebraics u_i,
+    peak -> outputs speed_scale, qdot_cmd_i) reads the previous evaluation's
+    values. The FMI 3 target sorts the equations; repeating the pass until
+    no value changes gives the same numbers.
+    """
+    if fmi2_source.count(_ALGEBRAICS) != 1 or fmi2_source.count(_DERIVATIVES) != 1:
+        raise RepairError("rumoca's FMI 2 source has no compute_algebraics / compute_derivatives where expected")
+    text = fmi2_source.replace(_ALGEBRAICS, "static void compute_algebraics_once(ModelInstance* m) {\n")
+    return text.replace(_DERIVATIVES, _SETTLE + _DERIVATIVES)
 
 
 _DO_STEP = re.compile(r"(FMI2_EXPORT fmi2Status fmi2DoStep\(.*?\n\{\n)(.*?)(\n\}\n)", re.S)

@@ -37,7 +37,7 @@ SOURCE = r"""
 
 enum { NY = 12, NU = 3 };
 typedef struct { double y[NY], u[NU], L[3], fault, fault_time, q[3]; } Leg;
-static const double START[9] = { 0.05, 0.10, 0.10, 0.0, 0.0, 1.5707963267948966, 0.8726646259971648,
+static const double START[9] = { 0.05, 0.10, 0.10, FAULT, FAULT_TIME, 1.5707963267948966, 0.8726646259971648,
                                  1.5707963267948966 };
 
 static void outputs(Leg *m) {
@@ -119,8 +119,9 @@ def _functions(header):
         return sorted(set(re.findall(r"\bFMI3_Export\s+(fmi3\w+)TYPE\s+fmi3\w+;", f.read())))
 
 
-def model_description(token=TOKEN, version="3.0"):
+def model_description(token=TOKEN, version="3.0", fault=NONE, fault_time=0.0):
     """The modelDescription.xml text of the fault leg."""
+    starts = {"fault": float(fault), "fault_time": float(fault_time)}
     rows = []
     vr = 0
     for name in OUTPUTS:
@@ -132,7 +133,7 @@ def model_description(token=TOKEN, version="3.0"):
         vr += 1
     for name, value in PARAMETERS:
         rows.append(f'<Float64 name="{name}" valueReference="{vr}" causality="parameter" variability="fixed" '
-                    f'start="{value!r}"/>')
+                    f'start="{starts.get(name, value)!r}"/>')
         vr += 1
     for name, value in STATES:
         rows.append(f'<Float64 name="{name}" valueReference="{vr}" causality="local" variability="continuous" '
@@ -145,9 +146,11 @@ def model_description(token=TOKEN, version="3.0"):
             + f"\n</ModelVariables>\n<ModelStructure>{outputs}</ModelStructure>\n</fmiModelDescription>\n")
 
 
-def build(directory, name="FaultLeg.fmu", token=TOKEN, platform="x86_64-linux"):
-    """Compile the fault leg (once per ``directory``) and zip it into ``directory/name``; returns its path.
+def build(directory, name="FaultLeg.fmu", fault=NONE, fault_time=0.0, token=TOKEN, platform="x86_64-linux"):
+    """Compile the fault leg and zip it into ``directory/name``; returns its path.
 
+    ``fault`` and ``fault_time`` are the binary's own start values (the
+    command line sets no FMU parameter; a sweep sets them as start values).
     ``token`` goes into the modelDescription only (the binary keeps
     :data:`TOKEN`), ``platform`` names the binaries/ folder.
     """
@@ -155,7 +158,7 @@ def build(directory, name="FaultLeg.fmu", token=TOKEN, platform="x86_64-linux"):
 
     include = os.path.join(os.path.dirname(fmpy.__file__), "c-code")
     os.makedirs(directory, exist_ok=True)
-    so = os.path.join(directory, f"{IDENTIFIER}.so")
+    so = os.path.join(directory, f"{IDENTIFIER}-{fault}-{fault_time!r}.so")
     if not os.path.isfile(so):
         src = os.path.join(directory, "fault_leg.c")
         with open(src, "w") as f:
@@ -167,10 +170,11 @@ def build(directory, name="FaultLeg.fmu", token=TOKEN, platform="x86_64-linux"):
             f.write("".join(f"int {name}(void) {{ return 3; }}\n"
                             for name in _functions(os.path.join(include, "fmi3Functions.h"))
                             if name not in implemented))
-        subprocess.run(["cc", "-shared", "-fPIC", "-O1", f"-I{include}", "-o", so, src, stubs, "-lm"],
+        subprocess.run(["cc", "-shared", "-fPIC", "-O1", f"-I{include}", f"-DFAULT={fault}", f"-DFAULT_TIME={fault_time!r}",
+                        "-o", so, src, stubs, "-lm"],
                        check=True, capture_output=True)
     path = os.path.join(directory, name)
     with zipfile.ZipFile(path, "w") as z:
-        z.writestr("modelDescription.xml", model_description(token))
+        z.writestr("modelDescription.xml", model_description(token, fault=fault, fault_time=fault_time))
         z.write(so, f"binaries/{platform}/{IDENTIFIER}.so")
     return path

@@ -139,3 +139,14 @@ def test_drift_bench_bad_arguments_get_one_line(args, fragment):
     lines = proc.stderr.strip().splitlines()
     assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
     assert len(lines) == 1 and lines[0].startswith("error: ") and fragment in lines[0], proc.stderr
+
+
+def test_bench_measures_the_viewer_page(bench):
+    data, stdout, _ = bench
+    v = data["viewer"]
+    assert "failed" not in v, v
+    assert len(v["first_frame_s"]) == len(v["browser_s"]) == data["config"]["command_repeats"]
+    assert all(_positive(x) for x in v["first_frame_s"] + v["browser_s"]) and v["errors"] == []
+    assert data["walk_page_mb"] == v["page_mb"] and _positive(v["page_mb"])
+    assert min(v["first_frame_s"]) <= data["walk_page_first_frame_s"] <= max(v["first_frame_s"])
+    assert "3D viewer page, 3-cycle tripod walk" in stdout and "goal <= 5 MB" in stdout

@@ -264,6 +264,48 @@ def test_delay_figures(leg_fmu):
     assert_shown(gap, 1e3 * np.abs(delayed.foot - plain.foot).max(), "gap between the foot paths")
 
 
+# -- FMI 2.0 and libcosim (docs/exchange.md) -----------------------------------------------------
+
+@checks("exchange.md")
+def test_the_fmi_matrix_names_a_test_that_runs_every_cell():
+    from cosim.tables import FMUS
+
+    text = (DOCS / "exchange.md").read_text(encoding="utf-8")
+    table = text[text.index("<!-- matrix:"):].split("\n\n")[0].splitlines()[3:]
+    defined = {m for f in (ROOT / "tests").glob("test_*.py")
+               for m in re.findall(r"^\s*def (test_\w+)", f.read_text(encoding="utf-8"), re.M)}
+    rows = {}
+    for line in table:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        assert len(cells) == 7, line
+        names = [re.findall(r"`(test_\w+)`", c) for c in cells[1:]]
+        assert all(len(n) == 1 for n in names), f"a cell without its test: {line}"
+        missing = [n[0] for n in names if n[0] not in defined]
+        assert not missing, f"docs/exchange.md names tests that do not exist: {missing}"
+        rows[cells[0].strip("`")] = names
+    assert set(rows) >= {f.model for f in FMUS if f.fmi2}, "every FMI 2 build has its row"
+
+
+@checks("exchange.md")
+@pytest.mark.fmu
+def test_rumoca_fmi2_figures(tmp_path):
+    import subprocess
+    import xml.etree.ElementTree as ET
+
+    from fmpy.validation import validate_fmu
+
+    rumoca = pytest.importorskip("rumoca")
+    compiled = rumoca.Session().load(str(ROOT / "modelica" / "HexapodLeg" / "package.mo"), model="HexapodLeg.Leg")
+    compiled.codegen("fmi2").save_all(str(tmp_path))
+    subprocess.run(["sh", "build.sh"], cwd=tmp_path, check=True, capture_output=True)
+    (problems,) = shown("exchange.md", r"fmpy's validation reports {N} problems for the leg")
+    assert int(problems) == len(validate_fmu(str(next(tmp_path.glob("*.fmu")))))
+    (starts,) = shown("exchange.md", r"\| {N} such variables with a start on the leg")
+    root = ET.parse(tmp_path / "modelDescription.xml").getroot()
+    assert int(starts) == sum(1 for v in root.iter("ScalarVariable")
+                              if v.get("initial") == "calculated" and any("start" in t.attrib for t in v))
+
+
 # -- the dynamic leg (docs/models.md) -----------------------------------------------------------
 
 @checks("models.md")
@@ -618,6 +660,21 @@ def test_the_connect_timeout_default():
     assert_shown(timeout, args.connect_timeout, "--connect-timeout")
 
 
+@checks("sweeps.md", "verification.md")
+def test_the_point_timeout_default():
+    from cosim.sweep.spec import DEFAULT_TIMEOUT_S
+
+    for page, pattern in (("sweeps.md", r"longer than `timeout_s` \(default {N} s"),
+                          ("verification.md", r"`timeout_s` \(default {N} s\)")):
+        (timeout,) = shown(page, pattern)
+        assert_shown(timeout, DEFAULT_TIMEOUT_S, f"docs/{page}: timeout_s")
+    import dask
+    import distributed  # noqa: F401  (its defaults join dask's configuration on import)
+
+    (tries,) = shown("sweeps.md", r"allowed-failures` \+ 1 times \(Dask's setting, default {N}\)")
+    assert_shown(tries, dask.config.get("distributed.scheduler.allowed-failures"), "allowed-failures")
+
+
 # -- make bench (docs/performance.md) -----------------------------------------------------------------
 
 @checks("performance.md")
@@ -641,3 +698,37 @@ def test_what_the_bench_runs_and_its_goals():
     assert (r12, r61, r1c3) == (targets["1/2"], targets["6/1"], targets["1c/3"])
     assert targets["1c/4"] == "1"
     assert "compiled (closed loop, damping and limits included) ≤ Ecos (open loop)" in page_text("performance.md")
+    # The sweep's goals, as bench/sweep_bench.py prints them.
+    sweep = (ROOT / "bench" / "sweep_bench.py").read_text(encoding="utf-8")
+    (point_goal,) = shown("performance.md", r"a sweep point over its loop ≤ {N}, for `simulate` and for `walk`")
+    assert_shown(point_goal, float(re.search(r"^POINT_GOAL = ([\d.]+)$", sweep, re.M)[1]), "point/loop goal")
+    (workers_goal,) = shown("performance.md", r"the sweep with 2 workers ≥ {N} × with 1")
+    assert f"2 workers / 1 worker = {{ratio:.2f}} (goal >= {workers_goal};" in sweep
+
+
+# -- the 3D viewer (docs/usage.md, docs/performance.md) ----------------------------------------------
+
+@checks("usage.md", "performance.md")
+def test_the_viewers_figures_are_the_codes():
+    import sys
+
+    from cosim.figures import viewer
+
+    sys.path.insert(0, str(ROOT / "bench"))
+    import viewer_bench
+
+    dt_ms, frames = shown("usage.md", r"at least {N} ms apart and at most {N} in a page")
+    assert_shown(dt_ms, 1e3 * viewer.FRAME_DT, "frame spacing")
+    assert_shown(frames, viewer.MAX_FRAMES, "most frames")
+    (version,) = re.findall(r"\[three\.js\]\(https://threejs\.org\) (\S+) \(MIT\)", page_text("usage.md"))
+    script = (ROOT / "tools" / "vendor_three.sh").read_text(encoding="utf-8")
+    assert version == viewer.THREE_VERSION and f'THREE_VERSION="${{THREE_VERSION:-{version}}}"' in script
+    (lib_mb,) = shown("usage.md", r"while three\.js is about {N} MB")
+    assert_shown(lib_mb, len(viewer.three_source().encode()) / 1e6, "three.js inlined")
+    (lib_mb2,) = shown("performance.md", r"three\.js inlined is about {N} MB")
+    assert lib_mb2 == lib_mb
+    goal_mb, goal_s = shown("performance.md", r"`walk\.html` at most {N} MB .*? first frame drawn under {N} s")
+    assert_shown(goal_mb, viewer_bench.GOAL_MB, "page size goal")
+    assert_shown(goal_s, viewer_bench.GOAL_FIRST_FRAME_S, "first frame goal")
+    (per_frame_ms,) = shown("performance.md", r"as float64 at one frame per {N} ms")
+    assert_shown(per_frame_ms, 1e3 * viewer.FRAME_DT, "frame spacing")

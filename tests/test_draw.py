@@ -49,7 +49,7 @@ def test_body_coms_is_none_for_the_kinematic_leg(leg_fmu):
 def test_leg_figures_and_animation_are_written_from_the_run(dyn_run, tmp_path):
     written = results.write_results(dyn_run, tmp_path, writers=figures.run_writers(plot=True, draw_leg=True))
     names = sorted(pathlib.Path(p).name for p in written)
-    assert names == ["foot_path.png", "foot_path.svg", "leg.gif", "leg_stills.png", "results.csv",
+    assert names == ["foot_path.png", "foot_path.svg", "leg.gif", "leg.html", "leg_stills.png", "results.csv",
                      "summary.json", "torques.png"]
     gif = Image.open(tmp_path / "leg.gif")
     assert gif.n_frames == len(draw.instants(dyn_run, 30)) and gif.info["loop"] == 0

@@ -121,9 +121,10 @@ def test_users_guide_names_only_existing_classes_and_every_workaround():
     # The problem and the standard construct of each workaround (notes/rumoca-0.9.20.md).
     for construct in ("connect(", "M * der(w)", "initial equation", "fixed = true", "DHLink link1(a = L1)",
                       "final parameter", "noEvent(", "if abs(tau_demand) &gt; tau_stall", r'causality=\"local\"',
-                      "identity(3)", "output Real R[3, 3]", "(a, b) = f(x)", "f_foot[3]"):
+                      "identity(3)", "output Real R[3, 3]", "(a, b) = f(x)", "f_foot[3]",
+                      "output Real y; equation y = time;", "der(clock) = 1"):
         assert construct in text, construct
-    assert text.count("<tr><td>") == 10  # one row per workaround
+    assert text.count("<tr><td>") == 11  # one row per workaround
 
 
 def test_package_has_a_version_annotation_equal_to_the_project_version():

@@ -83,7 +83,10 @@ def test_pdf_opens_and_holds_every_figure(reports):
 def test_html_is_self_contained(reports):
     for _, html, _ in reports.values():
         assert not re.search(r"""(src|href)\s*=\s*["']?(https?:|//)""", html, re.I)
-        assert "<script" not in html and "<link" not in html and "@import" not in html
+        assert "<link" not in html and "@import" not in html
+        # Scripts only inline: section 11's 3D viewer (three.js and its data, cosim.figures.viewer), once.
+        assert not re.search(r"<script[^>]*\ssrc\s*=", html, re.I)
+        assert html.count("var THREE = ") == 1 and 'id="fig-11-viewer"' in html
         assert not re.search(r"url\(\s*['\"]?(https?:|//)", html)
         for data in images(html).values():
             assert base64.b64decode(data).startswith(b"\x89PNG")

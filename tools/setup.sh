@@ -17,6 +17,8 @@ command -v cc >/dev/null 2>&1 || missing+=(gcc)
 "$PYTHON" -c "import ctypes; ctypes.CDLL('libtbb.so.12')" 2>/dev/null || missing+=(libtbb12)
 # make report prints its HTML (MathML formulas) to PDF with headless Chromium: ~1-2 minutes to install, once.
 command -v chromium >/dev/null 2>&1 || missing+=(chromium)
+# The 3D viewer's three.js comes from the npm registry (tools/vendor_three.sh, below).
+command -v npm >/dev/null 2>&1 || missing+=(npm)
 if [ ${#missing[@]} -gt 0 ]; then
   if [ "$(id -u)" -ne 0 ]; then
     say "needs the Debian packages ${missing[*]}; run: sudo apt-get update && sudo apt-get install -y ${missing[*]}" >&2
@@ -45,6 +47,8 @@ if ! .venv/bin/python -c "import rumoca, importlib.metadata as m; assert m.versi
   CARGO_PROFILE_RELEASE_LTO=off CARGO_PROFILE_RELEASE_OPT_LEVEL=1 CARGO_PROFILE_RELEASE_CODEGEN_UNITS=64 \
     .venv/bin/python -m pip install --disable-pip-version-check --progress-bar off "rumoca==${RUMOCA_VERSION}"
 fi
+# three.js for the 3D viewer pages, one pinned version (npm pack; cosim/figures/vendor/, git-ignored).
+bash tools/vendor_three.sh
 # The project itself, editable, for the console script `hexapod-cosim` (the same as `python -m cosim`).
 .venv/bin/python -m pip install -q --disable-pip-version-check --no-deps -e .
 say "done: $(.venv/bin/python -c 'import importlib.metadata as m; print(", ".join(f"{p} {m.version(p)}" for p in ("rumoca","fmpy","numpy","scipy","control","matplotlib")))')"

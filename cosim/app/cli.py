@@ -57,8 +57,9 @@ def build_parser():
 
     _command(sub, specs.SimulateSpec, _simulate, [
         _out(DEFAULT_OUT), _flag("--no-plot", "write the CSV and summary only"),
-        _flag("--draw-leg", "also draw the leg itself: leg_stills.png (poses at several instants) and leg.gif "
-                            "(the whole run animated); takes a few seconds"), _QUIET],
+        _flag("--draw-leg", "also draw the leg itself: leg_stills.png (poses at several instants), leg.gif "
+                            "(the whole run animated) and leg.html (the run in an interactive 3D viewer); "
+                            "takes a few seconds"), _QUIET],
         help="co-simulate the leg FMU along a foot path",
         description="Drive the leg FMU along a foot path with the closed-loop (default) or the study's open-loop "
                     "controller; write results.csv, summary.json and foot_path.png/.svg to --out.")
@@ -92,7 +93,7 @@ def build_parser():
                          "results.csv, summary.json and the figures to --out.")
     _command(sub, specs.PayloadSpec, _payload, [
         _out("reports/payload"), _flag("--no-plot", "write payload.json only"),
-        _flag("--quiet", "no progress line per walk")],
+        _flag("--quiet", "no progress bar, no line per walk")],
         help="the largest body mass the servos carry: bisection over dynamic walks",
         description="Find, by bisection over co-simulated walks with the dynamic leg (each a whole "
                     "six-leg run, one gait cycle by default), the largest body mass at which no "
@@ -103,7 +104,7 @@ def build_parser():
              description="Write the hexapod of a robot file as URDF: links body, leg{i}_coxa, femur, "
                          "tibia, foot; revolute joints leg{i}_hip/knee/ankle whose angles are the "
                          "study's theta_1..theta_3, with limits; masses and inertias from the dynamic leg.")
-    _command(sub, specs.ReportSpec, _report, [_out("reports")],
+    _command(sub, specs.ReportSpec, _report, [_out("reports"), _flag("--quiet", "no progress bar over the sections")],
              help="regenerate the study: reports/report.html and report.pdf",
              description="Derive, simulate and write the study as one self-contained HTML file "
                          "and its PDF (printed by headless Chromium).")
@@ -150,7 +151,7 @@ def _report(spec, args):
     from cosim.fmi.leg_fmu import leg_from_fmu
 
     leg = None if spec.lengths is None else leg_from_fmu(spec.fmu, lengths=spec.lengths)
-    written, seconds = report.build(args.out, fmu=spec.fmu, leg=leg, dynamic_fmu=spec.dynamic_fmu)
+    written, seconds = report.build(args.out, fmu=spec.fmu, leg=leg, dynamic_fmu=spec.dynamic_fmu, quiet=args.quiet)
     for path in written:
         print(f"  wrote {path}")
     print(f"report made in {seconds:.1f} s")
@@ -161,16 +162,17 @@ def _ssp(spec, args):
     import os
 
     from cosim.engine.results import atomic_outputs, check_out_dir
-    from cosim.exchange import ecos
+    from cosim.exchange.engines import SSP_ENGINES
 
     check_out_dir(args.out)
-    run = ecos.run_ssp(spec.ssp, stop=spec.stop)
+    engine = SSP_ENGINES[spec.engine]
+    run = engine.run_ssp(spec.ssp, stop=spec.stop)
     names = list(run.values)
     with atomic_outputs(args.out) as target:
         path = target("ssp_results.csv")
         np.savetxt(path, np.column_stack([run.time] + [run.values[n] for n in names]), delimiter=",",
                    header=",".join(["time"] + names), comments="", fmt="%.17g")
-    print(f"ran {spec.ssp} in Ecos: {len(run.time) - 1} steps to t = {run.time[-1]:g} s")
+    print(f"ran {spec.ssp} in {engine.description.split(' (')[0]}: {len(run.time) - 1} steps to t = {run.time[-1]:g} s")
     print(f"  wrote {os.path.join(args.out, 'ssp_results.csv')}")
     return 0
 
@@ -215,9 +217,15 @@ def _simulate(spec, args):
     from cosim.jobs import runs
 
     results.check_out_dir(args.out)  # before the run, not after it
+    from cosim.jobs import progress
+
     res = runs.simulate_run(spec, progress=None if args.quiet else _progress_bar)
-    written = results.write_results(res, args.out, writers=figures.run_writers(
-        plot=not args.no_plot, draw_leg=args.draw_leg and not args.no_plot))
+    writers, bar = progress.counted(figures.run_writers(plot=not args.no_plot, draw_leg=args.draw_leg and not args.no_plot),
+                                    quiet=args.quiet, desc="figures")
+    try:
+        written = results.write_results(res, args.out, writers=writers)
+    finally:
+        bar.close()
     print(res.summary_text())
     for path in written:
         print(f"  wrote {path}")
@@ -228,8 +236,15 @@ def _walk(spec, args):
     from cosim.jobs import runs
 
     results.check_out_dir(args.out)  # before the run, not after it
+    from cosim.jobs import progress
+
     res = runs.walk_run(spec, progress=None if args.quiet else _progress_bar)
-    written = results.write_results(res, args.out, writers=_walk_writers(args))
+    # The figures take longer than the walk itself (the GIF most): a bar over them on a terminal.
+    writers, bar = progress.counted(_walk_writers(args), quiet=args.quiet, desc="figures")
+    try:
+        written = results.write_results(res, args.out, writers=writers)
+    finally:
+        bar.close()
     print(res.summary_text())
     for path in written:
         print(f"  wrote {path}")
@@ -245,9 +260,25 @@ def _payload(spec, args):
     from cosim.jobs import runs
 
     results.check_out_dir(args.out)  # before the walks, not after them
+    from cosim.jobs import progress
+
     t0 = time.perf_counter()
-    report = None if args.quiet else (lambda line: print(line, flush=True))
-    found, meta = runs.payload_run(spec, report=report)
+    # A bar over the walks (how many, the mass being tried) on a terminal; a line per walk on stdout.
+    bar = progress.bar(unit="walk", desc=f"payload {spec.gait}", quiet=args.quiet,
+                       bar_format="{desc}: {n_fmt} walks done [{elapsed}{postfix}]")
+
+    def trying(mass):
+        bar.set_postfix_str(f"walking with body {mass:.4f} kg")
+
+    def report(line):
+        bar.update(1)
+        if not args.quiet:
+            progress.write(bar, line)
+
+    try:
+        found, meta = runs.payload_run(spec, report=report, trying=trying)
+    finally:
+        bar.close()
     data = payload.payload_json(found, meta, time.perf_counter() - t0)
     names = ["payload.json"] + ([] if args.no_plot else ["payload.png"])
     with results.atomic_outputs(args.out) as target:
@@ -266,12 +297,12 @@ def _payload(spec, args):
 
 
 def _walk_writers(args):
-    """The figure writers of a walk (none with --no-plot)."""
+    """The figure writers of a walk, walk.html among them (none with --no-plot)."""
     if args.no_plot:
         return ()
-    from cosim.figures import hexapod
+    from cosim import figures
 
-    return (hexapod.walk_writer,)
+    return figures.walk_writers()
 
 
 def _urdf(spec, args):
@@ -309,19 +340,10 @@ def _design(spec, args):
 
 
 def _progress_bar(n_steps):
-    """A tqdm bar over the steps, shown only if the run lasts longer than a second."""
-    from tqdm import tqdm
+    """A bar over the steps, on a terminal only, once the run has lasted a second (:mod:`cosim.jobs.progress`)."""
+    from cosim.jobs import progress
 
-    bar = tqdm(total=n_steps, unit="step", delay=1.0, file=sys.stderr, leave=False)
-
-    class _Bar:
-        def update(self, k):
-            bar.update(k - bar.n)
-
-        def close(self):
-            bar.close()
-
-    return _Bar()
+    return progress.steps_bar(n_steps)
 
 
 def _kinematics(spec, args):

@@ -112,16 +112,33 @@ def fmi_include_dir():
     return os.path.join(os.path.dirname(spec.origin), "c-code")
 
 
+_build_keys = {}
+
+
 def build_key():
-    """SHA-256 (hex) of the C sources, the FMI headers, the flags and the machine: the cache key."""
-    digest = hashlib.sha256()
-    digest.update(repr((CFLAGS, platform.machine(), sys.platform)).encode())
+    """SHA-256 (hex) of the C sources, the FMI headers, the flags and the machine: the cache key.
+
+    Hashed once per process while the files' sizes and mtimes stay the same
+    (every compiled run asks for it; an edited source is hashed again).
+    """
     inc = fmi_include_dir()
     files = [os.path.join(NATIVE_DIR, f) for f in HEADERS + SOURCES]
     files += [os.path.join(inc, f) for f in ("fmi3FunctionTypes.h", "fmi3PlatformTypes.h")]
+    try:
+        stamp = (repr(CFLAGS),) + tuple((path, st.st_ino, st.st_size, st.st_mtime_ns) for path, st in
+                                        ((path, os.stat(path)) for path in files))
+    except OSError:
+        stamp = None  # a missing file: hashing it below raises the error the caller expects
+    if stamp is not None and stamp in _build_keys:
+        return _build_keys[stamp]
+    digest = hashlib.sha256()
+    digest.update(repr((CFLAGS, platform.machine(), sys.platform)).encode())
     for path in files:
         with open(path, "rb") as fh:
             digest.update(os.path.basename(path).encode() + b"\0" + fh.read() + b"\0")
+    if stamp is not None:
+        _build_keys.clear()
+        _build_keys[stamp] = digest.hexdigest()
     return digest.hexdigest()
 
 
@@ -712,6 +729,8 @@ def run_channels(time, step, channels, progress=None, note=note_once):
 
 def _channel_error(outcome, time, channels, instances):
     """The exception of a failed compiled run, with the Python loop's message where it has one."""
+    from cosim.fmi.fmu import call_error, non_finite_error, terminate_error
+
     ch, inst = channels[outcome.instance], instances[outcome.instance]
     name = ch.fmu.instance_name
     k = outcome.k
@@ -719,14 +738,11 @@ def _channel_error(outcome, time, channels, instances):
         from cosim.control.open_loop import singular_error
 
         return singular_error(float(time[k]), inst.Y[k, 0:3], outcome.value, ch.controller.singular_tol)
+    # The Python loop's messages, from the same functions (cosim.fmi.fmu).
     if outcome.status == "non_finite":
-        return FMUError(f"the FMU instance {name!r} returned non-finite outputs at t = {time[k]:.6g} s")
+        return non_finite_error(ch.fmu, ch.outputs, inst.Y[k], float(time[k]))
     if outcome.status == "terminate":
-        return FMICallError(f"the FMU {ch.fmu.path} asked to terminate at t = {outcome.value:.6g} s",
-                            function="fmi3DoStep", status="terminate")
+        return terminate_error(ch.fmu.path, name, outcome.value)
     if outcome.status == "fmi_error":
-        status = FMI_STATUS[outcome.fmi_status] if 0 <= outcome.fmi_status < len(FMI_STATUS) else outcome.fmi_status
-        return FMICallError(f"FMI call {outcome.function} of {ch.fmu.path} (instance {name!r}) failed with status "
-                            f"{status} at t = {time[k]:.6g} s; the FMU may be broken or given values it rejects",
-                            function=outcome.function, status=outcome.fmi_status)
+        return call_error(ch.fmu.path, name, outcome.function, outcome.fmi_status, float(time[k]))
     return NativeError(f"the compiled loop rejected the plan of instance {name!r} ({outcome.status})")

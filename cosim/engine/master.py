@@ -33,8 +33,8 @@ import numpy as np
 
 from cosim.control import CONTROLLERS, CallableController, Controller
 from cosim.engine.results import Results, file_sha256
-from cosim.errors import ConfigError, FMUError
-from cosim.fmi.fmu import CoSimulationFMU
+from cosim.errors import ConfigError, FMICallError
+from cosim.fmi.fmu import CoSimulationFMU, call_error, non_finite_error
 from cosim.fmi.leg_fmu import COMMANDS, JOINTS_DRAWN, STANDARD_OUTPUTS, leg_from_fmu
 from cosim.fmi.leg_fmu import start_values as leg_start_values
 from cosim.leg import kinematics
@@ -166,8 +166,8 @@ def run_loop(time, step, channels, progress=None, engine="python"):
     scheduled = [(ch.fmu.writer(ch.schedule), ch.schedule_values) for ch in channels if ch.schedule]
     steps = [ch.fmu.stepper() for ch in channels]
     laws = [(ch.controller, ch.p_des, ch.v_des, ch.Y, ch.U) for ch in channels]
-    names = [ch.fmu.instance_name for ch in channels]
-    ys = [read() for read in reads]
+    k = 0
+    ys = _at_time(lambda: [read() for read in reads], float(time[0]))
     command_rows = [(write, ch.U) for write, ch in zip(writes, channels)]
     times = time.tolist()  # Python floats: cheaper to index and to pass on than numpy scalars, the same values
     isfinite = math.isfinite
@@ -191,13 +191,28 @@ def run_loop(time, step, channels, progress=None, engine="python"):
                 # A sum of finite outputs of this size cannot overflow: it is finite exactly when every
                 # output is, at a fraction of the cost of np.all(np.isfinite(y)) (make bench).
                 if not isfinite(sum(y.tolist())):
-                    raise FMUError(f"the FMU instance {names[i]!r} returned non-finite outputs at "
-                                   f"t = {time[k + 1]:.6g} s")
+                    ch = channels[i]
+                    raise non_finite_error(ch.fmu, ch.outputs, y, times[k + 1])
             if bar is not None and k % 100 == 0:
                 bar.update(k)
+    except FMICallError as exc:
+        # A read or write does not know the simulated time: the loop does (t_k, the step from it).
+        if getattr(exc, "time", 0.0) is None:
+            raise call_error(exc.path, exc.instance, exc.function, exc.status, times[k]) from None
+        raise
     finally:
         if bar is not None:
             bar.close()
+
+
+def _at_time(call, t):
+    """``call()``, an FMI call that does not know the simulated time: its FMICallError gets ``t`` (s)."""
+    try:
+        return call()
+    except FMICallError as exc:
+        if getattr(exc, "time", 0.0) is None:
+            raise call_error(exc.path, exc.instance, exc.function, exc.status, t) from None
+        raise
 
 
 def time_grid(step, duration, own_duration):
@@ -357,7 +372,8 @@ def leg_results(channel, time, step, leg, fmu_path, scenario):
     """
     Y, U, controller = channel.Y, channel.U, channel.controller
     n = len(time) - 1
-    det = np.array([kinematics.det_linear_jacobian(q, leg) for q in Y[:, 0:3]])
+    # Every row at once; kinematics.det_linear_jacobian is the per-row reference (tests/test_speed_paths.py).
+    det = kinematics.det_linear_jacobian_all(Y[:, 0:3], leg)
     meta = {
         "scenario": scenario,
         "controller": controller.name,

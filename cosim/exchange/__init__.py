@@ -1,1 +1,1 @@
-"""Exchange with other tools: the closed loop as an SSP file, run in the Ecos co-simulation engine."""
+"""Exchange with other tools: the closed loops as SSP files, run in the Ecos and libcosim co-simulation engines."""

@@ -1,7 +1,7 @@
 """Running our FMUs and SSP files in Ecos, an independent C++ co-simulation engine (PyPI ``ecospy``).
 
 Ecos is a second FMI importer and a second master: it loads the FMUs with
-its own FMI 3 code (not fmpy's) and steps them with its own fixed-step
+its own FMI 3 and FMI 2 code (not fmpy's) and steps them with its own fixed-step
 algorithm. How it lines inputs up with steps (read from its sources,
 ``src/ecos/simulation.cpp`` and ``algorithm/fixed_step_algorithm.cpp``, and
 confirmed by the tests):

@@ -188,7 +188,7 @@ def check_connections(structure, model_descriptions):
                 found = "missing" if v is None else f"a {v.causality}"
                 raise SSPError(f"connection {a}.{ac} -> {b}.{bc}: {element}.{connector} must be an {causality} "
                                f"of its FMU but is {found}")
-            if v.type != "Float64" or v.dimensions:
+            if v.type not in ("Float64", "Real") or v.dimensions:  # Real: FMI 2.0's name
                 raise SSPError(f"{element}.{connector} is not a scalar Float64; keep FMU interfaces scalar")
     for c in structure.components:
         for name in c.parameters:
@@ -202,7 +202,7 @@ def read_ssp(path):
 
     Checks: the file exists and is a zip; it holds a SystemStructure.ssd that
     parses, is SSP version 1.0 and has a step size; every component's FMU is
-    in the archive and is a readable FMI 3 Co-Simulation FMU; every
+    in the archive and is a readable FMI 3 or FMI 2 Co-Simulation FMU; every
     connection joins an output to an input that exist.
 
     Returns

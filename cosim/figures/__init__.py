@@ -5,7 +5,8 @@
 * :mod:`cosim.figures.torques` -- a dynamic leg run's joint torques against the stall torque;
 * :mod:`cosim.figures.leg` -- the leg drawn in 3D: one pose, stills of a run, the run as a GIF;
 * :mod:`cosim.figures.gain` -- the gain design's Bode plot and target step;
-* :mod:`cosim.figures.report` -- the report's figures, as PNG bytes.
+* :mod:`cosim.figures.report` -- the report's figures, as PNG bytes;
+* :mod:`cosim.figures.viewer` -- a run in an interactive 3D page (walk.html, leg.html), drawn by three.js.
 
 The writers below are what :func:`cosim.engine.results.write_results` calls: each
 is ``writer(results, target) -> list of file names``, writing through
@@ -48,12 +49,27 @@ def leg_writer(results, target):
     return ["leg_stills.png", "leg.gif"]
 
 
+def leg_viewer_writer(results, target):
+    """leg.html: the run in the interactive 3D viewer (:mod:`cosim.figures.viewer`, three.js)."""
+    from cosim.figures.viewer import leg_viewer_writer as write
+
+    return write(results, target)
+
+
+def walk_writers():
+    """The writers of a walk: one per figure (:data:`cosim.figures.hexapod.WALK_FIGURES`), then walk.html."""
+    from cosim.figures.hexapod import WALK_FIGURES, figure_writer
+    from cosim.figures.viewer import walk_viewer_writer
+
+    return tuple(figure_writer(name, draw) for name, draw in WALK_FIGURES) + (walk_viewer_writer,)
+
+
 def run_writers(plot=True, draw_leg=False):
-    """The writers of a ``simulate`` run: foot path and torques with ``plot``, the leg with ``draw_leg``.
+    """The writers of a ``simulate`` run: foot path and torques with ``plot``; the leg (stills, GIF, leg.html) with ``draw_leg``.
 
     Returns
     -------
     tuple of callables
         For :func:`cosim.engine.results.write_results`.
     """
-    return ((foot_path_writer, torque_writer) if plot else ()) + ((leg_writer,) if draw_leg else ())
+    return ((foot_path_writer, torque_writer) if plot else ()) + ((leg_writer, leg_viewer_writer) if draw_leg else ())

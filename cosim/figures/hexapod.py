@@ -189,12 +189,21 @@ def animate(res, path, frames=40, fps=8, view=(25, -60), dpi=80):
                    duration=int(round(1000 / fps)), loop=0)
 
 
+#: The walk's figures: file name, drawing function ``draw(res, path)``.
+WALK_FIGURES = (("gait.png", gait_figure), ("footprints.png", footprint_figure), ("stability.png", margin_figure),
+                ("hexapod_stills.png", stills_figure), ("hexapod.gif", animate))
+
+
+def figure_writer(name, draw):
+    """A writer (``writer(res, target) -> [name]``) of one figure ``name`` drawn by ``draw(res, path)``."""
+    def write(res, target):
+        draw(res, target(name))
+        return [name]
+
+    write.label = name  # what a progress bar over the writers shows (cosim.jobs.progress.counted)
+    return write
+
+
 def walk_writer(res, target):
     """Every walk figure, written through ``target(name) -> path``; returns the names."""
-    names = []
-    for name, draw in (("gait.png", gait_figure), ("footprints.png", footprint_figure),
-                       ("stability.png", margin_figure), ("hexapod_stills.png", stills_figure),
-                       ("hexapod.gif", animate)):
-        draw(res, target(name))
-        names.append(name)
-    return names
+    return [n for name, draw in WALK_FIGURES for n in figure_writer(name, draw)(res, target)]

@@ -1,8 +1,8 @@
-"""Loading and stepping an FMI 3.0 Co-Simulation FMU through fmpy.
+"""Loading and stepping an FMI 3.0 or FMI 2.0 Co-Simulation FMU through fmpy.
 
-Plain functions and one small class over fmpy's FMI 3 API, in the manner of
+Plain functions and one small class over fmpy's FMI 3 and FMI 2 APIs, in the manner of
 fmpy itself: every way an FMU can be unusable (missing file, not a zip, not
-FMI 3, no Co-Simulation interface, missing variables, a failing FMI call)
+FMI 3 or 2, no Co-Simulation interface, missing variables, a failing FMI call)
 becomes an :class:`~cosim.errors.FMUError` whose one-line message says what
 is wrong and what to do.
 """
@@ -17,7 +17,6 @@ import zipfile
 import numpy as np
 
 from cosim.errors import FMICallError, FMUError
-
 
 #: Model descriptions read in this process, by file identity (see :func:`file_identity`); most recent last.
 _DESCRIPTIONS = {}
@@ -83,11 +82,33 @@ def _read_model_description(path):
     except Exception as exc:  # fmpy raises a variety of types on a broken archive
         raise FMUError(f"cannot read the model description of {path}: {first_line(exc)} "
                        "(rebuild it with 'make fmu')") from exc
-    if not str(md.fmiVersion).startswith("3."):
-        raise FMUError(f"{path} is an FMI {md.fmiVersion} FMU; this master needs FMI 3.0 Co-Simulation")
+    check_fmi_version(md, path)
     if md.coSimulation is None:
         raise FMUError(f"{path} has no Co-Simulation interface; export it with Co-Simulation enabled")
     return md
+
+
+#: The FMI versions this driver runs (fmpy's FMU3Slave and FMU2Slave), by major version.
+FMI_VERSIONS = (3, 2)
+
+
+def fmi_major(md):
+    """The FMI major version of a model description (2 or 3), or None for another."""
+    head = str(md.fmiVersion).split(".")[0]
+    return int(head) if head.isdigit() and int(head) in FMI_VERSIONS else None
+
+
+def check_fmi_version(md, path):
+    """FMUError unless ``md`` is an FMI version this driver runs (:data:`FMI_VERSIONS`)."""
+    if fmi_major(md) is None:
+        raise FMUError(f"{path} is an FMI {md.fmiVersion} FMU; this master needs FMI 3.0 or 2.0 Co-Simulation")
+
+
+#: The fmpy slave class and the FMI functions the driver calls, by FMI major version.
+_API = {
+    3: ("FMU3Slave", "fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep"),
+    2: ("FMU2Slave", "fmi2GetReal", "fmi2SetReal", "fmi2DoStep"),
+}
 
 
 def value_references(md, names, what="variables"):
@@ -155,6 +176,7 @@ class CoSimulationFMU:
         self._initialised = False
         # Checked before anything is unpacked, so bad names fail fast.
         self._start_refs = value_references(self.model_description, list(self._start_values), "start values")
+        self.fmi = fmi_major(self.model_description)  # 3 or 2: which of fmpy's APIs (_API) runs it
 
     # -- life cycle ---------------------------------------------------------
     def __enter__(self):
@@ -168,12 +190,14 @@ class CoSimulationFMU:
     def open(self):
         """Unpack, instantiate, set start values and initialise the FMU."""
         import fmpy
-        from fmpy.fmi3 import FMU3Slave
+        import fmpy.fmi2
+        import fmpy.fmi3
 
         md = self.model_description
+        slave_class = getattr(fmpy.fmi3 if self.fmi == 3 else fmpy.fmi2, _API[self.fmi][0])
         try:
             self._unzipdir = fmpy.extract(self.path)
-            self._slave = FMU3Slave(
+            self._slave = slave_class(
                 guid=md.guid,
                 unzipDirectory=self._unzipdir,
                 modelIdentifier=md.coSimulation.modelIdentifier,
@@ -181,15 +205,33 @@ class CoSimulationFMU:
             )
         except Exception as exc:
             self.close()
+            missing = no_binary_error(self.path, md)
+            if missing is not None:
+                raise missing from None
             raise FMUError(f"cannot load the binary of {self.path}: {first_line(exc)} "
                            "(rebuild it with 'make fmu')") from exc
-        with _fmi_errors(self.path):
-            self._slave.instantiate()
-            if self._start_refs:
-                self._slave.setFloat64(self._start_refs, [float(v) for v in self._start_values.values()])
-            self._slave.enterInitializationMode(startTime=self._start_time)
-            self._slave.exitInitializationMode()
+        with _fmi_errors(self.path, self._instance_name, self._start_time):
+            try:
+                self._slave.instantiate()
+            except Exception as exc:  # fmpy's bare Exception("Failed to instantiate FMU"): a NULL instance
+                self.close()
+                raise instantiate_error(self.path, self._instance_name, md, exc) from None
+            self._initialise(self._start_refs, self._start_values)
         self._initialised = True
+
+    def _initialise(self, refs, values):
+        """Set start values and initialise, in the calls of the FMU's FMI version."""
+        slave = self._slave
+        if self.fmi == 2:
+            if refs:
+                slave.setReal(refs, [float(v) for v in values.values()])
+            slave.setupExperiment(startTime=self._start_time)
+            slave.enterInitializationMode()
+        else:
+            if refs:
+                slave.setFloat64(refs, [float(v) for v in values.values()])
+            slave.enterInitializationMode(startTime=self._start_time)
+        slave.exitInitializationMode()
 
     def restart(self, start_values=None):
         """Reset the running instance (``fmi3Reset``), set new start values and initialise it again.
@@ -207,12 +249,9 @@ class CoSimulationFMU:
             raise FMUError(f"the FMU {self.path} is not open; open it before restarting it")
         values = dict(start_values or {})
         refs = value_references(self.model_description, list(values), "start values")
-        with _fmi_errors(self.path):
+        with _fmi_errors(self.path, self._instance_name, self._start_time):
             self._slave.reset()
-            if refs:
-                self._slave.setFloat64(refs, [float(v) for v in values.values()])
-            self._slave.enterInitializationMode(startTime=self._start_time)
-            self._slave.exitInitializationMode()
+            self._initialise(refs, values)
         self._start_values, self._start_refs = values, refs
         self._initialised = True
 
@@ -247,16 +286,22 @@ class CoSimulationFMU:
         -------
         callable () -> 1D array, shape (len(names),)
         """
+        from fmpy.fmi1 import FMICallException
+
         refs = value_references(self.model_description, names)
         n = len(refs)
         vr = (ctypes.c_uint32 * n)(*refs)
         buf = (ctypes.c_double * n)()
-        get = self._slave.fmi3GetFloat64
+        get = getattr(self._slave, _API[self.fmi][1])
         component = self._slave.component
         view = np.frombuffer(buf, dtype=np.float64)
+        extra = (n,) if self.fmi == 3 else ()  # FMI 3 also passes the number of values
 
         def read():
-            get(component, vr, n, buf, n)
+            try:
+                get(component, vr, n, buf, *extra)
+            except FMICallException as exc:
+                raise call_error(self.path, self._instance_name, exc.function, exc.status) from None
             return view.copy()
 
         return read
@@ -268,17 +313,23 @@ class CoSimulationFMU:
         -------
         callable (values) -> None, ``values`` of shape (len(names),)
         """
+        from fmpy.fmi1 import FMICallException
+
         refs = value_references(self.model_description, names)
         n = len(refs)
         vr = (ctypes.c_uint32 * n)(*refs)
         buf = (ctypes.c_double * n)()
         view = np.frombuffer(buf, dtype=np.float64)
-        set_ = self._slave.fmi3SetFloat64
+        set_ = getattr(self._slave, _API[self.fmi][2])
         component = self._slave.component
+        extra = (n,) if self.fmi == 3 else ()
 
         def write(values):
             view[:] = values
-            set_(component, vr, n, buf, n)
+            try:
+                set_(component, vr, n, buf, *extra)
+            except FMICallException as exc:
+                raise call_error(self.path, self._instance_name, exc.function, exc.status) from None
 
         return write
 
@@ -287,19 +338,33 @@ class CoSimulationFMU:
         return self.reader(names)()
 
     def stepper(self):
-        """A function (t, h) -> None that calls fmi3DoStep, with its status checked by fmpy."""
-        do_step = self._slave.fmi3DoStep
+        """A function (t, h) -> None that calls fmi3DoStep (fmi2DoStep), with its status checked by fmpy."""
+        from fmpy.fmi1 import FMICallException
+
         component = self._slave.component
+        if self.fmi == 2:
+            do_step2 = self._slave.fmi2DoStep
+
+            def step2(t, h):
+                try:
+                    do_step2(component, t, h, True)
+                except FMICallException as exc:
+                    raise call_error(self.path, self._instance_name, exc.function, exc.status, t) from None
+
+            return step2
+        do_step = self._slave.fmi3DoStep
         flags = [ctypes.c_bool() for _ in range(3)]
         last = ctypes.c_double()
         refs = [ctypes.byref(f) for f in flags] + [ctypes.byref(last)]
         terminate = flags[1]
 
         def step(t, h):
-            do_step(component, t, h, True, *refs)
+            try:
+                do_step(component, t, h, True, *refs)
+            except FMICallException as exc:
+                raise call_error(self.path, self._instance_name, exc.function, exc.status, t) from None
             if terminate.value:
-                raise FMICallError(f"the FMU {self.path} asked to terminate at t = {last.value:.6g} s",
-                                   function="fmi3DoStep", status="terminate")
+                raise terminate_error(self.path, self._instance_name, last.value)
 
         return step
 
@@ -317,14 +382,105 @@ def release(instance, terminate=False):
             pass
 
 
-def fmi_errors(path):
-    """Context manager turning fmpy's FMICallException into a one-line FMICallError."""
-    return _fmi_errors(path)
+#: Status names by value, the same for ``fmi3Status`` and ``fmi2Status`` (``fmi3`` or ``fmi2`` before them).
+FMI_STATUS = ("OK", "Warning", "Discard", "Error", "Fatal")
+
+
+def status_name(status, function="fmi3"):
+    """``fmi3Error`` for 3 (``fmi2Error`` for an fmi2 ``function``): an FMI status by name, else as it is."""
+    prefix = "fmi2" if str(function).startswith("fmi2") else "fmi3"
+    ok = isinstance(status, int) and 0 <= status < len(FMI_STATUS)
+    return prefix + FMI_STATUS[status] if ok else str(status)
+
+
+def call_error(path, instance, function, status, t=None):
+    """The one-line :class:`FMICallError` of an FMI call that returned a failing ``status``.
+
+    Parameters
+    ----------
+    path : str
+        The FMU file.
+    instance : str
+        The instance name.
+    function : str
+        The FMI C function, e.g. ``"fmi3DoStep"``.
+    status : int
+    t : float, optional
+        Simulated time of the call, s; None when the caller does not know it
+        (:func:`cosim.engine.master.run_loop` adds it).
+
+    Returns
+    -------
+    FMICallError
+        With ``path``, ``instance`` and ``time`` (s or None) as attributes too.
+    """
+    at = "" if t is None else f" at t = {t:.6g} s"
+    err = FMICallError(f"FMI call {function} of instance {instance!r} ({path}) failed with status "
+                       f"{status_name(status, function)}{at}; the FMU may be broken or given values it rejects",
+                       function=function, status=status)
+    err.path, err.instance, err.time = path, instance, t
+    return err
+
+
+def terminate_error(path, instance, t):
+    """The :class:`FMICallError` of a doStep that asked to terminate; ``t`` its last successful time, s."""
+    err = FMICallError(f"the FMU instance {instance!r} ({path}) asked to terminate in fmi3DoStep at "
+                       f"t = {t:.6g} s", function="fmi3DoStep", status="terminate")
+    err.path, err.instance, err.time = path, instance, t
+    return err
+
+
+def non_finite_error(fmu, names, values, t):
+    """The :class:`FMUError` of outputs read non-finite from ``fmu`` (a CoSimulationFMU) at ``t`` s.
+
+    Names the first non-finite of ``names`` (their ``values``), the read
+    function and its status (OK: the model, not the call, failed).
+    """
+    bad = [i for i, v in enumerate(values) if not np.isfinite(v)]
+    which = f"{names[bad[0]]} = {float(values[bad[0]])!r}" if bad else "non-finite outputs"
+    version = getattr(fmu, "fmi", 3)
+    function = _API.get(version, _API[3])[1]
+    return FMUError(f"{function} of instance {fmu.instance_name!r} ({fmu.path}) returned {which} with status "
+                    f"{status_name(0, function)} at t = {t:.6g} s; the model failed there: check its parameters "
+                    "and start values")
+
+
+def no_binary_error(path, md):
+    """The :class:`FMUError` of an FMU without a binary for this platform, or None if it has one."""
+    import fmpy
+
+    here = fmpy.platform_tuple if fmi_major(md) == 3 else fmpy.platform
+    identifier = md.coSimulation.modelIdentifier
+    with zipfile.ZipFile(path) as z:
+        names = z.namelist()
+    if any(n.startswith(f"binaries/{here}/{identifier}.") for n in names):
+        return None
+    there = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") >= 2 and
+                    n.split("/")[1]})
+    return FMUError(f"{path} has no binary for this platform ({here}"
+                    + (f"; it has {', '.join(there)}" if there else "; it has none")
+                    + "): build the FMU on this machine ('make fmu') or get one for this platform")
+
+
+def instantiate_error(path, instance, md, exc):
+    """The :class:`FMUError` of an instantiate call that gave no instance (fmpy: "Failed to instantiate FMU")."""
+    function = "fmi2Instantiate" if fmi_major(md) == 2 else "fmi3InstantiateCoSimulation"
+    token = "guid" if fmi_major(md) == 2 else "instantiationToken"
+    return FMUError(f"the binary of {path} gave no instance {instance!r} ({first_line(exc)}; {function} "
+                    f"returned NULL): its {token} {md.guid!r} is probably not the binary's; rebuild the FMU "
+                    "('make fmu')")
+
+
+def fmi_errors(path, instance="leg", t=None):
+    """Context manager turning fmpy's FMICallException into a one-line FMICallError (:func:`call_error`)."""
+    return _fmi_errors(path, instance, t)
 
 
 class _fmi_errors:
-    def __init__(self, path):
+    def __init__(self, path, instance="leg", t=None):
         self.path = path
+        self.instance = instance
+        self.t = t
 
     def __enter__(self):
         return self
@@ -333,11 +489,7 @@ class _fmi_errors:
         from fmpy.fmi1 import FMICallException
 
         if exc is not None and isinstance(exc, FMICallException):
-            raise FMICallError(
-                f"FMI call {exc.function} of {self.path} failed with status {exc.status}; "
-                "the FMU may be broken or given values it rejects",
-                function=exc.function, status=exc.status,
-            ) from exc
+            raise call_error(self.path, self.instance, exc.function, exc.status, self.t) from exc
         return False
 
 

@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cosim.errors import ConfigError, UnreachableError
-from cosim.hexapod.frames import body_transform
+from cosim.hexapod.frames import body_transforms
 from cosim.leg import kinematics
 
 
@@ -394,38 +394,52 @@ def plan_walk(robot, g, command, step):
     c, s = np.cos(gpsi), np.sin(gpsi)
     body = np.column_stack([gx + c * sx - s * sy, gy + s * sx + c * sy, np.full_like(gx, height + sz),
                             np.full_like(gx, command.roll), np.full_like(gx, command.pitch), gpsi + command.yaw])
-    body_T = np.array([body_transform(*row) for row in body])
+    body_T = body_transforms(body)
 
-    def neutral_world(i, t):
-        x, y, psi = (float(np.asarray(v).reshape(-1)[0]) for v in frame_at(np.array([t])))
+    # Every foothold at once: leg i starts on its neutral point at t = 0, and each swing lands on the
+    # neutral point carried to the middle of the coming stance (or to the walk's end).
+    hold_t = np.array([[0.0] + [min(t_touch + 0.5 * g.duty * T, T_walk) for _, t_touch in legs] for legs in swings],
+                      dtype=object)
+    flat_t = np.concatenate([np.asarray(h, dtype=float) for h in hold_t])
+    hx, hy, hpsi = (np.broadcast_to(v, flat_t.shape) for v in frame_at(flat_t))
+    hc, hs = np.cos(hpsi), np.sin(hpsi)
+    holds, k = [], 0
+    for i, legs in enumerate(swings):
         nx, ny = robot.legs[i].neutral
-        return np.array([x + math.cos(psi) * nx - math.sin(psi) * ny, y + math.sin(psi) * nx + math.cos(psi) * ny, 0.0])
+        m = len(legs) + 1
+        pts = np.zeros((m, 3))
+        pts[:, 0] = hx[k:k + m] + hc[k:k + m] * nx - hs[k:k + m] * ny
+        pts[:, 1] = hy[k:k + m] + hs[k:k + m] * nx + hc[k:k + m] * ny
+        holds.append(pts)
+        k += m
 
     eps = 1e-9 * step
     stance = np.ones((n + 1, 6), dtype=bool)
     foot_world = np.empty((6, n + 1, 3))
     for i, legs in enumerate(swings):
-        p = neutral_world(i, 0.0)
-        foot_world[i] = p
-        for t_lift, t_touch in legs:
-            # The next foothold: neutral carried to the middle of the coming stance (or to the walk's end).
-            target = neutral_world(i, min(t_touch + 0.5 * g.duty * T, T_walk))
-            # Stance is [touch-down, lift-off); an event within rounding of a sample is on it (cycle
-            # times are products of T and offsets: 1.9999999999999998 is meant to be 2).
-            sel = (time >= t_lift - eps) & (time < t_touch - eps)
-            u = (time[sel] - t_lift) / (t_touch - t_lift)
+        # Stance is [touch-down, lift-off); an event within rounding of a sample is on it (cycle
+        # times are products of T and offsets: 1.9999999999999998 is meant to be 2). As index ranges
+        # (the time samples ascend), so that each swing writes only its own samples.
+        bounds = np.searchsorted(time, np.array(legs, dtype=float).reshape(-1, 2) - eps, side="left")
+        starts = [0] + [int(b) for _, b in bounds]
+        ends = [int(a) for a, _ in bounds] + [n + 1]
+        for j, (a, b) in enumerate(bounds):
+            t_lift, t_touch = legs[j]
+            p, target = holds[i][j], holds[i][j + 1]
+            u = (time[a:b] - t_lift) / (t_touch - t_lift)
             m = _min_jerk(u)
-            foot_world[i, sel, 0:2] = p[0:2] + np.outer(m, target[0:2] - p[0:2])
-            foot_world[i, sel, 2] = command.step_height * 64.0 * u ** 3 * (1.0 - u) ** 3
-            stance[sel, i] = False
-            foot_world[i, time >= t_touch - eps] = target
-            p = target
+            foot_world[i, a:b, 0:2] = p[0:2] + np.outer(m, target[0:2] - p[0:2])
+            foot_world[i, a:b, 2] = command.step_height * 64.0 * u ** 3 * (1.0 - u) ** 3
+            stance[a:b, i] = False
+        for j, (a, b) in enumerate(zip(starts, ends)):  # each stance stands on its foothold
+            foot_world[i, a:b] = holds[i][j]
 
-    # Targets in each leg's base frame: (T_wb M_i)^-1 p.
+    # Targets in each leg's base frame: (T_wb M_i)^-1 p, the body rotation written on components.
     foot_leg = np.empty_like(foot_world)
     R_wb, t_wb = body_T[:, :3, :3], body_T[:, :3, 3]
     for i, rl in enumerate(robot.legs):
-        p_body = np.einsum("kji,kj->ki", R_wb, foot_world[i] - t_wb)
+        d = foot_world[i] - t_wb
+        p_body = R_wb[:, 0] * d[:, 0:1] + R_wb[:, 1] * d[:, 1:2] + R_wb[:, 2] * d[:, 2:3]  # R^T d
         foot_leg[i] = rl.body_to_leg(p_body)
     v = np.empty_like(foot_leg)
     v[:, :-1] = np.diff(foot_leg, axis=1) / step
@@ -466,11 +480,11 @@ def check_targets(robot, foot_leg, time):
     failures = []  # (time index, message) of each leg's first failure: the earliest is reported
     for i, rl in enumerate(robot.legs):
         leg = rl.leg
-        Q = kinematics.inverse_kinematics_all(foot_leg[i], leg)  # (n+1, 4, 3)
-        # The branch of the standing pose: the one nearest the robot's q0 at the first target.
-        first = Q[0]
+        # The branch of the standing pose: the one nearest the robot's q0 at the first target;
+        # then that branch alone along the path (a quarter of the work of all four).
+        first = kinematics.inverse_kinematics_all(foot_leg[i, :1], leg)[0]
         d = np.where(np.all(np.isfinite(first), axis=1), np.sum((first - np.asarray(leg.q0)) ** 2, axis=1), np.inf)
-        path = Q[:, int(np.argmin(d))]
+        path = kinematics.inverse_kinematics_branch(foot_leg[i], leg, int(np.argmin(d)))
         bad = ~np.all(np.isfinite(path), axis=1)
         lo, hi = np.array(leg.lower), np.array(leg.upper)
         below, above = path < lo - 1e-9, path > hi + 1e-9

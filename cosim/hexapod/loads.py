@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from cosim.hexapod.stability import stance_groups
+
 #: Standard gravity, m/s^2 (the dynamic leg's default ``g``).
 G = 9.80665
 
@@ -58,3 +60,68 @@ def distribute_weight(feet, com, weight):
     b = np.array([weight, 0.0, 0.0])
     # lstsq gives the least-norm solution of an under-determined consistent system.
     return np.linalg.lstsq(A, b, rcond=None)[0]
+
+
+def distribute_weight_all(feet, stance, com, weight):
+    """:func:`distribute_weight` at every point of a walk at once (that function is the reference).
+
+    Points with three or more stance feet, finite and not all on one line,
+    are solved together: with three, the square system itself; with more,
+    the least-norm solution ``f = Q R^-T b`` from the QR factors of ``A^T``
+    (the solution lstsq gives, to rounding); the others go to
+    :func:`distribute_weight` one by one.
+
+    Parameters
+    ----------
+    feet : 3D array, shape (6, N, 2) or (6, N, 3)
+        Every foot at every point, m, world.
+    stance : 2D bool array, shape (N, 6)
+    com : 2D array, shape (N, 2) or (N, 3), m, world
+    weight : float
+        M g, N.
+
+    Returns
+    -------
+    2D array, shape (6, N)
+        Vertical forces, N; 0 on swing feet.
+    """
+    feet = np.asarray(feet, dtype=float)[:, :, :2]
+    com = np.asarray(com, dtype=float)[:, :2]
+    stance = np.asarray(stance, dtype=bool)
+    F = np.zeros(stance.shape[::-1])
+    for mask, rows in stance_groups(stance):
+        legs = np.flatnonzero(mask)
+        if len(legs) == 0:
+            continue
+        P = np.moveaxis(feet[legs][:, rows], 0, 1)  # (r, m, 2)
+        c = com[rows]
+        one_by_one = ~(np.all(np.isfinite(P), axis=(1, 2)) & np.all(np.isfinite(c), axis=1)
+                       & np.isfinite(weight))
+        if len(legs) == 3:
+            # Three feet: the balance is square, its one solution is the least-norm one.
+            A = np.concatenate([np.ones(P.shape[:2] + (1,)), P - c[:, None, :]], axis=2).swapaxes(1, 2)
+            A[one_by_one] = np.eye(3)
+            scale = np.abs(A).max(axis=(1, 2))
+            # Feet (nearly) on one line: no exact balance; the reference's least squares there.
+            one_by_one |= np.abs(np.linalg.det(A)) <= 1e-9 * scale ** 3
+            A[one_by_one] = np.eye(3)
+            b = np.zeros((len(rows), 3, 1))
+            b[:, 0, 0] = weight
+            F[np.ix_(legs, rows)] = np.linalg.solve(A, b)[..., 0].T
+        elif len(legs) > 3:
+            At = np.concatenate([np.ones(P.shape[:2] + (1,)), P - c[:, None, :]], axis=2)  # (r, m, 3)
+            At[one_by_one] = 0.0
+            Q, R = np.linalg.qr(At)
+            d = np.abs(np.diagonal(R, axis1=1, axis2=2))
+            # Feet (nearly) on one line: no exact balance; the reference's least squares there.
+            one_by_one |= d.min(axis=1) <= 1e-9 * np.maximum(d.max(axis=1), 1e-300)
+            b = np.zeros((len(rows), 3, 1))
+            b[:, 0, 0] = weight
+            R[one_by_one] = np.eye(3)
+            y = np.linalg.solve(np.swapaxes(R, 1, 2), b)
+            F[np.ix_(legs, rows)] = (Q @ y)[..., 0].T
+        else:
+            one_by_one[:] = True
+        for k in np.flatnonzero(one_by_one):
+            F[legs, rows[k]] = distribute_weight(P[k], c[k], weight)
+    return F

@@ -94,7 +94,7 @@ class Evaluation:
                 f"{w['leg']} {w['joint']}; {verdict} ({self.seconds:.1f} s)")
 
 
-def evaluate(walk_at, mass):
+def evaluate(walk_at, mass, judge=None):
     """Walk at body mass ``mass`` (kg) and judge it.
 
     Parameters
@@ -102,6 +102,8 @@ def evaluate(walk_at, mass):
     walk_at : callable (mass kg) -> WalkResults
         One walk with the dynamic leg at that body mass.
     mass : float
+    judge : callable (results) -> (carries bool, saturated list of (leg, joint)), optional
+        Another rule than the module's (the dynamic robot's, :class:`cosim.hexapod.dynamic_walk.PayloadCriterion`).
 
     Returns
     -------
@@ -130,7 +132,10 @@ def evaluate(walk_at, mass):
         # The servo clamps at stall: a peak at (or numerically over) it is a saturation the flag may miss.
         below_stall &= j["peak_torque_Nm"] < j["stall_torque_Nm"]
     worst = max(loads["joints"], key=lambda j: (j["peak_share_of_stall"], j["saturated_fraction"]))
-    return Evaluation(float(mass), float(res.meta["mass"]["total_kg"]), not saturated and below_stall, peaks,
+    carries = not saturated and below_stall
+    if judge is not None:
+        carries, saturated = judge(res)
+    return Evaluation(float(mass), float(res.meta["mass"]["total_kg"]), carries, peaks,
                       saturated, {k: worst[k] for k in ("leg", "joint", "peak_torque_Nm", "peak_share_of_stall",
                                                          "peak_time_s", "stall_torque_Nm")}, seconds)
 
@@ -170,7 +175,7 @@ def tolerance(lower, tolerance_kg=0.01, tolerance_rel=0.01):
     return max(tolerance_kg, tolerance_rel * lower)
 
 
-def search(walk_at, start_kg, tolerance_kg=0.01, tolerance_rel=0.01, report=None):
+def search(walk_at, start_kg, tolerance_kg=0.01, tolerance_rel=0.01, report=None, judge=None):
     """Bisect for the largest body mass at which no servo saturates (see the module docstring).
 
     Parameters
@@ -205,7 +210,7 @@ def search(walk_at, start_kg, tolerance_kg=0.01, tolerance_rel=0.01, report=None
     steps = []
 
     def run(mass):
-        e = evaluate(walk_at, mass)
+        e = evaluate(walk_at, mass, judge)
         steps.append(e)
         if report is not None:
             report(e.line(len(steps)))
@@ -243,7 +248,7 @@ def search(walk_at, start_kg, tolerance_kg=0.01, tolerance_rel=0.01, report=None
 
 
 def find_payload(robot, g, command, walk_at, start_kg=None, tolerance_kg=0.01, tolerance_rel=0.01, report=None,
-                 settings=None):
+                 settings=None, judge=None):
     """The search (:func:`search`) for ``robot`` in gait ``g``, and what payload.json says of it.
 
     Parameters
@@ -257,8 +262,8 @@ def find_payload(robot, g, command, walk_at, start_kg=None, tolerance_kg=0.01, t
         One walk of ``robot`` in ``g`` at ``command``, with that body mass.
     start_kg : float, optional
         The first body mass walked, kg; default ``robot.body_mass``.
-    tolerance_kg, tolerance_rel, report
-        As for :func:`search`.
+    tolerance_kg, tolerance_rel, report, judge
+        As for :func:`search` (``judge``: :func:`evaluate`).
     settings : dict, optional
         More of how the walks run, for payload.json (e.g. ``step_s``, ``controller``).
 
@@ -278,7 +283,7 @@ def find_payload(robot, g, command, walk_at, start_kg=None, tolerance_kg=0.01, t
         last["meta"] = res.meta
         return res
 
-    found = search(walk_and_keep, start, tolerance_kg, tolerance_rel, report)
+    found = search(walk_and_keep, start, tolerance_kg, tolerance_rel, report, judge)
     m = last["meta"]
     meta = {"gait": {"name": g.name, "duty": g.duty, "offsets": list(g.offsets)},
             "command": command.as_dict(), **(settings or {}),

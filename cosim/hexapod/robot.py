@@ -78,12 +78,15 @@ class RobotLeg:
     def body_to_leg(self, p_body):
         """Points in the body frame (shape (..., 3), m) expressed in this leg's base frame."""
         M = self.mount.transform()
-        return (np.asarray(p_body, dtype=float) - M[:3, 3]) @ M[:3, :3]
+        p = np.asarray(p_body, dtype=float)
+        # As one (n, 3) x (3, 3) product: on a stack of points, matmul would multiply each small block alone.
+        return ((p.reshape(-1, 3) - M[:3, 3]) @ M[:3, :3]).reshape(p.shape)
 
     def leg_to_body(self, p_leg):
         """Points in this leg's base frame (shape (..., 3), m) expressed in the body frame."""
         M = self.mount.transform()
-        return np.asarray(p_leg, dtype=float) @ M[:3, :3].T + M[:3, 3]
+        p = np.asarray(p_leg, dtype=float)
+        return (p.reshape(-1, 3) @ M[:3, :3].T + M[:3, 3]).reshape(p.shape)
 
 
 @dataclass(frozen=True)
@@ -210,7 +213,27 @@ def load_robot(path=None):
     ConfigError
         One line naming the file, the entry and what is wrong.
     """
+    from cosim.fmi.fmu import file_identity
+
     path = DEFAULT_ROBOT if path is None else os.fspath(path)
+    # Read once per process and file (a sweep's walks load the same robot at every point); the
+    # Robot is frozen, and a changed file has another identity.
+    key = file_identity(path)
+    if key is not None and key in _ROBOTS:
+        return _ROBOTS[key]
+    robot = _load_robot(path)
+    if key is not None:
+        if len(_ROBOTS) >= 16:
+            _ROBOTS.clear()
+        _ROBOTS[key] = robot
+    return robot
+
+
+_ROBOTS = {}
+
+
+def _load_robot(path):
+    """:func:`load_robot` without the cache."""
     try:
         with open(path, "rb") as f:
             data = tomllib.load(f)

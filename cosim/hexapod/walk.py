@@ -25,7 +25,7 @@ from cosim.fmi.leg_fmu import STANDARD_OUTPUTS, fmu_defaults
 from cosim.fmi.leg_fmu import start_values as leg_start_values
 from cosim.fmi.params import instance_stall_torques, link_bodies
 from cosim.hexapod.gait import plan_walk
-from cosim.hexapod.stability import stability_margin
+from cosim.hexapod.stability import stability_margins
 
 #: The dynamic leg's foot-force inputs (N, leg base frame): with them the stance legs carry the robot's weight.
 FOOT_FORCE = ("f_foot_x", "f_foot_y", "f_foot_z")
@@ -360,38 +360,47 @@ def leg_masses(robot, dynamic_fmu, legs, start_values=None):
 
 def robot_com(robot, body_T, Q, mass):
     """The robot's centre of mass in the world at every point, from joint angles ``Q`` (shape (6, N, 3)), m."""
-    from cosim.leg.kinematics import link_com_positions
+    from cosim.leg.kinematics import link_mass_moment
 
     R, t = body_T[:, :3, :3], body_T[:, :3, 3]
-    total = mass.body * (np.einsum("kij,j->ki", R, np.asarray(robot.body_com, dtype=float)) + t)
+    # The mass-weighted sums first, each carried once into the next frame:
+    # sum m (R p + t) = R (sum m p) + (sum m) t, from each leg's base frame to the body, then to the world.
+    moment = np.broadcast_to(mass.body * np.asarray(robot.body_com, dtype=float), t.shape).copy()
     for i, rl in enumerate(robot.legs):
-        P = link_com_positions(Q[i], rl.leg, mass.coms[i])  # (N, 3, 3), leg base frame
-        for j in range(3):
-            p_body = rl.leg_to_body(P[:, j])
-            total += mass.links[i, j] * (np.einsum("kij,kj->ki", R, p_body) + t)
+        M = rl.mount.transform()
+        leg_moment = link_mass_moment(Q[i], rl.leg, mass.coms[i], mass.links[i])  # (N, 3), leg base frame
+        moment += leg_moment @ M[:3, :3].T + float(np.sum(mass.links[i])) * M[:3, 3]
+    total = _rotate(R, moment) + mass.total * t
     return total / mass.total
+
+
+def _rotate(R, p):
+    """``R @ p`` over stacks: rotations ``R`` (shape (..., 3, 3)) applied to points ``p`` (shape (..., 3)).
+
+    Written out on the three components: einsum and stacked matmul are many
+    times slower on 3x3 blocks.
+    """
+    return R[..., 0] * p[..., 0:1] + R[..., 1] * p[..., 1:2] + R[..., 2] * p[..., 2:3]
 
 
 def stance_forces(foot_world, stance, com, weight):
     """The ground's force on each foot at every point, world frame: shape (6, N, 3), N.
 
     The weight shared out over the stance feet by :func:`cosim.hexapod.loads.distribute_weight`
-    (vertical, least norm, no moment about the centre of mass); swing feet carry nothing.
+    (vertical, least norm, no moment about the centre of mass; every point at once by
+    :func:`~cosim.hexapod.loads.distribute_weight_all`); swing feet carry nothing.
     """
-    from cosim.hexapod.loads import distribute_weight
+    from cosim.hexapod.loads import distribute_weight_all
 
-    n1 = stance.shape[0]
-    F = np.zeros((foot_world.shape[0], n1, 3))
-    for k in range(n1):
-        s = stance[k]
-        F[s, k, 2] = distribute_weight(foot_world[s, k], com[k], weight)
+    F = np.zeros((foot_world.shape[0], stance.shape[0], 3))
+    F[:, :, 2] = distribute_weight_all(foot_world, stance, com, weight)
     return F
 
 
 def to_leg_frame(robot_leg, body_T, f_world):
     """Forces (shape (N, 3), world) resolved in the leg's base frame: ``(R_wb R_mount)^T f``."""
     R = body_T[:, :3, :3] @ robot_leg.mount.transform()[:3, :3]
-    return np.einsum("kji,kj->ki", R, f_world)
+    return _rotate(np.swapaxes(R, 1, 2), f_world)
 
 
 def holding_start_values(fmu, leg, f_leg):
@@ -418,19 +427,24 @@ def walk_results(robot, plan, channels, legs, fmu_path, step, mass):
     n1 = len(plan.time)
     R_wb, t_wb = plan.body_T[:, :3, :3], plan.body_T[:, :3, 3]
 
-    def to_world(i, p_leg):
-        p_body = robot.legs[i].leg_to_body(p_leg)
-        return np.einsum("kij,kj->ki", R_wb, p_body) + t_wb
-
     q = np.stack([ch.Y[:, 0:3] for ch in channels])
-    foot = np.stack([to_world(i, ch.Y[:, 3:6]) for i, ch in enumerate(channels)])
-    joints = np.empty((6, n1, 4, 3))
+    # Hip, knee, ankle and foot of every leg in the body frame, then all into the world at once, laid
+    # out components first (3, leg, point of the leg, N) so that numpy runs along the N points.
+    body_points = np.empty((3, len(channels), 4, n1))
     for i, ch in enumerate(channels):
-        hip = to_world(i, np.zeros((n1, 3)))
-        knee, ankle = to_world(i, ch.Y[:, 6:9]), to_world(i, ch.Y[:, 9:12])
-        joints[i] = np.stack([hip, knee, ankle, foot[i]], axis=1)
+        M = robot.legs[i].mount.transform()
+        body_points[:, i, 0] = M[:3, 3][:, None]  # the hip: the leg frame's origin
+        for m, cols in ((1, slice(6, 9)), (2, slice(9, 12)), (3, slice(3, 6))):
+            body_points[:, i, m] = (ch.Y[:, cols] @ M[:3, :3].T + M[:3, 3]).T
+    R = np.ascontiguousarray(R_wb.transpose(1, 2, 0))  # (3, 3, N)
+    world = np.empty_like(body_points)
+    for a in range(3):
+        world[a] = R[a, 0] * body_points[0] + R[a, 1] * body_points[1] + R[a, 2] * body_points[2] + t_wb[:, a]
+    joints = world.transpose(1, 3, 2, 0)  # (6, N, 4, 3)
+    foot = joints[:, :, 3].copy()
     com = robot_com(robot, plan.body_T, q, mass)  # of the legs as sensed
-    margin = np.array([stability_margin(foot[plan.stance[k], k], com[k]) for k in range(n1)])
+    # Every point at once; stability_margin is the per-point reference (tests/test_speed_paths.py).
+    margin = stability_margins(foot, plan.stance, com)
     width = len(STANDARD_OUTPUTS)
     outputs, reports = [], []
     for ch in channels:

@@ -76,12 +76,20 @@ def walk_run(spec, pool=None, start_values=None, progress=None, robot=None):
     from cosim.hexapod import gait, walk
 
     r = walk_robot(spec) if robot is None else robot
+    if spec.body == "dynamic":
+        from cosim.hexapod import dynamic_walk
+
+        ground = dynamic_walk.Ground(mu=spec.mu, slope=spec.slope, stiffness=spec.contact_stiffness)
+        return dynamic_walk.walk_dynamic(r, gait.gait(spec.gait, r), spec.walk_command(), spec.robot_fmu,
+                                         step=spec.step, controller=spec.controller, progress=progress,
+                                         start_values=start_values, ground=ground, payload_kg=spec.payload_kg,
+                                         payload_at=spec.payload_at, posture=spec.posture == "on")
     return walk.walk(r, gait.gait(spec.gait, r), spec.walk_command(), spec.fmu, step=spec.step,
                      controller=spec.controller, progress=progress, start_values=start_values, pool=pool,
                      engine=spec.engine)
 
 
-def payload_run(spec, report=None, pool=None, start_values=None):
+def payload_run(spec, report=None, pool=None, start_values=None, trying=None):
     """The largest payload (:func:`cosim.hexapod.payload.find_payload`) for a :class:`PayloadSpec`.
 
     Parameters
@@ -94,6 +102,8 @@ def payload_run(spec, report=None, pool=None, start_values=None):
         default: one pool for this search.
     start_values : dict of str to float, optional
         Go to every instance of every walk (SI).
+    trying : callable (mass kg) -> None, optional
+        Called before every walk with the body mass it tries (a progress display).
 
     Returns
     -------
@@ -109,11 +119,19 @@ def payload_run(spec, report=None, pool=None, start_values=None):
 
     def search(pool):
         def walk_at(mass):
+            if trying is not None:
+                trying(mass)
             return walk_run(spec, pool=pool, start_values=start_values, robot=r.with_body_mass(mass))
 
+        settings, judge = {"step_s": spec.step, "controller": spec.controller, "body": spec.body}, None
+        if spec.body == "dynamic":
+            from cosim.hexapod.dynamic_walk import PayloadCriterion
+
+            judge = PayloadCriterion()
+            settings["criterion"] = judge.as_dict()
         return payload.find_payload(r, g, spec.walk_command(), walk_at, start_kg=spec.body_mass,
                                     tolerance_kg=spec.tolerance_kg, tolerance_rel=spec.tolerance_rel,
-                                    report=report, settings={"step_s": spec.step, "controller": spec.controller})
+                                    report=report, settings=settings, judge=judge)
 
     if pool is None:
         with FMUPool() as pool:

@@ -32,9 +32,17 @@ from dataclasses import dataclass
 from typing import Any, ClassVar
 
 from cosim.errors import ConfigError
+from cosim.tables import CONTACT
 
 #: m per mm.
 MM = 1e-3
+#: The steepest ground a dynamic walk takes, deg.
+MAX_SLOPE_DEG = 45.0
+#: How the body moves in a walk: as planned, or by its own physics (the dynamic robot FMU).
+BODIES = ("planned", "dynamic")
+#: The walk options that only the dynamic robot uses.
+_DYNAMIC_ONLY = ("mu", "slope", "contact_stiffness", "payload_kg", "payload_at", "posture")
+_CONTACT = CONTACT
 #: rad per degree.
 DEG = math.pi / 180.0
 
@@ -205,6 +213,14 @@ def link_lengths(v, o):
     return None
 
 
+def within_slope(v, o):
+    """Each inclination within +-:data:`MAX_SLOPE_DEG` (typed in deg)."""
+    for x in v:
+        if not abs(x) <= MAX_SLOPE_DEG:
+            return f"{{name}}: a slope of {x:g} deg is beyond {MAX_SLOPE_DEG:g} deg; give each inclination within that"
+    return None
+
+
 def below_half_turn(v, o):
     """In [0, 180) deg."""
     return None if 0 <= v < 180 else f"{{name}} must be between 0 and 180 deg, got {v:g}"
@@ -365,6 +381,12 @@ def _engines():
     return ENGINES
 
 
+def _ssp_engines():
+    from cosim.exchange.engines import SSP_ENGINES
+
+    return SSP_ENGINES
+
+
 def _gaits():
     from cosim.hexapod.gait import GAITS
 
@@ -407,7 +429,7 @@ class SimulateSpec(Spec):
 
     COMMAND: ClassVar[str] = "simulate"
 
-    fmu: str = option("fmus/HexapodLeg.fmu", "FMI 3.0 Co-Simulation FMU", type=str, file=True)
+    fmu: str = option("fmus/HexapodLeg.fmu", "FMI 3.0 (or 2.0: fmus/fmi2/) Co-Simulation FMU", type=str, file=True)
     scenario: str = option("stroke", lambda: _described(_scenarios, None), type=str, choices=_scenarios)
     trajectory: str | None = option(None, "waypoints in a TOML file (overrides --scenario)", type=str, file=True,
                                     metavar="FILE")
@@ -462,9 +484,28 @@ class _WalkOptions(Spec):
     step: float = _step()
     controller: str = option("closed", "each leg's controller", type=str, choices=_controllers)
     engine: str = _engine()
+    # The dynamic robot (issue 19): the body moved by its own physics instead of the plan.
+    body: str = option("planned", "planned (default): the body moves as planned and the stance feet share its weight "
+                                  "quasi-statically; dynamic: the whole robot with its own physics (free body, foot "
+                                  "contact with friction; --robot-fmu)", type=str, choices=BODIES)
+    robot_fmu: str = option("fmus/HexapodRobotDynamic.fmu", "the dynamic robot FMU, with --body dynamic", type=str,
+                            file=True)
+    mu: float = option(_CONTACT.mu, "foot-ground friction coefficient, with --body dynamic", check=at_least_zero)
+    slope: tuple = option((0.0, 0.0), "ground inclination about the world x and y axes, deg (normal Rot_y(Y) Rot_x(X) "
+                                      "e_z; walking forward up a hill of A deg: 0 -A), with --body dynamic",
+                          unit="rad", user_unit="deg", scale=DEG, names=("X", "Y"), check=within_slope)
+    contact_stiffness: float = option(_CONTACT.stiffness, "normal contact stiffness per foot, N/m, with --body dynamic",
+                                      unit="N/m", check=positive)
+    payload_kg: float = option(0.0, "a payload on the body, kg, with --body dynamic", unit="kg", check=at_least_zero)
+    payload_at: tuple = option((0.0, 0.0, 0.0), "where the payload sits, mm, body frame (x forward, y left, z up; "
+                                                "within the body's box), with --body dynamic", unit="m",
+                               user_unit="mm", scale=MM, names=("X", "Y", "Z"))
+    posture: str = option("on", "the body-posture loop that holds the planned height, roll and pitch (on or off), "
+                                "with --body dynamic", type=str, choices=("on", "off"))
 
     def check(self):
-        """One of stride and cycle time, one of cycles and distance; a gait the robot has."""
+        """One of stride and cycle time, one of cycles and distance; a gait the robot has; dynamic options with --body dynamic."""
+        self._check_dynamic()
         if self.stride is not None and self.cycle_time is not None:
             raise SpecError("give {stride} or {cycle_time}, not both", ("stride", "cycle_time"))
         if self.cycles is not None and self.distance is not None:
@@ -476,6 +517,26 @@ class _WalkOptions(Spec):
             if self.gait not in (load_robot(None).gaits or {}):
                 raise SpecError(f"{{gait}}: unknown gait {self.gait!r}; choose one of {', '.join(_gaits())}, "
                                 "or give a robot file ({robot}) that defines it", ("gait", "robot"))
+
+    def _check_dynamic(self):
+        """The options of the dynamic robot only with ``--body dynamic``; the payload inside the body's box."""
+        if self.body != "dynamic":
+            given = [f.name for f, _ in options(self) if f.name in _DYNAMIC_ONLY and getattr(self, f.name) != f.default]
+            if given:
+                raise SpecError(f"{{{given[0]}}} needs --body dynamic (the planned body has no ground contact)",
+                                (given[0],))
+            return
+        if self.payload_kg > 0:
+            from cosim.hexapod.robot import load_robot
+            from cosim.hexapod.urdf import BODY_THICKNESS
+
+            robot = load_robot(self.robot)
+            xs, ys = [rl.mount.x for rl in robot.legs], [rl.mount.y for rl in robot.legs]
+            x, y, z = self.payload_at
+            if not (min(xs) <= x <= max(xs) and min(ys) <= y <= max(ys) and abs(z) <= 0.5 * BODY_THICKNESS + 0.1):
+                raise SpecError(f"{{payload_at}}: the payload at {x / MM:g} {y / MM:g} {z / MM:g} mm is outside the body "
+                                f"(x {min(xs) / MM:g}..{max(xs) / MM:g} mm, y {min(ys) / MM:g}..{max(ys) / MM:g} mm "
+                                f"between the hips, z within 120 mm)", ("payload_at",))
 
     def walk_command(self):
         """The :class:`~cosim.hexapod.gait.WalkCommand` of this walk (the defaults of stride and cycles filled in)."""
@@ -520,6 +581,23 @@ class PayloadSpec(_WalkOptions):
                                  unit="kg", check=positive)
     tolerance_rel: float = option(0.01, "relative bracket width to stop at (default {default}: 1 %)",
                                   check=positive)
+
+    #: Gait cycles per walk of the dynamic robot: the first (the start-up) is not judged, two steady ones are.
+    DYNAMIC_CYCLES: ClassVar[float] = 3.0
+
+    def check(self):
+        """As for every walk; the dynamic robot walks at least :attr:`DYNAMIC_CYCLES` cycles."""
+        super().check()
+        if self.body == "dynamic" and self.cycles is not None and self.cycles < self.DYNAMIC_CYCLES:
+            raise SpecError(f"{{cycles}}: the dynamic payload is judged on the steady cycles after the first; "
+                            f"give at least {self.DYNAMIC_CYCLES:g}", ("cycles",))
+
+    def walk_command(self):
+        """As for every walk, with :attr:`DYNAMIC_CYCLES` cycles by default for the dynamic robot."""
+        command = super().walk_command()
+        if self.body == "dynamic" and self.cycles is None and self.distance is None:
+            command = dataclasses.replace(command, cycles=self.DYNAMIC_CYCLES)
+        return command
 
 
 @dataclass(frozen=True)
@@ -567,13 +645,14 @@ class ReportSpec(Spec):
 
 @dataclass(frozen=True)
 class SspSpec(Spec):
-    """An SSP file run in Ecos (``python -m cosim ssp``)."""
+    """An SSP file run in Ecos or libcosim (``python -m cosim ssp``)."""
 
     COMMAND: ClassVar[str] = "ssp"
 
     ssp: str = option(help="the .ssp archive (make ssp builds fmus/HexapodLegStroke.ssp)", type=str, file=True,
                       positional=True, metavar="FILE")
     stop: float | None = option(None, "stop time in s (default: the SSD's stopTime)", unit="s")
+    engine: str = option("ecos", lambda: _described(_ssp_engines, "ecos"), type=str, choices=_ssp_engines)
 
 
 @dataclass(frozen=True)

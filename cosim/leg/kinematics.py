@@ -387,21 +387,54 @@ def inverse_kinematics_all(P, leg=STUDY_LEG) -> np.ndarray:
         the foot, elbow +), (towards, -), (away, +), (away, -); NaN where a
         branch does not reach the point. See :func:`inverse_kinematics`.
     """
+    return _branches(P, leg, range(4))
+
+
+def inverse_kinematics_branch(P, leg, branch) -> np.ndarray:
+    """One branch of :func:`inverse_kinematics_all` at many foot positions: the same values, a quarter of the work.
+
+    Parameters
+    ----------
+    P : 2D array_like, shape (n, 3)
+        Foot positions in the base frame, in m.
+    branch : int
+        0 to 3, in the order of :func:`inverse_kinematics_all`.
+
+    Returns
+    -------
+    2D array, shape (n, 3)
+        Joint angles, rad; NaN where the branch does not reach the point.
+    """
+    return _branches(P, leg, (int(branch),))[:, 0]
+
+
+def _branches(P, leg, branches):
+    """The inverse-kinematics ``branches`` (indices 0..3) at foot positions ``P``: shape (n, len(branches), 3)."""
     L1, L2, L3 = leg.lengths
     P = np.asarray(P, dtype=float).reshape(-1, 3)
     r = np.hypot(P[:, 0], P[:, 1])
     h = -P[:, 2]  # foot z = -(L2 sin theta_2 + L3 sin(theta_2 + theta_3))
     hip = np.where(r > 0, np.arctan2(P[:, 1], P[:, 0]), 0.0)
     tol = 1e-12 * (L1 + L2 + L3) / min(L2, L3)
-    out = np.full((P.shape[0], 4, 3), np.nan)
-    for b, (theta1, rho) in enumerate(((hip, r - L1), (_wrap(hip + np.pi), -r - L1))):
+    branches = list(branches)
+    out = np.empty((P.shape[0], len(branches), 3))
+    for b in (0, 1):
+        columns = [(branches.index(2 * b + e), e) for e in (0, 1) if 2 * b + e in branches]
+        if not columns:
+            continue
+        theta1, rho = (hip, r - L1) if b == 0 else (_wrap(hip + np.pi), -r - L1)
         c3 = (rho**2 + h**2 - L2**2 - L3**2) / (2.0 * L2 * L3)
         ok = np.abs(c3) <= 1.0 + tol
         a3 = np.arccos(np.clip(c3, -1.0, 1.0))
-        for e, theta3 in enumerate((a3, -a3)):
-            theta2 = np.arctan2(h, rho) - np.arctan2(L3 * np.sin(theta3), L2 + L3 * np.cos(theta3))
-            sol = np.stack([theta1, _wrap(theta2), _wrap(theta3)], axis=1)
-            out[ok, 2 * b + e] = sol[ok]
+        toward = np.arctan2(h, rho)
+        for col, e in columns:
+            theta3 = a3 if e == 0 else -a3
+            theta2 = toward - np.arctan2(L3 * np.sin(theta3), L2 + L3 * np.cos(theta3))
+            # Written column by column and masked after (no stacking, no boolean gather).
+            out[:, col, 0] = theta1
+            out[:, col, 1] = _wrap(theta2)
+            out[:, col, 2] = _wrap(theta3)
+            out[~ok, col] = np.nan
     return out
 
 
@@ -428,22 +461,62 @@ def link_com_positions(Q, leg, rc):
     3D array, shape (n, 3, 3)
         ``[k, i]``: link i's centre of mass at configuration k, m.
     """
-    Q = np.asarray(Q, dtype=float)
     rc = np.asarray(rc, dtype=float)
+    out = np.empty((len(Q), 3, 3))
+    for i, (x, y, z, t) in enumerate(_joint_frames(Q, leg)):
+        out[:, i] = (x * rc[i, 0] + y * rc[i, 1] + z * rc[i, 2] + t).T
+    return out
+
+
+def link_mass_moment(Q, leg, rc, masses):
+    """``sum_i m_i c_i``: the links' masses times their centres of mass, summed, for many configurations.
+
+    What a centre of mass of the whole robot needs of a leg, without the
+    three positions of :func:`link_com_positions` (equal to summing those).
+
+    Parameters
+    ----------
+    Q : 2D array, shape (n, 3)
+        Joint angles, rad.
+    leg : Leg
+    rc : 2D array, shape (3, 3)
+        As for :func:`link_com_positions`, m.
+    masses : sequence of 3 floats
+        The links' masses, kg.
+
+    Returns
+    -------
+    2D array, shape (n, 3), kg m
+    """
+    rc = np.asarray(rc, dtype=float)
+    total = 0.0
+    for i, (x, y, z, t) in enumerate(_joint_frames(Q, leg)):
+        total = total + masses[i] * (x * rc[i, 0] + y * rc[i, 1] + z * rc[i, 2] + t)
+    return np.asarray(total).T
+
+
+def _joint_frames(Q, leg):
+    """Each link's joint frame (frame i-1 turned by theta_i) in the base frame, for many configurations.
+
+    Yields, for links 1..3, its axes x, y, z and origin t, each of shape (3, n)
+    (components first, so numpy runs along the n points): the DH products
+    written on columns, since batched 4x4 matrix products were most of a
+    walk's results assembly.
+    """
+    Q = np.asarray(Q, dtype=float)
     n = len(Q)
-    F = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()  # frame i-1 in the base frame
-    out = np.empty((n, 3, 3))
+    zero, one = np.zeros(n), np.ones(n)
+    z, t = np.stack([zero, zero, one]), np.zeros((3, n))
     for i, row in enumerate(dh_table(leg)):
         th = Q[:, i] + row.theta_offset
         ct, st = np.cos(th), np.sin(th)
-        # The joint frame of link i: frame i-1 turned by theta_i about its z.
-        Rz = np.zeros((n, 4, 4))
-        Rz[:, 0, 0], Rz[:, 0, 1], Rz[:, 1, 0], Rz[:, 1, 1] = ct, -st, st, ct
-        Rz[:, 2, 2] = Rz[:, 3, 3] = 1.0
-        J = F @ Rz
-        out[:, i] = J[:, :3, :3] @ rc[i] + J[:, :3, 3]
+        if i == 0:
+            # The base frame's own axes turned: the same values as the products below, without them.
+            x, y = np.stack([ct, st, zero]), np.stack([-st, ct, zero])
+        else:
+            x, y = x * ct + y * st, y * ct - x * st
+        yield x, y, z, t
         # On to frame i: Trans_z(d) Trans_x(a) Rot_x(alpha), the fixed rest of the DH row.
         ca, sa = np.cos(row.alpha), np.sin(row.alpha)
-        fixed = np.array([[1.0, 0.0, 0.0, row.a], [0.0, ca, -sa, 0.0], [0.0, sa, ca, row.d], [0.0, 0.0, 0.0, 1.0]])
-        F = J @ fixed
-    return out
+        t = t + x * row.a + z * row.d
+        y, z = y * ca + z * sa, z * ca - y * sa

@@ -159,7 +159,7 @@ class Trajectory:
 
         The path is sampled at most ``spacing`` (m) apart, so a straight
         segment between two reachable waypoints that leaves the workspace
-        is caught too. Every sample of a segment is tested at once
+        is caught too. Every sample is tested at once
         (:func:`cosim.leg.kinematics.reachable_all`, equal to
         :func:`~cosim.leg.kinematics.reachable` point by point).
         """
@@ -169,14 +169,14 @@ class Trajectory:
                     f"{label} at {_mm(p)} mm is out of the leg's reach "
                     f"(L1, L2, L3 = {_mm(leg.lengths)} mm); move it closer to the hip"
                 )
-        for seg, ts, P in self.samples(spacing):
-            out = np.flatnonzero(~kinematics.reachable_all(P, leg))
-            if len(out):
-                t, p = ts[out[0]], P[out[0]]
-                raise UnreachableError(
-                    f"the {seg.label} segment leaves the leg's reach at t = {t:.3f} s, "
-                    f"foot at {_mm(p)} mm (L1, L2, L3 = {_mm(leg.lengths)} mm); shorten or move the path"
-                )
+        pieces = self.samples(spacing)
+        out = np.flatnonzero(~kinematics.reachable_all(np.concatenate([P for _, _, P in pieces]), leg))
+        if len(out):
+            seg, t, p = _piece_at(pieces, int(out[0]))
+            raise UnreachableError(
+                f"the {seg.label} segment leaves the leg's reach at t = {t:.3f} s, "
+                f"foot at {_mm(p)} mm (L1, L2, L3 = {_mm(leg.lengths)} mm); shorten or move the path"
+            )
 
     def check_limits(self, leg, spacing=5e-4):
         """Raise UnreachableError at the first waypoint or path point the joint limits of ``leg`` forbid.
@@ -204,19 +204,21 @@ class Trajectory:
             raise UnreachableError(
                 f"the initial {_JOINTS[i]} angle {np.rad2deg(q[i]):.2f} deg is outside its limits "
                 f"{_deg(limits[i])} deg; start the leg inside its joint limits")
-        for label, p in self.waypoints:
-            if not kinematics.reachable(p, leg):
+        W = np.array([p for _, p in self.waypoints], dtype=float).reshape(-1, 3)
+        reach, QW = kinematics.reachable_all(W, leg), kinematics.inverse_kinematics_all(W, leg)
+        for (label, p), ok, sols in zip(self.waypoints, reach, QW):
+            if not ok:
                 continue  # check_reach names it
-            sols = [_in_limits(s, limits) for s in kinematics.inverse_kinematics(p, leg)]
-            if all(s is None for s in sols):
-                best = _least_violation(kinematics.inverse_kinematics(p, leg), limits)
+            sols = sols[np.all(np.isfinite(sols), axis=1)]  # those of kinematics.inverse_kinematics(p)
+            if all(_in_limits(s, limits) is None for s in sols):
+                best = _least_violation(sols, limits)
                 raise UnreachableError(
                     f"{label} at {_mm(p)} mm is out of the leg's joint limits: the nearest solution needs "
                     f"{_JOINTS[best[0]]} = {np.rad2deg(best[1]):.1f} deg, limits {_deg(limits[best[0]])} deg; "
                     "move the waypoint or widen the limits")
         pieces = self.samples(spacing)
         # One path over every segment in order: the branch followed carries over from one to the next.
-        Q = np.concatenate([kinematics.inverse_kinematics_all(P, leg) for _, _, P in pieces])
+        Q = kinematics.inverse_kinematics_all(np.concatenate([P for _, _, P in pieces]), leg)
         path = nearest_branch_path_all(q, Q)
         bad = (path < limits[:, 0] - 1e-9) | (path > limits[:, 1] + 1e-9)
         bad &= np.isfinite(Q[:, :, 0]).any(axis=1)[:, None]  # a point out of reach: check_reach names it
@@ -224,8 +226,7 @@ class Trajectory:
         if len(rows):
             k = int(rows[0])
             i = int(np.flatnonzero(bad[k])[0])
-            seg, ts, P = _piece_at(pieces, k)
-            t, p = ts, P
+            seg, t, p = _piece_at(pieces, k)
             raise UnreachableError(
                 f"the {seg.label} segment leaves the {_JOINTS[i]}'s limits {_deg(limits[i])} deg at "
                 f"t = {t:.3f} s, foot at {_mm(p)} mm ({_JOINTS[i]} = {np.rad2deg(path[k, i]):.1f} deg); "
@@ -291,7 +292,8 @@ def nearest_branch_path_all(q0, Q):
     m = len(valid)
     chosen_all = np.empty((m, 3))
     two_pi = 2 * np.pi
-    k, window = 0, 64
+    # The whole path first (most stay on one branch); after a correction, short blocks growing again.
+    k, window = 0, max(m, 1)
     while k < m:
         S = S_all[k:k + window]
         w = len(S)
@@ -396,6 +398,11 @@ def stretched_path(p0, leg=STUDY_LEG):
                       [("stretched", low)])
 
 
+#: Farthest a waypoint may lie from the leg's base, m: a kilometre is no foot path, only a typo or wrong units
+#: (and the distances between such points would overflow).
+MAX_WAYPOINT_M = 1e3
+
+
 def from_toml(path, p0):
     """A polyline through the waypoints of a TOML file, starting at the foot's position ``p0`` (m).
 
@@ -438,6 +445,9 @@ def from_toml(path, p0):
         raise ConfigError(f"{path}: points must be a non-empty list of [x, y, z], got shape {P.shape}")
     if not np.all(np.isfinite(P)):
         raise ConfigError(f"{path}: points must be finite numbers (found NaN or inf)")
+    if np.any(np.abs(P) > MAX_WAYPOINT_M):
+        raise ConfigError(f"{path}: a point lies more than {MAX_WAYPOINT_M:g} m from the leg's base; "
+                          f"check the numbers and units ({units})")
     has_speed, has_times = "speed" in doc, "times" in doc
     if has_speed == has_times:
         raise ConfigError(f"{path}: give exactly one of speed (units/s) or times (s)")

@@ -41,6 +41,8 @@ mtable.mat { padding: 0 0.45em; border-left: 1.3px solid; border-right: 1.3px so
 mtable.mat mtd { padding: 0.15em 0.5em; }
 code { font-family: "DejaVu Sans Mono", monospace; font-size: 9pt; }
 section { break-before: auto; }
+figure.viewer { text-align: left; }
+@media print { figure.viewer .cosim-viewer { display: none; } }
 """
 
 

@@ -92,6 +92,23 @@ def _png(draw, *args):
     return buf.getvalue()
 
 
+def _viewer(res, figure_number, n):
+    """The walk ``res`` in the interactive 3D viewer (cosim.figures.viewer), as a numbered figure."""
+    from cosim.figures import viewer
+
+    if not viewer.available():
+        return p("(The interactive 3D view of this walk needs three.js: <code>make setup</code> fetches it.)")
+    n[0] += 1
+    return (f'<figure id="fig-{figure_number}-viewer" class="viewer">'
+            + viewer.fragment(viewer.walk_data(res), element_id=f"viewer-{figure_number}", height="560px")
+            + f"<figcaption><b>Figure {figure_number}.{n[0]}</b>: tripod, dynamic leg, interactive (drawn by "
+            "three.js from the walk's outputs): drag to orbit, scroll to zoom, the slider or the step buttons for "
+            "the time; support polygon in grey, the centre of mass's ground projection as a cross, the ground's "
+            "force on each foot as a red arrow, beside it the gait diagram, the stability margin and the servo "
+            "torques with a cursor at the time shown. The same viewer as <code>make walk</code>'s "
+            "<code>walk.html</code>. In the PDF: see report.html.</figcaption></figure>")
+
+
 def hexapod_section(kinematic, dynamic, robot, payloads, inertia, figure_number="11"):
     """The section's HTML.
 
@@ -178,6 +195,7 @@ def hexapod_section(kinematic, dynamic, robot, payloads, inertia, figure_number=
                    "gait cycle against its stall torque.", "fig-11-torques"))
     out.append(fig(png_bytes(hl.force_figure(dynamic)), "tripod, dynamic leg: the force distribution over the "
                    "walk.", "fig-11-forces"))
+    out.append(_viewer(dynamic, figure_number, n))
     out.append(p(
         "The body is quasi-static: its accelerations are not fed back into the feet's forces. At these commands "
         "the planned body accelerates by at most "

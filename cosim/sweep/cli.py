@@ -148,14 +148,20 @@ def connect(scheduler, workers, timeout):
     import signal
     import threading
 
+    import dask
+
     main_thread = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None
     try:
         # One thread per process: the co-simulation loop holds the GIL, so processes are what run in parallel.
         # No dashboard; the scheduler's HTTP endpoint on a free loopback port (not 8787, maybe taken).
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                               dashboard_address=None, silence_logs=logging.CRITICAL,
-                               scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
+        # One task at a time on each worker (worker-saturation 1.0, not 1.1: the scheduler rounds up to two):
+        # a worker that dies then takes only the task it was running with it, so its allowed failures
+        # count against the point that crashed, never against one waiting behind it.
+        with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                   dashboard_address=None, silence_logs=logging.CRITICAL,
+                                   scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
     finally:
         if main_thread:
             signal.signal(signal.SIGINT, previous)
@@ -181,35 +187,38 @@ def _batches(points, size):
 def _run_points(client, sweep, todo, files, store, total, quiet, batch=None):
     """Run ``todo`` (spec Points) on ``client``'s cluster; hand each row to ``store`` as it arrives."""
     from distributed import KilledWorker, as_completed
-    from tqdm import tqdm
 
-    from cosim.sweep.worker import run_points
+    from cosim.jobs import progress
+    from cosim.sweep.worker import file_content, run_points
 
     data = {}
     futures = {}
 
-    def scatter():
-        # hash=False: a key of its own, so a release of an earlier copy of the same bytes
-        # (same hashed key) cannot take this one with it.
+    def send_files():
+        # Each input file is a task of its own (file_content of the bytes) rather than scattered data:
+        # the scheduler keeps the bytes in its graph, so when every worker holding them dies (a crashing
+        # point, a hung one replaced) it computes them again instead of cancelling the points that need them.
         for path, content in files.items():
-            if path not in data or data[path].status != "finished":
-                data[path] = client.scatter(content, broadcast=True, hash=False)
+            if path not in data or data[path].status not in ("pending", "finished"):
+                data[path] = client.submit(file_content, content, pure=False)
 
     def submit(points):
         first = points[0]
         names = {dest: (sweep.file_sha256[path], os.path.basename(path)) for dest, path in first.files.items()}
         fut = client.submit(run_points, sweep.command, [(p.spec, p.start_values) for p in points], names,
-                            *(data[path] for path in first.files.values()), pure=False)
+                            *(data[path] for path in first.files.values()), timeout_s=sweep.timeout_s, pure=False)
         futures[fut] = points
         return fut
 
-    scatter()
+    send_files()
     size = batch or batch_size(len(todo), len(client.scheduler_info()["workers"]))
     for points in _batches(todo, size):
         submit(points)
     resubmitted = {}
-    bar = tqdm(total=total, initial=total - len(todo), unit="point", file=sys.stderr, disable=quiet,
-               leave=False, smoothing=0.1)
+    # On a terminal only (cosim.jobs.progress), with the failures so far beside the count; it stays at the end.
+    bar = progress.bar(total=total, initial=total - len(todo), unit="point", desc="sweep", quiet=quiet,
+                       smoothing=0.1, postfix={"failed": 0}, leave=True)
+    failed = 0
     try:
         pending = as_completed(list(futures))
         for fut in pending:
@@ -219,7 +228,7 @@ def _run_points(client, sweep, todo, files, store, total, quiet, batch=None):
                 # Its input files were lost with every worker that held them (all died at once):
                 # send them again and run the points again, rather than record a failure not their own.
                 resubmitted[key] = resubmitted.get(key, 0) + 1
-                scatter()
+                send_files()
                 pending.add(submit(points))
                 continue
             if fut.status == "error" and len(points) > 1 and isinstance(fut.exception(), KilledWorker):
@@ -227,10 +236,20 @@ def _run_points(client, sweep, todo, files, store, total, quiet, batch=None):
                 for p in points:
                     pending.add(submit([p]))
                 continue
-            for p, row in zip(points, _results(fut, len(points))):
+            rows = _results(fut, len(points))
+            for p, row in zip(points, rows):
                 store.add(p, row)
             fut.release()
-            bar.update(len(points))
+            failed += sum(row["status"] != "ok" for row in rows)
+            bar.set_postfix(failed=failed, refresh=False)
+            bar.update(len(rows))
+            hung = [row["worker"] for row in rows if row.get("timed_out")]
+            if hung:
+                # The hung run goes on in that worker process: replace it (its nanny starts a new one),
+                # and run the points of the task after the one that hung elsewhere.
+                _restart(client, hung)
+                if len(rows) < len(points):
+                    pending.add(submit(points[len(rows):]))
     finally:
         bar.close()
         if futures:
@@ -241,17 +260,36 @@ def _run_points(client, sweep, todo, files, store, total, quiet, batch=None):
 
 
 def _results(fut, n):
-    """The workers' rows of a task of ``n`` points, or error rows if it could not run at all."""
+    """The workers' rows of a task of ``n`` points (fewer after a timeout), or error rows if it could not run."""
+    import dask
     from distributed import KilledWorker
 
     try:
         return fut.result()
     except KilledWorker:
-        message = ("the worker running this point died each time it was tried (a crash inside the FMU?); "
-                   "run it alone with python -m cosim to see why")
+        # The scheduler gave up on it after distributed.scheduler.allowed-failures workers died running it.
+        tries = dask.config.get("distributed.scheduler.allowed-failures", None)
+        times = f"on each of its {tries + 1} tries" if isinstance(tries, int) else "each time it was tried"
+        message = (f"the worker process running this point died {times} (a crash inside the FMU: abort, "
+                   "segmentation fault?); run the point alone with python -m cosim to see why")
     except Exception as exc:
         message = f"unexpected {type(exc).__name__}: {first_line(exc)}"
     return [{"status": "error", "error": message, "wall_s": math.nan, "worker": "", "metrics": {}}] * n
+
+
+def _restart(client, workers):
+    """Replace the worker processes at ``workers`` (addresses) through their nannies; never raises.
+
+    A worker without a nanny cannot be restarted: it is retired instead, so it
+    runs nothing more (the cluster's own deployment may start another).
+    """
+    try:
+        client.restart_workers(workers, timeout=60, raise_for_error=False)
+    except Exception:
+        try:
+            client.retire_workers(workers, close_workers=True)
+        except Exception:
+            pass  # the sweep goes on with the workers it has
 
 
 def _shutdown(client, cluster):
@@ -299,6 +337,7 @@ def _meta(sweep, store, args, started, n_workers, complete):
         "objective": sweep.objective,
         "goal": sweep.goal,
         "seed": sweep.seed,
+        "timeout_s": sweep.timeout_s,
         "fmu_sha256": {path: sweep.file_sha256[path] for path in fmus},
         "files_sha256": dict(sweep.file_sha256),
         "scheduler": args.scheduler or f"local cluster of {n_workers} processes",

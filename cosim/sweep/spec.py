@@ -4,6 +4,7 @@ The file, in full (every table but ``[options]`` and one of ``[grid]`` /
 ``[samples]`` is optional)::
 
     command = "simulate"               # the python -m cosim command each point runs
+    timeout_s = 3600.0                 # seconds one point may take before it is stopped (an error row)
 
     [options]                          # its options, as on the command line (no leading --)
     fmu = "fmus/HexapodLeg.fmu"        # file paths: relative to the current directory, as on the command line
@@ -49,7 +50,12 @@ from cosim.sweep.kinds import KINDS, OUTPUT_OPTIONS
 
 #: Prefix of a parameter that is an FMU variable rather than a command-line option.
 START = "start."
-TOP_KEYS = ("command", "options", "start_values", "grid", "samples", "metrics", "description")
+TOP_KEYS = ("command", "timeout_s", "options", "start_values", "grid", "samples", "metrics", "description")
+#: Most points in one sweep: each is a spec in memory and a row on disk before any runs.
+MAX_POINTS = 1_000_000
+#: A point's time limit unless the sweep file sets ``timeout_s``, s: far above any point's run, so that it
+#: stops only a point that hangs.
+DEFAULT_TIMEOUT_S = 3600.0
 
 
 @dataclass(frozen=True)
@@ -135,6 +141,8 @@ class Sweep:
     objective, goal : str or None, "min" or "max"
     best : int
     description : str
+    timeout_s : float
+        Seconds one point may run before it becomes the error row "timed out after S s".
     """
 
     path: str
@@ -148,6 +156,7 @@ class Sweep:
     goal: str = "min"
     best: int = 5
     description: str = ""
+    timeout_s: float = DEFAULT_TIMEOUT_S
 
     @property
     def kind(self):
@@ -188,7 +197,7 @@ def from_dict(data, path="<sweep>"):
     if unknown:
         raise ConfigError(f"unknown key {unknown[0]!r} {where}; a sweep file has {', '.join(TOP_KEYS)}")
     command = data.get("command")
-    if command not in KINDS:
+    if not isinstance(command, str) or command not in KINDS:
         raise ConfigError(f"{where}: command must be one of {', '.join(map(repr, KINDS))}, got {command!r}")
     fields = {f.name: (f, o) for f, o in specs.options(KINDS[command].spec_class)}
 
@@ -239,12 +248,14 @@ def from_dict(data, path="<sweep>"):
             raise ConfigError(f"{where}: [samples] has no ranges; add ranges = {{ NAME = [LOW, HIGH] }}")
         bounds = {name: _range(params[name], fields, r, f"{where}, [samples] ranges {name}")
                   for name, r in ranges.items()}
+        _check_size(math.prod(len(v) for v in grid_values.values()) * n, where)
         from cosim.sweep.points import latin_hypercube
 
         samples_rows = latin_hypercube(bounds, n, seed, integer={k: params[k].integer for k in bounds})
 
     from cosim.sweep.points import grid_product
 
+    _check_size(math.prod(len(v) for v in grid_values.values()) * len(samples_rows), where)
     combos = [{**g, **s} for g in grid_product(grid_values) for s in samples_rows]
     points = [_point(i, values, params, base, base_start, fields, command, where)
               for i, values in enumerate(combos)]
@@ -275,9 +286,20 @@ def from_dict(data, path="<sweep>"):
     description = data.get("description", "")
     if not isinstance(description, str):
         raise ConfigError(f"{where}: description must be a string")
+    timeout_s = data.get("timeout_s", DEFAULT_TIMEOUT_S)
+    if isinstance(timeout_s, bool) or not isinstance(timeout_s, (int, float)) or not (
+            math.isfinite(timeout_s) and timeout_s > 0):
+        raise ConfigError(f"{where}: timeout_s must be a positive number of seconds, got {timeout_s!r}")
     return Sweep(path=str(path), command=command, parameters=list(params.values()), points=points,
                  file_sha256=file_sha, seed=seed, keep=keep, objective=objective, goal=goal, best=best,
-                 description=description)
+                 description=description, timeout_s=float(timeout_s))
+
+
+def _check_size(n_points, where):
+    """ConfigError if a sweep of ``n_points`` exceeds :data:`MAX_POINTS`."""
+    if n_points > MAX_POINTS:
+        raise ConfigError(f"{where}: {n_points:.3g} points is more than a sweep runs (at most {MAX_POINTS:,}); "
+                          "sweep fewer values or split the sweep into several files")
 
 
 def point_key(point, file_sha):
@@ -333,8 +355,9 @@ def _parameter(name, fields, elements, where):
 
 def _option_value(o, value, where):
     if o.names:
-        if not isinstance(value, list):
-            raise ConfigError(f"{where}: takes a list of values, got {value!r}")
+        if not isinstance(value, list) or len(value) != len(o.names):
+            raise ConfigError(f"{where}: takes a list of {len(o.names)} values ({', '.join(o.names)}), "
+                              f"got {value!r}")
         return [_scalar(v, where) for v in value]
     return _scalar(value, where)
 

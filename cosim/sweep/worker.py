@@ -8,6 +8,7 @@ process stores each of them once in its local directory.
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import tempfile
 import time
@@ -75,9 +76,88 @@ def run_point(command, spec, start_values, file_names, *file_data):
             "worker": worker_name(), "metrics": metrics}
 
 
-def run_points(command, points, file_names, *file_data):
-    """:func:`run_point` for each (spec, start_values) of ``points``, in order; returns their rows."""
-    return [run_point(command, spec, start_values, file_names, *file_data) for spec, start_values in points]
+def run_points(command, points, file_names, *file_data, timeout_s=None):
+    """:func:`run_point` for each (spec, start_values) of ``points``, in order; returns their rows.
+
+    Each point gets at most ``timeout_s`` seconds (None: no limit). A point
+    over it gets the row "timed out after S s" (with ``timed_out`` true) and
+    is the last one run: its run goes on in a thread this process cannot
+    stop, so the rows end there and the client replaces this worker and
+    sends the points after it elsewhere. Fewer rows than ``points`` mean that.
+    """
+    rows = []
+    for spec, start_values in points:
+        row = within(timeout_s, run_point, command, spec, start_values, file_names, *file_data)
+        rows.append(row)
+        if row.get("timed_out"):
+            break
+    return rows
+
+
+def within(timeout_s, run, *args):
+    """``run(*args)`` (a row function, see :func:`run_point`) in a thread given ``timeout_s`` s; None: no limit.
+
+    Past the limit the row is an error "timed out after S s" with
+    ``timed_out`` true, and this process's FMU pool is dropped (the thread
+    still holds an instance). The thread is a daemon: it does not keep the
+    process from exiting, and the client restarts the worker through its
+    nanny. A thread rather than a child process per point keeps a crash in
+    the FMU a crash of the worker (Dask's allowed-failures then turns a point
+    that kills every worker into an error row) and keeps the instances reused
+    across points; the C call of a hung FMU releases the GIL, so the waiting
+    thread wakes on time.
+    """
+    global _pool
+
+    if timeout_s is None:
+        return run(*args)
+    import contextvars
+    import threading
+
+    out = []
+    context = contextvars.copy_context()  # the worker (get_worker) stays visible in the thread
+    thread = threading.Thread(target=lambda: out.append(context.run(run, *args)), daemon=True,
+                              name="cosim-point")
+    t0 = time.perf_counter()
+    thread.start()
+    thread.join(timeout_s)
+    if out:
+        return out[0]
+    if not thread.is_alive():  # ended by a BaseException run_point does not catch (SystemExit)
+        return {"status": "error", "error": "the point's run ended without a result", "wall_s": math.nan,
+                "worker": worker_name(), "metrics": {}}
+    _pool = None
+    _take_no_more_work()
+    return {"status": "error", "error": f"timed out after {timeout_s:g} s", "wall_s": time.perf_counter() - t0,
+            "worker": worker_name(), "metrics": {}, "timed_out": True}
+
+
+def _take_no_more_work():
+    """Tell the scheduler this worker is leaving (closing gracefully): it gets no further task.
+
+    Sent before the timed-out row, on the same stream, so the scheduler knows
+    before it could hand this worker the next task, which the client's
+    restart would then kill (and count against that task's allowed failures).
+    """
+    try:
+        from distributed import get_worker
+        from distributed.core import Status
+
+        worker = get_worker()
+    except (ImportError, ValueError):
+        return  # not on a Dask worker
+    import threading
+
+    done = threading.Event()
+
+    def leave():
+        try:
+            worker.status = Status.closing_gracefully
+        finally:
+            done.set()
+
+    worker.loop.add_callback(leave)
+    done.wait(10)
 
 
 def flatten(summary, prefix=""):
@@ -105,6 +185,11 @@ def flatten(summary, prefix=""):
 
 def _is_number(x):
     return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, str)
+
+
+def file_content(data):
+    """``data`` itself: the task that holds an input file's bytes for the points that use it."""
+    return data
 
 
 def local_file(sha, name, data):

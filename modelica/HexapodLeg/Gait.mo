@@ -96,7 +96,8 @@ block Gait "Walk plan of the hexapod: every leg's desired foot position and velo
 protected
   Types.Time T_walk "End of the commanded walk, cycles cycle_time";
   Types.Time swing "Duration of a swing, (1 - duty) cycle_time";
-  Types.Time tau_0 "The time at which the targets are evaluated: time";
+  Types.Time clock(start = 0, fixed = true) "Time since the start, integrated: der(clock) = 1 (rumoca 0.9.20's FMI 2 target cannot emit time)";
+  Types.Time tau_0 "The time at which the targets are evaluated: clock";
   Types.Time body0_S "Ramp integral S at tau_0";
   Types.Angle body0_psi "Walking frame yaw at tau_0";
   Types.Position body0_gx "Walking frame x at tau_0, world";
@@ -104,7 +105,7 @@ protected
   Types.Position body0_x "Body origin at tau_0, x, world";
   Types.Position body0_y "Body origin at tau_0, y, world";
   Types.Angle body0_yaw "Body yaw at tau_0: walking frame yaw plus the offset";
-  Types.Time tau_1 "The time at which the targets are evaluated: time + h";
+  Types.Time tau_1 "The time at which the targets are evaluated: clock + h";
   Types.Time body1_S "Ramp integral S at tau_1";
   Types.Angle body1_psi "Walking frame yaw at tau_1";
   Types.Position body1_gx "Walking frame x at tau_1, world";
@@ -551,16 +552,20 @@ protected
   Types.Position leg6_1_to_gx "Walking frame x at leg6_1_s_to, world";
   Types.Position leg6_1_to_gy "Walking frame y at leg6_1_s_to, world";
 equation
-  // The plan of cosim.gait.plan_walk in closed form, evaluated at tau_0 = time and at tau_1 = time + h
+  // The plan of cosim.gait.plan_walk in closed form, evaluated at tau_0 = clock and at tau_1 = clock + h
   // (the velocity is the chord between them). Swing k of a leg lifts off at (k + duty - offset) T and
   // touches down at (k + 1 - offset) T; the indices come from floor() and are then corrected with the
   // plan's own comparisons in its order of operations, so the start and stop rules decide as it does.
   // Every quantity is an explicit equation on the parameters themselves: rumoca 0.9.20 freezes derived
   // parameters, and inlining functions with reassigned locals made its generated C grow without bound;
   // noEvent: the event-generating form of these relations does not export.
+  // clock, not time: rumoca 0.9.20's FMI 2 code generation fails on any use of time (UsersGuide), and one
+  // formulation serves both FMI versions. Integrated, clock differs from time by rounding (7e-14 m in the
+  // targets over the default walk, as Ecos's accumulated time does).
+  der(clock) = 1;
   T_walk = cycles * cycle_time;
   swing = (1 - duty) * cycle_time;
-  tau_0 = time;
+  tau_0 = clock;
   body0_S = noEvent(if tau_0 < 0.5 * cycle_time then 0.5 * tau_0 - cycle_time / 12.566370614359172 * sin(6.283185307179586 * tau_0 / cycle_time) elseif tau_0 <= T_walk - 0.5 * cycle_time then 0.25 * cycle_time + (tau_0 - 0.5 * cycle_time) elseif tau_0 < T_walk then T_walk - 0.5 * cycle_time - (0.5 * max(T_walk - tau_0, 0) - cycle_time / 12.566370614359172 * sin(6.283185307179586 * max(T_walk - tau_0, 0) / cycle_time)) else T_walk - 0.5 * cycle_time);
   body0_psi = yaw_rate * body0_S;
   body0_gx = noEvent(if abs(yaw_rate) > 0 then speed * (sin(body0_psi + heading) - sin(heading)) / yaw_rate else speed * body0_S * cos(heading));
@@ -568,7 +573,7 @@ equation
   body0_x = body0_gx + cos(body0_psi) * shift_x - sin(body0_psi) * shift_y;
   body0_y = body0_gy + sin(body0_psi) * shift_x + cos(body0_psi) * shift_y;
   body0_yaw = body0_psi + yaw;
-  tau_1 = time + h;
+  tau_1 = clock + h;
   body1_S = noEvent(if tau_1 < 0.5 * cycle_time then 0.5 * tau_1 - cycle_time / 12.566370614359172 * sin(6.283185307179586 * tau_1 / cycle_time) elseif tau_1 <= T_walk - 0.5 * cycle_time then 0.25 * cycle_time + (tau_1 - 0.5 * cycle_time) elseif tau_1 < T_walk then T_walk - 0.5 * cycle_time - (0.5 * max(T_walk - tau_1, 0) - cycle_time / 12.566370614359172 * sin(6.283185307179586 * max(T_walk - tau_1, 0) / cycle_time)) else T_walk - 0.5 * cycle_time);
   body1_psi = yaw_rate * body1_S;
   body1_gx = noEvent(if abs(yaw_rate) > 0 then speed * (sin(body1_psi + heading) - sin(heading)) / yaw_rate else speed * body1_S * cos(heading));

@@ -17,6 +17,7 @@ block StrokeTrajectory "The study's strictly forward stroke: the desired foot pa
   output Real foot_vz_des(final quantity = "Velocity", final unit = "m/s") "Desired foot velocity, z, resolved in the base frame";
 
 protected
+  Types.Time clock(start = 0, fixed = true) "Time since the start, integrated: der(clock) = 1 (rumoca 0.9.20's FMI 2 target cannot emit time)";
   Real dir_norm(final unit = "1") "Length of the direction vector (dir_x, dir_y, dir_z)";
   Types.Position travelled "Distance along the stroke at this time, min(speed time, stroke)";
   Real moving(final unit = "1") "1 during the stroke (speed time < stroke), 0 once it has ended";
@@ -26,8 +27,12 @@ equation
   // rumoca 0.9.20 freezes parameter bindings, so a value set in the FMU must be read here.
   // noEvent: rumoca 0.9.20 cannot export the event-generating form of this relation
   // ("start for __pre__.c must serialize"); outputs are sampled at communication points anyway.
-  moving = noEvent(if speed * time < stroke then 1 else 0);
-  travelled = noEvent(if speed * time < stroke then speed * time else stroke);
+  // clock, not time: rumoca 0.9.20's FMI 2 code generation fails on any use of time (UsersGuide), and
+  // one formulation serves both FMI versions. Integrated, clock differs from time by rounding (1e-15 s):
+  // the stroke ends within 1e-12 m of its length, so a sample at t = stroke / speed holds the end point.
+  der(clock) = 1;
+  moving = noEvent(if speed * clock < stroke - 1e-12 then 1 else 0);
+  travelled = noEvent(if speed * clock < stroke - 1e-12 then speed * clock else stroke);
   foot_x_des = x_start + travelled * dir_x / dir_norm;
   foot_y_des = y_start + travelled * dir_y / dir_norm;
   foot_z_des = z_start + travelled * dir_z / dir_norm;

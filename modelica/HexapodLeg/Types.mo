@@ -17,5 +17,8 @@ package Types "SI unit types used by the leg (no Modelica Standard Library neede
   type RotationalSpringConstant = Real(final quantity = "RotationalSpringConstant", final unit = "N.m/rad") "Torque per angle, in N.m/rad";
   type Time = Real(final quantity = "Time", final unit = "s") "Time, in s";
   type Ratio = Real(final quantity = "Ratio", final unit = "1") "Dimensionless ratio";
+  type Velocity = Real(final quantity = "Velocity", final unit = "m/s") "Velocity, in m/s";
+  type TranslationalSpringConstant = Real(final quantity = "TranslationalSpringConstant", final unit = "N/m") "Force per displacement, in N/m";
+  type TranslationalDampingConstant = Real(final quantity = "TranslationalDampingConstant", final unit = "N.s/m") "Force per velocity, in N.s/m";
   annotation (Documentation(info = "<html><p>Unit types after <code>Modelica.Units.SI</code>.</p></html>"));
 end Types;

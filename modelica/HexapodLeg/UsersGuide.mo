@@ -25,7 +25,9 @@ states never move (silent)</td>
 (<code>LinearSolve3</code>); the controller's inverse Jacobian in closed
 form</td>
 <td><code>LinearSolve3</code>, <code>LegDynamic</code> (<code>fd</code>),
-<code>Controller</code></td>
+<code>Controller</code>, <code>RobotDynamic</code> (the 24-DOF robot: each leg's
+3x3 mass matrix inverted by its adjugate, the legs eliminated onto the body by
+a Schur complement, the body's 6x6 system solved by 3x3 blocks)</td>
 <td><code>M * der(w) = tau - b * w - h + transpose(J_v) * f;</code> (the tool
 solves it), or <code>qdd = Modelica.Math.Matrices.solve(M, rhs)</code></td></tr>
 <tr><td>start values bound to parameters are frozen when the FMU is
@@ -35,7 +37,8 @@ start at 0)</td>
 (<code>hip.phi</code>, <code>hip.w</code>, <code>hip_servo.tau_i</code>)
 before initialisation</td>
 <td><code>Revolute</code>, <code>ServoJoint</code>, <code>Leg</code>,
-<code>LegDynamic</code></td>
+<code>LegDynamic</code>, <code>RobotDynamic</code> (the body's pose and twist
+<code>x_b..wz_b</code> as scalar states)</td>
 <td><code>parameter SI.Angle q0_1 = pi/2;</code> with
 <code>Revolute hip(phi(start = q0_1, fixed = true))</code>, or
 <code>initial equation hip.phi = q0_1;</code></td></tr>
@@ -104,6 +107,15 @@ or <code>Modelica.Mechanics.MultiBody.Frames</code></td></tr>
 <code>StrokeTrajectory</code>, <code>Gait</code>,
 <code>ClosedController</code></td>
 <td><code>input SI.Force f_foot[3];</code>, <code>output SI.Angle q[3];</code></td></tr>
+<tr><td>the FMI 2.0 target (<code>codegen(\"fmi2\")</code>) fails on any use of
+<code>time</code>: the smallest failing model is <code>output Real y; equation y = time;</code>
+(\"missing emitted symbol for source reference `time`\"; in an expression,
+<code>y = k * time</code>: \"Binary expression missing 'rhs' field\")</td>
+<td>a clock state, <code>Types.Time clock(start = 0, fixed = true); der(clock) = 1;</code>,
+read where <code>time</code> would be, in both FMI versions (it differs from
+<code>time</code> by rounding, about 1e-15 s)</td>
+<td><code>StrokeTrajectory</code>, <code>Gait</code></td>
+<td><code>time</code></td></tr>
 </table>
 <p>Not a workaround but a choice: the package declares its own unit types
 (<code>Types</code>, after <code>Modelica.Units.SI</code>) so that it needs no

@@ -1,0 +1,415 @@
+"""The dynamic robot FMU (fmus/HexapodRobotDynamic.fmu) against Pinocchio, an independent rigid-body library.
+
+Pinocchio reads the robot from our URDF (cosim.hexapod.urdf, the links' bodies read from the dynamic leg
+FMU) with a free-flyer root. The FMU is run as it ships: Co-Simulation for the standing robot, Model
+Exchange (its state derivatives, integrated here by scipy at a tight tolerance) where a check needs the
+equations to more digits than the FMU's own step tolerance (1e-7) gives.
+"""
+
+import ctypes
+import shutil
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from conftest import FMU_PATHS, built
+from cosim import tables
+from cosim.fmi.fmu import CoSimulationFMU, read_model_description, release, value_references
+from cosim.hexapod import dynamic_body as db
+from cosim.hexapod.robot import load_robot
+from cosim.hexapod.urdf import link_inertials, urdf_text
+
+pytestmark = pytest.mark.fmu
+
+ROBOT = load_robot()
+JOINT_NAMES = ("hip", "knee", "ankle")
+STATE_NAMES = list(db.BODY_POSITION) + list(db.BODY_QUATERNION) + list(db.BODY_TWIST)
+Q_NAMES, QD_NAMES, TAU_NAMES = (db.names(p) for p in ("leg{i}_q_{j}", "leg{i}_qd_{j}", "leg{i}_tau_{j}"))
+F_NAMES = [f"leg{i}_f_{c}" for i in range(1, 7) for c in "xyz"]
+COMMANDS = db.names(db.COMMAND)
+#: Reflected rotor inertia J_rotor N^2 and viscous friction b per joint (the servo defaults of cosim.tables).
+SERVO = {d.name: d.values for d in tables.SERVO}
+ARMATURE = np.array([SERVO["J_rotor"][j] * SERVO["N"][j] ** 2 for j in range(3)] * 6)
+FRICTION = np.array(list(SERVO["b"]) * 6)
+
+
+@pytest.fixture(scope="module")
+def robot_fmu():
+    return built(FMU_PATHS["HexapodRobotDynamic"])
+
+
+@pytest.fixture(scope="module")
+def pinocchio_robot(dyn_fmu):
+    model = pin.buildModelFromXML(urdf_text(ROBOT, link_inertials(dyn_fmu, ROBOT)), pin.JointModelFreeFlyer())
+    model.gravity.linear = np.array([0.0, 0.0, -tables.GRAVITY])
+    iq = np.array([model.joints[model.getJointId(f"leg{i}_{n}")].idx_q for i in range(1, 7) for n in JOINT_NAMES])
+    iv = np.array([model.joints[model.getJointId(f"leg{i}_{n}")].idx_v for i in range(1, 7) for n in JOINT_NAMES])
+    feet = [model.getFrameId(f"leg{i}_foot") for i in range(1, 7)]
+    return model, iq, iv, feet
+
+
+def pin_state(values, model, iq, iv):
+    """Pinocchio's (q, v) of the FMU's outputs: free-flyer velocities are the body's, in body axes."""
+    q = pin.neutral(model)
+    q[:3] = [values[n] for n in db.BODY_POSITION]
+    quat = np.array([values[n] for n in ("body_qx", "body_qy", "body_qz", "body_qw")])
+    q[3:7] = quat / np.linalg.norm(quat)
+    q[iq] = [values[n] for n in Q_NAMES]
+    R = pin.Quaternion(q[3:7]).toRotationMatrix()
+    v = np.zeros(model.nv)
+    v[:3] = R.T @ [values[n] for n in ("body_vx", "body_vy", "body_vz")]
+    v[3:6] = R.T @ [values[n] for n in ("body_wx", "body_wy", "body_wz")]
+    v[iv] = [values[n] for n in QD_NAMES]
+    return q, v
+
+
+def contact_generalised_force(model, data, q, feet, forces):
+    """sum_i J_i(q)^T f_i: the ground's forces on the feet (world frame) as generalised forces."""
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    out = np.zeros(model.nv)
+    for fid, f in zip(feet, forces):
+        out += pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3].T @ f
+    return out
+
+
+class ModelExchange:
+    """The FMU through Model Exchange: state derivatives and outputs at any state and input."""
+
+    def __init__(self, path, start_values=None):
+        import fmpy
+        from fmpy.fmi3 import FMU3Model
+
+        md = read_model_description(path)
+        self.states = [d.variable.derivative.name for d in md.derivatives]
+        self.n = len(self.states)
+        self._md, self._dir = md, fmpy.extract(path)
+        self.fmu = FMU3Model(guid=md.guid, unzipDirectory=self._dir,
+                             modelIdentifier=md.modelExchange.modelIdentifier, instanceName="me")
+        self.fmu.instantiate()
+        start_values = dict(start_values or {})
+        if start_values:
+            self.fmu.setFloat64(value_references(md, list(start_values)), [float(v) for v in start_values.values()])
+        self.fmu.enterInitializationMode(startTime=0.0)
+        self.fmu.exitInitializationMode()
+        self.fmu.enterContinuousTimeMode()
+        self._x, self._dx = (ctypes.c_double * self.n)(), (ctypes.c_double * self.n)()
+        self._u = value_references(md, COMMANDS)
+
+    def state(self):
+        self.fmu.getContinuousStates(self._x, self.n)
+        return np.array(self._x[:])
+
+    def derivatives(self, x, u):
+        self._x[:] = list(x)
+        self.fmu.setContinuousStates(self._x, self.n)
+        self.fmu.setFloat64(self._u, [float(c) for c in u])
+        self.fmu.getContinuousStateDerivatives(self._dx, self.n)
+        return np.array(self._dx[:])
+
+    def get(self, names):
+        return dict(zip(names, self.fmu.getFloat64(value_references(self._md, list(names)))))
+
+    def close(self):
+        self.fmu.terminate()
+        release(self.fmu)
+        shutil.rmtree(self._dir, ignore_errors=True)
+
+
+def settle(path, seconds, start_values=None):
+    """Every body, joint and foot output after ``seconds`` standing with zero commands (Co-Simulation, 1 ms)."""
+    names = (STATE_NAMES + Q_NAMES + QD_NAMES + TAU_NAMES + F_NAMES + db.names("leg{i}_f_n") + ["m_total"]
+             + [f"leg{i}_foot_{c}" for i in range(1, 7) for c in "xyz"])
+    with CoSimulationFMU(path, start_values=start_values, instance_name="stand") as fmu:
+        step, t = fmu.stepper(), 0.0
+        for _ in range(round(seconds / 1e-3)):
+            step(t, 1e-3)
+            t += 1e-3
+        return dict(zip(names, fmu.get(names)))
+
+
+def test_standing_on_flat_ground_forces_carry_the_weight_and_torques_are_pinocchios(robot_fmu, pinocchio_robot):
+    """Frictionless flat ground: the robot comes to rest, so tau = g(q) - J_v^T f exactly."""
+    model, iq, iv, feet = pinocchio_robot
+    # Without friction the only static state has every foot force normal; friction's equilibria are the
+    # same states (the regularised friction force vanishes at rest) but creep there over seconds.
+    values = settle(robot_fmu, 2.0, {"mu": 0.0})
+    q, v = pin_state(values, model, iq, iv)
+    assert np.abs(v).max() < 1e-9  # at rest
+    data = model.createData()
+    weight = pin.computeTotalMass(model) * tables.GRAVITY
+    forces = np.array([[values[f"leg{i}_f_{c}"] for c in "xyz"] for i in range(1, 7)])
+    assert forces[:, 2].sum() == pytest.approx(weight, rel=1e-9)
+    assert np.abs(forces[:, :2]).max() < 1e-9 * weight
+    # Six feet on a symmetric robot: each takes a sixth (the robot file's layout is symmetric about x and y).
+    np.testing.assert_allclose(forces[:, 2], weight / 6, rtol=1e-6)
+    expected = pin.computeGeneralizedGravity(model, data, q) - contact_generalised_force(model, data, q, feet, forces)
+    assert np.abs(expected[:6]).max() < 1e-9 * weight  # the body is in equilibrium too
+    tau = np.array([values[n] for n in TAU_NAMES])
+    assert np.abs(tau - expected[iv]).max() <= 1e-6 * np.abs(expected[iv]).max()
+
+
+def test_a_payload_off_centre_moves_the_centre_of_pressure_under_the_centre_of_mass(robot_fmu, pinocchio_robot):
+    model, iq, iv, feet = pinocchio_robot
+    payload, at = 0.5, np.array([0.03, -0.02, 0.05])
+    values = settle(robot_fmu, 2.0, {"mu": 0.0, "m_payload": payload, "payload_x": at[0], "payload_y": at[1],
+                                     "payload_z": at[2], "m_body": 1.0})
+    q, _ = pin_state(values, model, iq, iv)
+    data = model.createData()
+    legs_and_body = pin.computeTotalMass(model)  # the URDF's body is the robot file's 0.8 kg
+    com = pin.centerOfMass(model, data, q)
+    R = pin.Quaternion(q[3:7]).toRotationMatrix()
+    body_extra = 1.0 - ROBOT.body_mass  # the body made heavier by m_body, at its own centre of mass
+    c_body = q[:3] + R @ np.array(ROBOT.body_com)
+    c_pay = q[:3] + R @ at
+    mass = legs_and_body + body_extra + payload
+    com = (legs_and_body * com + body_extra * c_body + payload * c_pay) / mass
+    forces = np.array([[values[f"leg{i}_f_{c}"] for c in "xyz"] for i in range(1, 7)])
+    feet_at = np.array([[values[f"leg{i}_foot_{c}"] for c in "xyz"] for i in range(1, 7)])
+    assert forces[:, 2].sum() == pytest.approx(mass * tables.GRAVITY, rel=1e-9)
+    centre_of_pressure = (forces[:, 2, None] * feet_at[:, :2]).sum(axis=0) / forces[:, 2].sum()
+    np.testing.assert_allclose(centre_of_pressure, com[:2], atol=1e-9)
+    assert np.ptp(forces[:, 2]) > 0.5  # the feet nearer the payload carry more (N)
+
+
+def test_standing_with_friction_settles_to_the_same_weight(robot_fmu):
+    values = settle(robot_fmu, 1.5)
+    weight = values["m_total"] * tables.GRAVITY
+    fz = sum(values[f"leg{i}_f_z"] for i in range(1, 7))
+    assert fz == pytest.approx(weight, rel=1e-3)
+
+
+def random_state(rng, me, model, iq):
+    """A random state of the robot (body pose and twist, joint angles and speeds, servo integrators)."""
+    x = me.state()
+    index = {name: k for k, name in enumerate(me.states)}
+    quat = rng.normal(size=4)
+    quat /= np.linalg.norm(quat)
+    for name, value in zip(("qw_b", "qx_b", "qy_b", "qz_b"), quat):
+        x[index[name]] = value
+    for name in ("vx_b", "vy_b", "vz_b", "wx_b", "wy_b", "wz_b"):
+        x[index[name]] = rng.uniform(-1, 1)
+    for i in range(1, 7):
+        rl = ROBOT.legs[i - 1]
+        for j, n in enumerate(JOINT_NAMES):
+            x[index[f"l{i}_{n}.phi"]] = rng.uniform(rl.leg.lower[j], rl.leg.upper[j])
+            x[index[f"l{i}_{n}.w"]] = rng.uniform(-3, 3)
+            x[index[f"l{i}_{n}_servo.tau_i"]] = rng.uniform(-0.5, 0.5)
+    return x, index
+
+
+def test_equations_of_motion_are_pinocchios_at_random_states(robot_fmu, pinocchio_robot):
+    """M(q) a + h(q, v) = tau - b qd + J_v^T f at random states, inputs and contacts (Model Exchange)."""
+    model, iq, iv, feet = pinocchio_robot
+    data = model.createData()
+    me = ModelExchange(robot_fmu, {"z_ground": -0.02, "slope_x": 0.1, "slope_y": -0.2})
+    rng = np.random.default_rng(19)
+    try:
+        touching = 0
+        for _ in range(20):
+            x, index = random_state(rng, me, model, iq)
+            x[index["z_b"]] = rng.uniform(0.0, 0.1)  # some feet below the ground plane, some above
+            u = rng.uniform(-2, 2, size=18)
+            dx = me.derivatives(x, u)
+            values = me.get(STATE_NAMES + Q_NAMES + QD_NAMES + TAU_NAMES + F_NAMES)
+            touching += sum(values[f"leg{i}_f_z"] != 0 for i in range(1, 7))
+            q, v = pin_state(values, model, iq, iv)
+            R = pin.Quaternion(q[3:7]).toRotationMatrix()
+            a = np.zeros(model.nv)
+            # Pinocchio's free-flyer acceleration is the rate of the body-axes twist.
+            a[:3] = R.T @ dx[[index[n] for n in ("vx_b", "vy_b", "vz_b")]] - np.cross(v[3:6], v[:3])
+            a[3:6] = R.T @ dx[[index[n] for n in ("wx_b", "wy_b", "wz_b")]]
+            a[iv] = dx[[index[f"l{i}_{n}.w"] for i in range(1, 7) for n in JOINT_NAMES]]
+            forces = np.array([[values[f"leg{i}_f_{c}"] for c in "xyz"] for i in range(1, 7)])
+            lhs = pin.rnea(model, data, q, v, a) - contact_generalised_force(model, data, q, feet, forces)
+            lhs[iv] += ARMATURE * a[iv]
+            rhs = np.zeros(model.nv)
+            rhs[iv] = np.array([values[n] for n in TAU_NAMES]) - FRICTION * v[iv]
+            scale = np.abs(pin.rnea(model, data, q, v, a)).max()
+            assert np.abs(lhs - rhs).max() < 1e-9 * scale
+        assert touching >= 10  # the contact forces took part
+    finally:
+        me.close()
+
+
+def test_contact_law_at_random_states(robot_fmu, pinocchio_robot):
+    """Each foot's force is the stated law of its height and velocity over the inclined plane (Pinocchio kinematics)."""
+    model, iq, iv, feet = pinocchio_robot
+    data = model.createData()
+    k, d, mu, v_eps, z_g, sx, sy = 4000.0, 30.0, 0.6, 2e-3, -0.02, 0.1, -0.2
+    me = ModelExchange(robot_fmu, {"k_contact": k, "d_contact": d, "mu": mu, "v_eps": v_eps,
+                                   "z_ground": z_g, "slope_x": sx, "slope_y": sy})
+    normal = pin.utils.rotate("y", sy) @ pin.utils.rotate("x", sx) @ np.array([0.0, 0.0, 1.0])
+    rng = np.random.default_rng(7)
+    try:
+        pressed = 0
+        for _ in range(20):
+            x, index = random_state(rng, me, model, iq)
+            x[index["z_b"]] = rng.uniform(0.0, 0.1)
+            me.derivatives(x, np.zeros(18))
+            values = me.get(STATE_NAMES + Q_NAMES + QD_NAMES + F_NAMES + db.names("leg{i}_contact"))
+            q, v = pin_state(values, model, iq, iv)
+            pin.forwardKinematics(model, data, q, v)
+            pin.updateFramePlacements(model, data)
+            for i, fid in enumerate(feet, 1):
+                p = data.oMf[fid].translation
+                vel = pin.getFrameVelocity(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).linear
+                s, vn = normal @ (p - [0, 0, z_g]), normal @ vel
+                fn = max(0.0, -k * s - d * vn) if s < 0 else 0.0
+                vt = vel - vn * normal
+                f = fn * normal - mu * fn * vt / np.sqrt(vt @ vt + v_eps ** 2)
+                ours = np.array([values[f"leg{i}_f_{c}"] for c in "xyz"])
+                np.testing.assert_allclose(ours, f, atol=1e-9 * max(1.0, np.abs(f).max()))
+                assert values[f"leg{i}_contact"] == (1.0 if fn > 0 else 0.0)
+                pressed += fn > 0
+        assert pressed >= 10
+    finally:
+        me.close()
+
+
+def test_momentum_is_conserved_without_gravity_and_contact(robot_fmu, pinocchio_robot):
+    """No gravity, no ground, servos driving the legs: the robot's linear and angular momentum stay (1 s)."""
+    from scipy.integrate import solve_ivp
+
+    model, iq, iv, feet = pinocchio_robot
+    data = model.createData()
+    me = ModelExchange(robot_fmu, {"g": 0.0, "z_ground": -10.0, "vx_b": 0.1, "wz_b": 0.5, "wx_b": -0.3,
+                                   "l1_knee.w": 1.0, "l4_hip.w": -2.0, "l5_ankle.w": 1.5})
+    phases = np.linspace(0, 2 * np.pi, 18, endpoint=False)
+
+    def commands(t):
+        return 2.0 * np.sin(2 * np.pi * 1.5 * t + phases)  # every joint moving, rad/s
+
+    def momentum(x):
+        me.derivatives(x, np.zeros(18))
+        q, v = pin_state(me.get(STATE_NAMES + Q_NAMES + QD_NAMES), model, iq, iv)
+        h = pin.computeCentroidalMomentum(model, data, q, v)
+        return h.linear.copy(), h.angular.copy()
+
+    try:
+        x0 = me.state()
+        sol = solve_ivp(lambda t, x: me.derivatives(x, commands(t)), (0.0, 1.0), x0, method="DOP853",
+                        rtol=1e-12, atol=1e-12, t_eval=np.linspace(0, 1, 11))
+        assert sol.success
+        lin0, ang0 = momentum(sol.y[:, 0])
+        index = {name: k for k, name in enumerate(me.states)}
+        moved = np.abs(sol.y[[index[f"l{i}_{n}.phi"] for i in range(1, 7) for n in JOINT_NAMES], -1]
+                       - sol.y[[index[f"l{i}_{n}.phi"] for i in range(1, 7) for n in JOINT_NAMES], 0])
+        assert moved.max() > 0.2  # the legs did move (rad)
+        for k in range(1, sol.y.shape[1]):
+            lin, ang = momentum(sol.y[:, k])
+            assert np.linalg.norm(lin - lin0) <= 1e-9 * np.linalg.norm(lin0)
+            assert np.linalg.norm(ang - ang0) <= 1e-9 * np.linalg.norm(ang0)
+    finally:
+        me.close()
+
+
+# -- walk --body dynamic: the command line ----------------------------------------------------------------------
+
+@pytest.mark.parametrize("args, message", [
+    (["--mu", "-0.1"], "--mu must be >= 0"),
+    (["--contact-stiffness", "-5"], "--contact-stiffness must be a positive number of N/m"),
+    (["--slope", "50", "0"], "a slope of 50 deg is beyond 45 deg"),
+    (["--payload-kg", "0.5", "--payload-at", "400", "0", "0"], "--payload-at: the payload at 400 0 0 mm is outside"),
+    (["--body", "wobbly"], "--body: invalid choice"),
+    (["--posture", "maybe"], "--posture: invalid choice"),
+])
+def test_bad_dynamic_walk_input_gets_one_line_and_writes_nothing(tmp_path, args, message):
+    from conftest import run_cli
+
+    out = tmp_path / "walk"
+    r = run_cli("walk", "--body", "dynamic", *args, "--out", out)
+    assert r.returncode == 2, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and message in r.stderr, r.stderr
+    assert not out.exists()
+
+
+def test_dynamic_options_need_the_dynamic_body(tmp_path):
+    from conftest import run_cli
+
+    r = run_cli("walk", "--mu", "0.5", "--out", tmp_path / "walk")
+    assert r.returncode == 2 and "--mu needs --body dynamic" in r.stderr, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_dynamic_spec_fields_reach_the_run():
+    from cosim.jobs import specs
+
+    spec = specs.from_user(specs.WalkSpec, {"body": "dynamic", "mu": 0.5, "slope": [5.0, -10.0],
+                                            "contact_stiffness": 8000.0, "payload_kg": 0.3,
+                                            "payload_at": [20.0, -10.0, 30.0], "posture": "off"})
+    assert spec.slope == pytest.approx((np.radians(5.0), np.radians(-10.0)))
+    assert spec.payload_at == pytest.approx((0.02, -0.01, 0.03))
+    argv = specs.command_line(specs.WalkSpec, specs.to_user(spec))
+    assert argv[argv.index("--slope") + 1:argv.index("--slope") + 3] == [repr(5.0), repr(-10.0)]
+
+
+@pytest.mark.slow
+def test_dynamic_tripod_walk_follows_its_plan(robot_fmu, tmp_path):
+    """A short tripod walk on the real FMU: the body advances as planned, sags by the contact, stays level."""
+    from cosim.hexapod import dynamic_walk, gait
+
+    res = dynamic_walk.walk_dynamic(ROBOT, gait.GAITS["tripod"], gait.WalkCommand(cycles=2), robot_fmu)
+    d = res.summary()["dynamic"]
+    assert d["advance_vs_plan_percent"] == pytest.approx(100.0, abs=3.0)
+    # The contact's static compression under a tripod (a third of the weight per foot), as a bound on the sag.
+    weight = res.meta["mass"]["total_kg"] * tables.GRAVITY
+    assert 0 < d["max_sag_m"] < 2 * weight / 3 / tables.CONTACT.stiffness
+    # The posture loop's integral takes the steady sag away (without it the mean sag is the compression).
+    assert abs(d["mean_sag_m"]) < 0.1 * weight / 3 / tables.CONTACT.stiffness
+    assert d["max_roll_rad"] < np.radians(0.5) and d["max_pitch_rad"] < np.radians(0.5)
+    assert d["time_below_three_feet_s"] == 0.0
+    # The contact forces carry the weight on average over the steady cycles (the body neither rises nor sinks).
+    rows = res.steady_rows()
+    assert res.forces[:, rows, 2].sum(axis=0).mean() == pytest.approx(weight, rel=2e-3)
+    names = res.columns
+    assert {"body_actual_z", "leg1_contact_flag", "leg1_f_n", "posture_z"} <= set(names)
+    assert res.table().shape == (len(res.time), len(names))
+
+
+def test_a_dynamic_payload_walks_at_least_three_cycles(tmp_path):
+    from conftest import run_cli
+    from cosim.jobs import specs
+
+    r = run_cli("payload", "--body", "dynamic", "--cycles", "2", "--out", tmp_path / "p")
+    assert r.returncode == 2 and "at least 3" in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert specs.PayloadSpec(body="dynamic").walk_command().cycles == 3.0
+    assert specs.PayloadSpec().walk_command().cycles == specs.PayloadSpec.DEFAULT_CYCLES
+
+
+def test_longest_run_counts_samples():
+    from cosim.hexapod.dynamic_walk import longest_run
+
+    assert longest_run([]) == 0 and longest_run([False, False]) == 0
+    assert longest_run([True, False, True, True, True, False, True, True]) == 3
+    assert longest_run([True] * 5) == 5
+
+
+def test_posture_gains_put_the_crossover_where_asked():
+    """|C(j w_c) P(j w_c)| = 1 for the PI C = kp + ki / s and the leg's lag P = K / (s + K), recomputed here."""
+    from cosim.hexapod.posture import design_posture_gains
+
+    for f_c in (0.5, 1.0, 2.0):
+        g = design_posture_gains(25.0, 1e-3, f_c)
+        s = 2j * np.pi * f_c
+        assert abs((g.kp + g.ki / s) * 25.0 / (s + 25.0)) == pytest.approx(1.0, rel=1e-12)
+        assert g.ki / g.kp == pytest.approx(2 * np.pi * f_c / 4)  # the PI's zero a quarter of the crossover below
+        assert g.achieved_crossover_hz == pytest.approx(f_c, rel=0.02)  # the sampled loop (hold, delay) barely moves it
+        assert g.achieved_phase_margin_deg >= 60.0
+
+
+def test_the_posture_loop_shifts_the_feet_against_the_error():
+    """Body low: every foot target goes down (the feet push it up); rolled right: the left feet go down."""
+    from cosim.hexapod.posture import PostureGains, PostureLoop
+
+    loop = PostureLoop(PostureGains(1.0, 0.0, 1.0, 60.0, 1.0, 60.0, 10.0), 1e-3)
+    feet = np.array([[0.1, 0.1, -0.1], [0.1, -0.1, -0.1], [-0.1, 0.1, -0.1]])
+    loop.update((0.10, 0.0, 0.0), (0.099, 0.0, 0.0))
+    np.testing.assert_allclose(loop.foot_shift(feet), -0.001)
+    loop.update((0.10, 0.01, 0.0), (0.10, 0.0, 0.0))  # roll wanted more positive: lower the +y side's feet
+    shift = loop.foot_shift(feet)
+    assert shift[0] < 0 < shift[1]
+    loop.update((0.10, 0.0, 0.01), (0.10, 0.0, 0.0))  # pitch wanted more positive (nose down): raise the front feet
+    shift = loop.foot_shift(feet)
+    assert shift[0] > 0 > shift[2]

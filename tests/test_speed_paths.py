@@ -1,0 +1,276 @@
+"""The per-point work around the loop, done on all rows at once, equals the per-row reference functions (issue 23).
+
+Each vectorised path is held to the scalar function that stays its
+documented reference, computed here row by row: the determinant of J_v,
+the reach and joint-limit checks of a foot path, the stability margin, the
+weight on the stance feet, the body transforms and the links' centres of
+mass, on the stroke, the step cycle, a tripod walk and a dynamic walk; and
+the summaries built from the reference rows equal the runs' own to 1e-12.
+The model-description and SHA-256 caches are checked against re-reading
+the file.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import shutil
+
+import numpy as np
+import pytest
+
+from cosim.engine import master
+from cosim.errors import UnreachableError
+from cosim.fmi import fmu as fmu_mod
+from cosim.hexapod import gait, loads, stability
+from cosim.hexapod import walk as walk_mod
+from cosim.hexapod.frames import body_transform, body_transforms
+from cosim.jobs import specs
+from cosim.jobs.runs import simulate_run, walk_robot, walk_run
+from cosim.leg import kinematics as kin
+from cosim.leg import trajectory as tr
+from cosim.leg.description import STUDY_LEG
+
+TOL = 1e-12
+
+
+def close(a, b, what):
+    """``a`` equals ``b`` to 1e-12 of the reference's scale (numbers, arrays, nested dicts and lists)."""
+    if isinstance(b, dict):
+        assert a.keys() == b.keys(), what
+        for k in b:
+            close(a[k], b[k], f"{what}.{k}")
+    elif isinstance(b, (list, tuple)) and not (b and all(isinstance(x, (int, float)) for x in b)):
+        assert len(a) == len(b), what
+        for i, (x, y) in enumerate(zip(a, b)):
+            close(x, y, f"{what}[{i}]")
+    elif isinstance(b, (str, bool, type(None))):
+        assert a == b, what
+    else:
+        a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+        assert a.shape == b.shape, what
+        scale = max(1.0, float(np.max(np.abs(b[np.isfinite(b)]), initial=0.0)))
+        fin = np.isfinite(b)
+        assert np.array_equal(np.isfinite(a), fin) and np.array_equal(a[~fin], b[~fin], equal_nan=True), what
+        assert np.all(np.abs(a[fin] - b[fin]) <= TOL * scale), (what, float(np.max(np.abs(a[fin] - b[fin]))))
+
+
+# -- one leg: the stroke and the step cycle ---------------------------------------------------------
+
+@pytest.mark.parametrize("scenario", ["stroke", "step"])
+def test_simulate_results_equal_the_per_row_reference(leg_fmu, scenario):
+    res = simulate_run(specs.SimulateSpec(fmu=leg_fmu, scenario=scenario, engine="compiled"))
+    leg = STUDY_LEG.replace(lengths=tuple(res.meta["lengths_m"]), q0=tuple(res.meta["q0_rad"]))
+    det = np.array([kin.det_linear_jacobian(q, leg) for q in res.q])
+    # Against the factors too: J_v = R B with det R = det [e_t e_r e_z] = -1, so det J_v = -reach det A.
+    factors = [kin.linear_jacobian_factors(q, leg) for q in res.q]
+    det_f = np.array([-r * (A[0][0] * A[1][1] - A[0][1] * A[1][0]) for _, _, r, A in factors])
+    scale = float(np.abs(det).max())
+    assert np.abs(res.det_Jv - det).max() <= TOL * scale
+    assert np.abs(res.det_Jv - det_f).max() <= 1e-9 * scale
+    reference = master.Results(**{**vars(res), "det_Jv": det})
+    close(res.summary(), reference.summary(), "summary")
+
+
+@pytest.mark.parametrize("build", [lambda p0: tr.stroke(p0), lambda p0: tr.step_cycle(p0, cycles=2)])
+def test_path_checks_equal_the_per_sample_reference(build):
+    leg = STUDY_LEG
+    p0 = kin.foot_position(np.array(leg.q0), leg)
+    traj = build(p0)
+    for _, _, P in traj.samples(1e-4):
+        assert np.array_equal(kin.reachable_all(P, leg), [kin.reachable(p, leg) for p in P])
+    Q = np.concatenate([kin.inverse_kinematics_all(P, leg) for _, _, P in traj.samples(5e-4)])
+    assert np.array_equal(tr.nearest_branch_path_all(leg.q0, Q), tr.nearest_branch_path(leg.q0, Q))
+    traj.check_reach(leg)
+    traj.check_limits(leg)
+
+
+def test_reach_is_decided_point_by_point_as_the_reference_near_the_boundary():
+    leg = STUDY_LEG
+    rng = np.random.default_rng(3)
+    # Points at the workspace's outer and inner radii and around them, in all directions.
+    d = rng.normal(size=(4000, 3))
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    P = d * rng.uniform(0.0, 1.2 * sum(leg.lengths), (4000, 1))
+    assert np.array_equal(kin.reachable_all(P, leg), [kin.reachable(p, leg) for p in P])
+
+
+def test_the_branch_followed_equals_the_reference_through_switches_and_gaps():
+    leg = STUDY_LEG
+    rng = np.random.default_rng(7)
+    for trial in range(24):
+        n = int(rng.integers(1, 400))
+        # Joint paths that wander far (several turns, branch changes) or stay close; some samples out of reach.
+        q = np.cumsum(rng.normal(0.0, 0.5 if trial % 2 else 0.03, (n, 3)), axis=0) + leg.q0
+        P = np.array([kin.foot_position(x, leg) for x in q])
+        Q = kin.inverse_kinematics_all(P, leg)
+        Q[rng.random(n) < 0.1] = np.nan
+        q0 = np.asarray(leg.q0) + rng.normal(0.0, 2.0, 3)
+        assert np.array_equal(tr.nearest_branch_path_all(q0, Q), tr.nearest_branch_path(q0, Q)), trial
+
+
+def test_a_path_leaving_the_limits_is_named_at_the_sample_the_reference_finds():
+    leg = STUDY_LEG.replace(qlim=((0.0, math.radians(130.0)),) + tuple(STUDY_LEG.qlim[1:]))
+    p0 = kin.foot_position(np.array(leg.q0), leg)
+    # The hip turns past 130 deg during the stance; without waypoints, the path's own check names it.
+    traj = tr.Trajectory(tr.step_cycle(p0, length=0.06, lift=0.03).segments, "step")
+    pieces = traj.samples(5e-4)
+    Q = np.concatenate([kin.inverse_kinematics_all(P, leg) for _, _, P in pieces])
+    path = tr.nearest_branch_path(leg.q0, Q)
+    lo, hi = np.array(leg.qlim).T
+    bad = np.flatnonzero(((path < lo - 1e-9) | (path > hi + 1e-9)).any(axis=1) & np.isfinite(Q[:, :, 0]).any(axis=1))
+    assert len(bad)
+    t = np.concatenate([ts for _, ts, _ in pieces])[bad[0]]
+    with pytest.raises(UnreachableError, match=rf"stance segment leaves the hip's limits .* at t = {t:.3f} s"):
+        traj.check_limits(leg)
+
+
+# -- the hexapod: a tripod walk and a dynamic walk --------------------------------------------------
+
+def _link_coms_reference(Q, leg, rc):
+    """Each link's centre of mass from the 4x4 DH transforms, one configuration at a time."""
+    out = np.empty((len(Q), 3, 3))
+    for k, q in enumerate(Q):
+        frames = kin.frame_transforms(q, leg)
+        for i in range(3):
+            J = frames[i] @ kin.dh_transform(kin.DHRow(a=0.0, alpha=0.0), q[i])  # frame i-1 turned by theta_i
+            out[k, i] = J[:3, :3] @ rc[i] + J[:3, 3]
+    return out
+
+
+@pytest.mark.parametrize("which", ["tripod", "dynamic"])
+def test_walk_results_equal_the_per_point_reference(leg_fmu, dyn_fmu, which, monkeypatch):
+    fmu = leg_fmu if which == "tripod" else dyn_fmu
+    spec = specs.WalkSpec(fmu=fmu, gait="tripod", cycles=1.0, engine="compiled")
+    seen, coms = {}, []
+    forces_of, com_of, results_of = walk_mod.stance_forces, walk_mod.robot_com, walk_mod.walk_results
+
+    def recorded_forces(foot_world, stance, com, weight):
+        seen.update(foot_world=foot_world, stance=stance, com=com, weight=weight)
+        return forces_of(foot_world, stance, com, weight)
+
+    def recorded_com(robot, body_T, Q, mass):
+        coms.append((robot, body_T, Q, mass, com_of(robot, body_T, Q, mass)))
+        return coms[-1][-1]
+
+    def recorded_results(robot, plan, channels, *args):
+        seen.update(robot=robot, plan=plan, channels=channels)
+        return results_of(robot, plan, channels, *args)
+
+    monkeypatch.setattr(walk_mod, "stance_forces", recorded_forces)
+    monkeypatch.setattr(walk_mod, "robot_com", recorded_com)
+    monkeypatch.setattr(walk_mod, "walk_results", recorded_results)
+    res = walk_run(spec)
+    n1 = len(res.time)
+
+    # Every 40th point by the 4x4 transforms: the feet and joints in the world, the centres of mass.
+    rows = np.arange(0, n1, 40)
+    robot, plan = seen["robot"], seen["plan"]
+    joints = np.empty((6, len(rows), 4, 3))
+    for i, (rl, ch) in enumerate(zip(robot.legs, seen["channels"])):
+        M = rl.mount.transform()
+        for n, k in enumerate(rows):
+            for m, p in enumerate((np.zeros(3), ch.Y[k, 6:9], ch.Y[k, 9:12], ch.Y[k, 3:6])):
+                joints[i, n, m] = (plan.body_T[k] @ M @ np.append(p, 1.0))[:3]
+    close(res.joints[:, rows], joints, "joints")
+    close(res.foot[:, rows], joints[:, :, 3], "foot")
+    assert len(coms) == 2  # the planned legs' (for the forces) and the sensed legs' (the results)
+    for robot, body_T, Q, mass, com in coms:
+        ref = np.empty((len(rows), 3))
+        for n, k in enumerate(rows):
+            total = mass.body * (body_T[k] @ np.append(robot.body_com, 1.0))[:3]
+            for i, rl in enumerate(robot.legs):
+                P = _link_coms_reference(Q[i, k:k + 1], rl.leg, mass.coms[i])[0]
+                for j in range(3):
+                    total += mass.links[i, j] * (body_T[k] @ rl.mount.transform() @ np.append(P[j], 1.0))[:3]
+            ref[n] = total / mass.total
+        close(com[rows], ref, "centre of mass")
+
+    margin = np.array([stability.stability_margin(res.foot[res.stance[k], k], res.com[k]) for k in range(n1)])
+    close(res.margin, margin, "margin")
+    forces = np.zeros_like(res.forces)
+    for k in range(n1):
+        s = seen["stance"][k]
+        forces[s, k, 2] = loads.distribute_weight(seen["foot_world"][s, k], seen["com"][k], seen["weight"])
+    close(res.forces, forces, "forces")
+    # The weight is carried and balanced: an independent check of the reference itself.
+    assert np.allclose(forces[:, :, 2].sum(axis=0), seen["weight"], rtol=1e-12)
+
+    r = walk_robot(spec)
+    plan = gait.plan_walk(r, gait.gait(spec.gait, r), spec.walk_command(), spec.step)
+    close(body_transforms(plan.body), np.array([body_transform(*row) for row in plan.body]), "body_T")
+    close(plan.body_T, np.array([body_transform(*row) for row in plan.body]), "plan.body_T")
+    for i, rl in enumerate(r.legs):  # the planned angles: the standing pose's branch of all four
+        Q = kin.inverse_kinematics_all(plan.foot_leg[i], rl.leg)
+        b = int(np.nanargmin(np.sum((Q[0] - np.asarray(rl.leg.q0)) ** 2, axis=1)))
+        close(plan.q_path[i], Q[:, b], f"q_path[{i}]")
+    rc = np.array([[0.4 * L, 0.01, -0.005] for L in r.legs[0].leg.lengths])
+    close(kin.link_com_positions(res.q[0, ::50], r.legs[0].leg, rc),
+          _link_coms_reference(res.q[0, ::50], r.legs[0].leg, rc), "link centres of mass")
+
+    reference = walk_mod.WalkResults(**{**vars(res), "margin": margin, "forces": forces})
+    close(res.summary(), reference.summary(), "summary")
+
+
+def test_margins_and_forces_equal_the_reference_on_awkward_stances():
+    rng = np.random.default_rng(11)
+    N = 600
+    feet = rng.uniform(-0.2, 0.2, (6, N, 3))
+    feet[:, 200:260] = feet[:, 200:201]  # a stretch of one stance: one polygon checked many times
+    feet[0:3, 300:320, 1] = 0.05  # three feet on one line
+    feet[0:3, 300:320, 0] = np.linspace(-0.1, 0.1, 3)[:, None]
+    stance = rng.random((N, 6)) < 0.6
+    stance[200:260] = [True, True, False, True, True, True]
+    stance[300:320] = [True, True, True, False, False, False]
+    stance[400:410] = False  # none down
+    stance[410:420] = [True, False, False, True, False, False]  # two
+    com = rng.uniform(-0.25, 0.25, (N, 3))  # inside and outside the polygons
+    m = stability.stability_margins(feet, stance, com)
+    close(m, np.array([stability.stability_margin(feet[stance[k], k], com[k]) for k in range(N)]), "margins")
+    F = loads.distribute_weight_all(feet, stance, com, 42.0)
+    ref = np.zeros((6, N))
+    for k in range(N):
+        ref[stance[k], k] = loads.distribute_weight(feet[stance[k], k], com[k], 42.0)
+    close(F, ref, "forces")
+
+
+# -- parsed and hashed once per file ----------------------------------------------------------------
+
+def test_model_description_and_hash_are_read_once_per_file_and_again_when_it_changes(leg_fmu, dyn_fmu, tmp_path):
+    path = str(tmp_path / "leg.fmu")
+    shutil.copyfile(leg_fmu, path)
+    first = fmu_mod.read_model_description(path)
+    assert fmu_mod.read_model_description(path) is first
+    from cosim.engine.results import file_sha256
+
+    assert file_sha256(path) == hashlib.sha256(open(leg_fmu, "rb").read()).hexdigest()
+    # Replaced the way make fmu does it (a new file renamed over the old): read and hashed anew.
+    shutil.copyfile(dyn_fmu, path + ".partial")
+    os.replace(path + ".partial", path)
+    again = fmu_mod.read_model_description(path)
+    assert again is not first
+    assert again.modelName == fmu_mod._read_model_description(dyn_fmu).modelName != first.modelName
+    assert file_sha256(path) == hashlib.sha256(open(dyn_fmu, "rb").read()).hexdigest()
+    os.remove(path)
+    with pytest.raises(fmu_mod.FMUError, match="FMU not found"):
+        fmu_mod.read_model_description(path)
+
+
+def test_a_robot_file_is_read_once_and_again_when_it_changes(tmp_path):
+    from cosim.hexapod.robot import DEFAULT_ROBOT, load_robot
+
+    path = tmp_path / "robot.toml"
+    text = open(DEFAULT_ROBOT, encoding="utf-8").read()
+    path.write_text(text, encoding="utf-8")
+    first = load_robot(str(path))
+    assert load_robot(str(path)) is first
+    # Another body mass, written as a new file renamed over the old one.
+    import tomllib
+
+    mass = tomllib.loads(text)["body"]["mass"]
+    changed = text.replace(f"mass = {mass}", f"mass = {mass + 1.25}", 1)
+    assert changed != text
+    (tmp_path / "new.toml").write_text(changed, encoding="utf-8")
+    os.replace(tmp_path / "new.toml", path)
+    assert load_robot(str(path)).body_mass == pytest.approx(first.body_mass + 1.25, abs=1e-12)
