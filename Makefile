@@ -81,12 +81,12 @@ fmu: $(FMUS) $(FMUS2)
 
 # One rule builds them all, each from its MODEL.<fmu> (fmus/fmus.mk).
 # Order-only on the set-up: a new pin updates .venv but does not rebuild the FMUs.
-$(FMUS): $(MODELICA_SRC) fmus/build_fmu.py | $(STAMP)
-	$(PY) fmus/build_fmu.py --model $(MODEL.$@) --out $@
+$(FMUS): $(MODELICA_SRC) fmus/build_fmu.py fmus/fmus.mk | $(STAMP)
+	$(PY) fmus/build_fmu.py --model $(MODEL.$@) --integrator $(INTEGRATOR.$@) --out $@
 
 # The FMI 2.0 builds: rumoca's fmi2 output repaired (fmus/fmi2_repair.py, docs/exchange.md) and checked.
-$(FMUS2): $(MODELICA_SRC) fmus/build_fmu.py fmus/fmi2_repair.py cosim/exchange/libcosim.py | $(STAMP)
-	$(PY) fmus/build_fmu.py --model $(MODEL.$@) --fmi 2 --out $@
+$(FMUS2): $(MODELICA_SRC) fmus/build_fmu.py fmus/fmus.mk fmus/fmi2_repair.py cosim/exchange/libcosim.py | $(STAMP)
+	$(PY) fmus/build_fmu.py --model $(MODEL.$@) --integrator $(INTEGRATOR.$@) --fmi 2 --out $@
 
 ssp: $(STROKE_SSP) $(TRIPOD_SSP) $(STROKE_SSP2) $(TRIPOD_SSP2)
 
@@ -144,7 +144,7 @@ report: $(STAMP) $(LEG_FMU) $(DYN_FMU) $(THREE_JS)
 design: $(STAMP) $(DYN_FMU)
 	$(PY) -m cosim design --fmu $(DYN_FMU) --out reports/design
 
-bench: $(STAMP) $(LEG_FMU) $(BENCH_C) $(THREE_JS)
+bench: $(STAMP) $(LEG_FMU) fmus/HexapodRobotDynamic.fmu $(BENCH_C) $(THREE_JS)
 	$(PY) bench/run_bench.py --fmu $(LEG_FMU) --c-loop $(BENCH_C) --out $(BENCH_OUT) $(BENCH_ARGS)
 	$(PY) bench/sweep_bench.py --fmu $(LEG_FMU) --json $(BENCH_OUT)/sweep_bench.json $(filter --quick,$(BENCH_ARGS))
 

@@ -10,6 +10,8 @@ On one FMU, with one communication step and one duration, it measures
 3. bench/c_loop.c, the master's loop in C through the FMI 3 C API: us per step;
 4. whole commands: make fmu (after touching a .mo file), make simulate,
    make report (skipped, with a note, while the Makefile has no such rule);
+5. the tripod walk's real-time factor (simulated s per wall s), the kinematic
+   body beside the dynamic one, both with the compiled engine (bench/robot_bench.py);
 
 plus where the master's step time goes (each call timed alone, and a
 cProfile run) and the peak memory of a 60 s run at 1 ms. Each figure is
@@ -40,6 +42,7 @@ import commands  # noqa: E402
 import compiled_bench  # noqa: E402
 import loops  # noqa: E402
 import numpy as np  # noqa: E402
+import robot_bench  # noqa: E402
 import viewer_bench  # noqa: E402
 
 from cosim.app.cli import guarded  # noqa: E402
@@ -50,8 +53,10 @@ from cosim.errors import CosimError  # noqa: E402
 from cosim.fmi import leg_fmu
 
 #: Settings of a full run and of --quick.
-FULL = {"duration": 6.0, "repeats": 7, "command_repeats": 3, "memory_duration": 60.0, "calls": 5000}
-QUICK = {"duration": 0.2, "repeats": 2, "command_repeats": 1, "memory_duration": 2.0, "calls": 200}
+FULL = {"duration": 6.0, "repeats": 7, "command_repeats": 3, "memory_duration": 60.0, "calls": 5000,
+        "walk_cycles": 3, "walk_repeats": 3}
+QUICK = {"duration": 0.2, "repeats": 2, "command_repeats": 1, "memory_duration": 2.0, "calls": 200,
+         "walk_cycles": 1, "walk_repeats": 1}
 
 
 def stats(samples):
@@ -240,6 +245,8 @@ def report_text(data):
             f"{m.get('controller_python_lists_mib', 0.0):.1f} MiB, "
             f"its per-step log as numpy arrays {m.get('controller_log_arrays_mib', 0.0):.1f} MiB")
     lines += [""] + viewer_bench.lines(data["viewer"], stats, _fmt)
+    if "realtime" in data:
+        lines += [""] + robot_bench.lines(data["realtime"], stats, _fmt)
     lines += ["", "where one master step goes (each operation timed alone, us per call):"]
     costs = data["call_costs_us"]
     for name, us in costs.items():
@@ -332,6 +339,8 @@ def _run(argv=None):
     data["memory"] = measure_memory(args.fmu, args.step, cfg["memory_duration"])
     log("bench: the 3D viewer page of the 3-cycle tripod walk")
     data["viewer"] = viewer_bench.measure_viewer(args.fmu, cfg["command_repeats"], log)
+    log("bench: the tripod walk's real-time factor, kinematic and dynamic body")
+    data["realtime"] = robot_bench.measure_realtime(args.fmu, cfg["walk_repeats"], cfg["walk_cycles"], log)
     if args.no_commands:
         data["commands"] = {n: {"samples_s": [], "skipped": "--no-commands"} for n in commands.COMMANDS}
     else:
@@ -363,6 +372,8 @@ def _run(argv=None):
         "peak_rss_mib": data["memory"].get("peak_rss_mib"),
         "walk_page_mb": data["viewer"].get("page_mb"),
         "walk_page_first_frame_s": stats(data["viewer"].get("first_frame_s", []))["median"],
+        "walk_kinematic_realtime": stats(data["realtime"]["kinematic"]["realtime"])["median"],
+        "walk_dynamic_realtime": stats(data["realtime"]["dynamic"]["realtime"])["median"],
         "master_setup_s": _setup_s(L["master_total_s"], L["master"], L["n_steps"]),
         "fmpy_setup_s": _setup_s(L["fmpy_total_s"], L["fmpy"], L["n_steps"]),
     }
@@ -378,7 +389,7 @@ def _run(argv=None):
         "quick": bool(args.quick),
         "scenario": "step_cycle: 40 mm stance stroke at 20 mm/s, 20 mm swing lift in 1 s, repeated",
         "units": "us per communication step for *_us_per_step; s for make_*_s and *_first_frame_s; MiB for "
-                 "peak_rss_mib; MB (1e6 bytes) for walk_page_mb",
+                 "peak_rss_mib; MB (1e6 bytes) for walk_page_mb; simulated s per wall s for *_realtime",
         "python": platform.python_version(),
         "numpy": np.__version__,
         "fmpy": fmpy.__version__,

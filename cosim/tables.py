@@ -306,12 +306,15 @@ class FMU:
     """One FMU that ``make fmu`` builds: ``fmus/<name>.fmu`` (FMI 3.0) and ``fmus/fmi2/<name>.fmu`` (FMI 2.0).
 
     ``fmi2`` False: rumoca cannot emit the model as FMI 2.0 (docs/exchange.md says why).
+    ``integrator``: its Co-Simulation step's integrator (fmus/build_fmu.py ``--integrator``): ``"rk45"``,
+    rumoca's adaptive Dormand-Prince, or ``"rk4:H"``, fixed-step RK4 of at most H s.
     """
 
     name: str
     model: str
     description: str
     fmi2: bool = True
+    integrator: str = "rk45"
 
     @property
     def path(self):
@@ -334,11 +337,14 @@ FMUS = (
     FMU("HexapodLegGait", "HexapodLeg.Gait", "the hexapod's walk plan: six legs' foot targets as functions of time"),
     FMU("HexapodLegClosedController", "HexapodLeg.ClosedController",
         "the closed-loop resolved-rate controller (damped, speed-limited)"),
-    # FMI 3 only: its stiff contact needs the FMI 3 step's adaptive integrator, and the FMI 2 build would double
-    # the longest compile of the list (about a minute) for no importer that needs it.
+    # FMI 3 only: the FMI 2 build would double the longest compile of the list (about a minute) for no importer
+    # that needs it. Adaptive: a stance foot's regularised friction is a stiff damper (mu f_n / v_eps, about
+    # 5000 N s/m on the foot's small effective mass), so fixed-step RK4 is unstable above about 0.05 ms (its
+    # friction chatters: 17-36 % torque error at 0.1-0.5 ms) and costs as much as the adaptive step below
+    # it (the figures: docs/hexapod.md, the bound: tests/test_robot_dynamic.py).
     FMU("HexapodRobotDynamic", "HexapodLeg.RobotDynamic",
         "the whole hexapod with its own physics: free body, six dynamic legs, foot-ground contact with friction",
-        fmi2=False),
+        fmi2=False, integrator="rk45"),
 )
 
 

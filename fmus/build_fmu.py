@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import glob
+import math
 import os
 import shutil
 import subprocess
@@ -37,7 +38,26 @@ def fail(message):
     sys.exit(2)
 
 
-def build(model, out, package=DEFAULT_PACKAGE, build_root=os.path.join(HERE, "build"), fmi=3):
+def integrator_cflags(integrator):
+    """The C compiler flags that select rumoca's Co-Simulation integrator ``integrator``.
+
+    ``"rk45"``: its adaptive Dormand-Prince step (abs tol 1e-7), rumoca's default. ``"rk4:H"``: classic fixed-step
+    RK4 with steps of at most H s inside each communication step (``RUMOCA_FMI3_COSIM_FIXED_RK4``), for models
+    whose stiff, smooth parts (regularised friction) drive the adaptive step far below what accuracy needs.
+    """
+    if integrator == "rk45":
+        return ""
+    kind, _, h = integrator.partition(":")
+    try:
+        step = float(h)
+    except ValueError:
+        step = float("nan")
+    if kind != "rk4" or not step > 0.0 or not math.isfinite(step):
+        fail(f"--integrator {integrator!r} is not 'rk45' or 'rk4:H' with a step H > 0 in s, e.g. rk4:0.00025")
+    return f" -DRUMOCA_FMI3_COSIM_FIXED_RK4 -DRUMOCA_FMI3_COSIM_RK4_MAX_STEP={step!r}"
+
+
+def build(model, out, package=DEFAULT_PACKAGE, build_root=os.path.join(HERE, "build"), fmi=3, integrator="rk45"):
     try:
         import rumoca
     except ImportError:
@@ -69,7 +89,8 @@ def build(model, out, package=DEFAULT_PACKAGE, build_root=os.path.join(HERE, "bu
     script = os.path.join(src_dir, "build.sh")
     if not os.path.isfile(script):
         fail(f"rumoca wrote no build.sh into {src_dir}")
-    proc = subprocess.run(["sh", "build.sh"], cwd=src_dir, capture_output=True, text=True)
+    env = dict(os.environ, CFLAGS=os.environ.get("CFLAGS", "-O2") + integrator_cflags(integrator))
+    proc = subprocess.run(["sh", "build.sh"], cwd=src_dir, capture_output=True, text=True, env=env)
     if proc.returncode != 0:
         tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["(no output)"]
         fail(f"compiling the C sources of {model} failed: {tail[0]} (full log: sh {script})")
@@ -81,7 +102,7 @@ def build(model, out, package=DEFAULT_PACKAGE, build_root=os.path.join(HERE, "bu
     problems = validate_fmu(fmus[0])
     if problems:
         fail(f"the FMU of {model} fails fmpy validation: {problems[0]} (+{len(problems) - 1} more)")
-    checks = "fmpy validation: 0 problems"
+    checks = f"integrator {integrator}; fmpy validation: 0 problems"
     if fmi == 2:
         check_fmi2(fmus[0], model)
         checks += "; FMI 2.0.4 rules repaired, FMI Library log clean"
@@ -149,9 +170,15 @@ def main():
     p.add_argument("--out", required=True, help="path of the .fmu to write")
     p.add_argument("--package", default=DEFAULT_PACKAGE, help="package.mo of the Modelica package")
     p.add_argument("--fmi", type=int, choices=(2, 3), default=3, help="FMI version, 3 (default) or 2")
+    p.add_argument("--integrator", default="rk45",
+                   help="Co-Simulation integrator: rk45 (adaptive, default) or rk4:H (fixed RK4, step H s)")
+    p.add_argument("--build-root", default=os.path.join(HERE, "build"),
+                   help="directory for the generated sources (default fmus/build)")
     args = p.parse_args()
+    integrator_cflags(args.integrator)  # a bad value fails before rumoca runs
     try:
-        build(args.model, args.out, args.package, fmi=args.fmi)
+        build(args.model, args.out, args.package, build_root=args.build_root, fmi=args.fmi,
+              integrator=args.integrator)
     except KeyboardInterrupt:
         print("build_fmu: error: interrupted; the previous FMU, if any, is unchanged", file=sys.stderr)
         sys.exit(130)

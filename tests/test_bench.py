@@ -5,6 +5,7 @@ import math
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from conftest import ROOT
@@ -57,6 +58,13 @@ def test_bench_json_has_every_entry(bench):
     assert data["ratio_six_legs_one_leg"] == pytest.approx(
         data["six_legs_us_per_step"] / data["master_us_per_step"], rel=1e-12)
     assert data["loops"]["compiled_equals_python"] is True
+    # The tripod walk's real-time factors: kinematic and dynamic body in the same run, each the median of its
+    # repeats' simulated over wall seconds.
+    for body in ("kinematic", "dynamic"):
+        entry = data["realtime"][body]
+        assert entry["realtime"] == pytest.approx([s / w for s, w in zip(entry["simulated_s"], entry["wall_s"])])
+        assert data[f"walk_{body}_realtime"] == pytest.approx(float(np.median(entry["realtime"])))
+        assert _positive(data[f"walk_{body}_realtime"])
     # Nothing half-written: the loops' table and figures, and the sweep throughput.
     assert sorted(p.name for p in out.iterdir()) == ["bench.json", "bench.txt", "sweep_bench.json"]
     sweep = json.loads((out / "sweep_bench.json").read_text())

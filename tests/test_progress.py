@@ -81,8 +81,8 @@ def test_lines_go_to_stdout_above_the_bar(monkeypatch, capsys):
 
 def _walk(stderr, *args):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    # The Python loop: slow enough (a few seconds) that the bar, shown after one second, appears.
-    cmd = [sys.executable, "-m", "cosim", "walk", "--cycles", "3", "--no-plot", "--engine", "python", *args]
+    # The Python loop over six cycles: slow enough (a few seconds) that the bar, shown after one second, appears.
+    cmd = [sys.executable, "-m", "cosim", "walk", "--cycles", "6", "--no-plot", "--engine", "python", *args]
     return subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=stderr, stdin=subprocess.DEVNULL)
 
 
@@ -102,15 +102,16 @@ def test_a_walk_shows_its_steps_on_a_terminal_only(tmp_path):
     os.close(master)
     on_tty = "".join(chunks)
     assert proc.returncode == 0, on_tty
-    assert "/8000 " in on_tty and "step" in on_tty  # 3 cycles of 8/3 s at 1 ms
+    assert "/16000 " in on_tty and "step" in on_tty, on_tty[-2000:]  # 6 cycles of 8/3 s at 1 ms
     piped = _walk(subprocess.PIPE, "--out", tmp_path / "pipe")
     out, err = piped.communicate(timeout=300)
-    assert piped.returncode == 0 and err == b""
+    assert piped.returncode == 0 and err == b"", err.decode()[-2000:]
     quiet_tty_master, quiet_slave = _pty()
     proc = _walk(quiet_slave, "--out", tmp_path / "quiet", "--quiet")
     os.close(quiet_slave)
     proc.communicate(timeout=300)
-    assert _drain(quiet_tty_master, timeout=1) == ""
+    quiet = _drain(quiet_tty_master, timeout=1)
+    assert quiet == "", quiet[-2000:]
     os.close(quiet_tty_master)
 
 

@@ -413,3 +413,131 @@ def test_the_posture_loop_shifts_the_feet_against_the_error():
     loop.update((0.10, 0.0, 0.01), (0.10, 0.0, 0.0))  # pitch wanted more positive (nose down): raise the front feet
     shift = loop.foot_shift(feet)
     assert shift[0] > 0 > shift[2]
+
+
+# -- the integrator and the loop's speed-ups -----------------------------------------------------------------------
+
+def test_the_shipped_integrator_matches_a_tight_reference_standing(robot_fmu):
+    """Co-Simulation as shipped against the FMU's own equations integrated by scipy (DOP853, rtol 1e-10).
+
+    Standing on friction from the start pose (the contact compresses, the servos take the load): the stance
+    feet's friction is the stiffest part of the model. The bound fails a fixed-step RK4 of 0.1 ms or more
+    (its friction chatters: tangential forces 0.7 N and more off, torques 0.4 % to 8 %; docs/hexapod.md).
+    """
+    from scipy.integrate import solve_ivp
+
+    names = F_NAMES + TAU_NAMES + list(db.BODY_POSITION + db.BODY_ANGLES)
+    n = 300  # 1 ms steps: the drop onto the contact and the load taken up, the stiffest part of standing
+    me = ModelExchange(robot_fmu)
+    try:
+        sol = solve_ivp(lambda t, x: me.derivatives(x, np.zeros(18)), (0.0, n * 1e-3), me.state(), method="DOP853",
+                        rtol=1e-10, atol=1e-12, t_eval=np.arange(1, n + 1) * 1e-3)
+        assert sol.success
+        ref = []
+        for x in sol.y.T:
+            me.derivatives(x, np.zeros(18))
+            ref.append(list(me.get(names).values()))
+    finally:
+        me.close()
+    ref = np.array(ref)
+    with CoSimulationFMU(robot_fmu, instance_name="stand") as fmu:
+        step, read, t, got = fmu.stepper(), fmu.reader(names), 0.0, []
+        for _ in range(n):
+            step(t, 1e-3)
+            t += 1e-3
+            got.append(read())
+    got = np.array(got)
+    forces, torques, pose = slice(0, 18), slice(18, 36), slice(36, 39)
+    assert np.abs(got[:, forces] - ref[:, forces]).max() < 1e-2  # N, of 3.9 N per foot
+    assert np.abs(got[:, torques] - ref[:, torques]).max() < 1e-4 * np.abs(ref[:, torques]).max()
+    assert np.abs(got[:, pose] - ref[:, pose]).max() < 1e-6  # m
+
+
+def test_every_fmu_names_an_integrator_build_fmu_accepts():
+    import subprocess
+    import sys
+
+    from conftest import ROOT
+
+    sys.path.insert(0, str(ROOT / "fmus"))
+    import build_fmu
+
+    mk = (ROOT / "fmus" / "fmus.mk").read_text()
+    for f in tables.FMUS:
+        build_fmu.integrator_cflags(f.integrator)  # exits on a bad one
+        assert f"INTEGRATOR.{f.path} := {f.integrator}\n" in mk
+    assert build_fmu.integrator_cflags("rk45") == ""
+    flags = build_fmu.integrator_cflags("rk4:0.00025").split()
+    assert flags == ["-DRUMOCA_FMI3_COSIM_FIXED_RK4", "-DRUMOCA_FMI3_COSIM_RK4_MAX_STEP=0.00025"]
+    for bad in ("rk4:0", "rk4:-1", "rk4:x", "euler", "rk4:inf"):
+        proc = subprocess.run([sys.executable, str(ROOT / "fmus" / "build_fmu.py"), "--model", "HexapodLeg.Leg",
+                               "--out", "unused.fmu", "--integrator", bad], capture_output=True, text=True)
+        assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1 and "--integrator" in proc.stderr
+
+
+def test_the_loops_leg_kinematics_are_the_dh_chains():
+    from cosim.hexapod.dynamic_walk import feet_in_leg_frames, leg_frame_origins
+    from cosim.leg import kinematics
+    from cosim.leg.description import STUDY_LEG
+
+    rng = np.random.default_rng(7)
+    Q = rng.uniform(-2.5, 2.5, (40, 3))
+    lengths = rng.uniform(0.03, 0.2, (40, 3))
+    expected = np.array([kinematics.frame_origins(q, STUDY_LEG.replace(lengths=tuple(L)))
+                         for q, L in zip(Q, lengths)])  # the 4x4 DH products
+    np.testing.assert_allclose(leg_frame_origins(Q, lengths), expected, atol=1e-15)
+    np.testing.assert_allclose(feet_in_leg_frames(Q, lengths), expected[:, 3], atol=1e-15)
+
+
+class IntegratingPlant:
+    """A stand-in robot: the joints integrate their commands, the body stands still at its start pose."""
+
+    def __init__(self, start):
+        from cosim.hexapod.dynamic_walk import READ
+
+        self.col = {n: k for k, n in enumerate(READ)}
+        self.y = np.zeros(len(READ))
+        for n, c in zip(db.BODY_POSITION, "xyz"):
+            self.y[self.col[n]] = start[f"{c}_b"]
+        for n, (i, j) in zip(Q_NAMES, [(i, j) for i in range(1, 7) for j in JOINT_NAMES]):
+            self.y[self.col[n]] = start[f"l{i}_{j}.phi"]
+        self.iq = [self.col[n] for n in Q_NAMES]
+        self.u = np.zeros(18)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def read(self):
+        return self.y.copy()
+
+    def write(self, commands):
+        self.u = np.asarray(commands, dtype=float)
+
+    def step(self, t, h):
+        self.y[self.iq] += h * self.u
+
+    def stall_torques(self):
+        return [1.0, 1.0, 1.0]
+
+    def total_mass(self):
+        return 2.0
+
+
+def test_the_compiled_law_gives_the_python_laws_commands(robot_fmu):
+    """engine="compiled" (the C law, cosim/engine/native) and "python" command the same, bit for bit."""
+    from cosim.hexapod import dynamic_walk, gait
+
+    runs = {engine: dynamic_walk.walk_dynamic(ROBOT, gait.GAITS["tripod"], gait.WalkCommand(cycles=1), robot_fmu,
+                                              settle=0.05, plant=IntegratingPlant, engine=engine)
+            for engine in ("compiled", "python")}
+    a, b = runs["compiled"], runs["python"]
+    assert (a.meta["engine"], b.meta["engine"]) == ("compiled", "python")
+    assert np.ptp(a.q, axis=1).max() > 0.1  # the legs walked (rad)
+    assert np.array_equal(a.qdot_cmd, b.qdot_cmd)
+    assert a.meta["controller_reports"] == b.meta["controller_reports"]
+    for oa, ob in zip(a.outputs, b.outputs):
+        for k in (k for k in ob if k.startswith("ctrl_")):
+            np.testing.assert_allclose(oa[k], ob[k], rtol=0, atol=1e-15)  # C's hypot may round differently

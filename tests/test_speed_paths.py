@@ -3,8 +3,10 @@
 Each vectorised path is held to the scalar function that stays its
 documented reference, computed here row by row: the determinant of J_v,
 the reach and joint-limit checks of a foot path, the stability margin, the
-weight on the stance feet, the body transforms and the links' centres of
-mass, on the stroke, the step cycle, a tripod walk and a dynamic walk; and
+weight on the stance feet (and the dynamic leg's share of it in its own
+frame), the body transforms and the links' centres of mass, on the stroke,
+the step cycle, a tripod walk and a dynamic walk; the walk plan's stance
+and foot targets sample by sample, in three gaits; and
 the summaries built from the reference rows equal the runs' own to 1e-12.
 The model-description and SHA-256 caches are checked against re-reading
 the file.
@@ -196,6 +198,12 @@ def test_walk_results_equal_the_per_point_reference(leg_fmu, dyn_fmu, which, mon
     close(res.forces, forces, "forces")
     # The weight is carried and balanced: an independent check of the reference itself.
     assert np.allclose(forces[:, :, 2].sum(axis=0), seen["weight"], rtol=1e-12)
+    for i, (rl, ch) in enumerate(zip(robot.legs, seen["channels"])):
+        if which == "dynamic":  # the forces the dynamic leg is given, in its base frame
+            f_leg = np.array([(plan.body_T[k] @ rl.mount.transform())[:3, :3].T @ res.forces[i, k] for k in rows])
+            close(ch.schedule_values[rows], f_leg, f"foot force in leg {i + 1}'s frame")
+        else:
+            assert ch.schedule_values is None
 
     r = walk_robot(spec)
     plan = gait.plan_walk(r, gait.gait(spec.gait, r), spec.walk_command(), spec.step)
@@ -211,6 +219,60 @@ def test_walk_results_equal_the_per_point_reference(leg_fmu, dyn_fmu, which, mon
 
     reference = walk_mod.WalkResults(**{**vars(res), "margin": margin, "forces": forces})
     close(res.summary(), reference.summary(), "summary")
+
+
+def _plan_reference(robot, g, command, step, plan):
+    """The walk plan's stance and foot targets sample by sample, from gait.py's rules (its module docstring)."""
+    T, T_walk, duty = plan.cycle_time, plan.walk_time, g.duty
+    eps = 1e-9 * step
+
+    def neutral(i, t):
+        x, y, psi = (float(np.reshape(v, -1)[0]) for v in gait.walking_frame(np.array([t]), command, T_walk, T))
+        nx, ny = robot.legs[i].neutral
+        return np.array([x + math.cos(psi) * nx - math.sin(psi) * ny, y + math.sin(psi) * nx + math.cos(psi) * ny, 0.0])
+
+    stance = np.ones((len(plan.time), 6), dtype=bool)
+    foot = np.empty((6, len(plan.time), 3))
+    for i, off in enumerate(g.offsets):
+        swings = []  # (lift-off, touch-down, leaving from, landing on)
+        for k in range(-1, int(T_walk / T) + 3):
+            lift, touch = (k + duty - off) * T, (k + 1 - off) * T
+            if touch <= 0 or lift >= T_walk - 1e-12 or (lift < 0 and touch < 0.5 * (1 - duty) * T):
+                continue
+            start = swings[-1][3] if swings else neutral(i, 0.0)
+            swings.append((max(lift, 0.0), touch, start, neutral(i, min(touch + 0.5 * duty * T, T_walk))))
+        for n, t in enumerate(plan.time):
+            foot[i, n] = neutral(i, 0.0)
+            for lift, touch, p, q in swings:
+                if lift - eps <= t < touch - eps:
+                    u = (t - lift) / (touch - lift)
+                    m = u ** 3 * (10 - 15 * u + 6 * u ** 2)
+                    foot[i, n] = [p[0] + m * (q[0] - p[0]), p[1] + m * (q[1] - p[1]),
+                                  command.step_height * 64 * u ** 3 * (1 - u) ** 3]
+                    stance[n, i] = False
+                elif t >= touch - eps:
+                    foot[i, n] = q
+    foot_leg = np.array([[(np.linalg.inv(plan.body_T[n] @ rl.mount.transform()) @ np.append(foot[i, n], 1.0))[:3]
+                          for n in range(len(plan.time))] for i, rl in enumerate(robot.legs)])
+    return stance, foot, foot_leg
+
+
+@pytest.mark.parametrize("name, command", [
+    ("tripod", gait.WalkCommand(cycles=2.0)),
+    ("ripple", gait.WalkCommand(cycles=1.5, yaw_rate=0.1, heading=0.3, shift=(0.004, -0.002, 0.003), yaw=0.05)),
+    ("wave", gait.WalkCommand(distance=0.05, roll=0.02, pitch=-0.03)),
+])
+def test_the_plan_equals_the_per_sample_reference(name, command):
+    r = walk_robot(specs.WalkSpec())
+    g = gait.gait(name, r)
+    plan = gait.plan_walk(r, g, command, 2e-3)
+    stance, foot, foot_leg = _plan_reference(r, g, command, 2e-3, plan)
+    assert np.array_equal(plan.stance, stance)
+    assert (~stance).any(axis=0).all()  # every leg swings
+    close(plan.foot_world, foot, "foot targets, world")
+    close(plan.foot_leg, foot_leg, "foot targets, leg frames")
+    chord = np.concatenate([np.diff(foot_leg, axis=1) / 2e-3, np.zeros((6, 1, 3))], axis=1)
+    close(plan.foot_leg_velocity, chord, "foot target velocity")
 
 
 def test_margins_and_forces_equal_the_reference_on_awkward_stances():

@@ -18,13 +18,15 @@ Units: SI inside (m, rad, s, kg, N).
 
 from __future__ import annotations
 
+import ctypes
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from cosim import tables
-from cosim.engine import master
+from cosim.engine import compiled, master
 from cosim.engine.results import file_sha256
 from cosim.fmi.fmu import CoSimulationFMU
 from cosim.hexapod import dynamic_body as db
@@ -33,7 +35,6 @@ from cosim.hexapod.gait import plan_walk
 from cosim.hexapod.posture import PostureLoop, design_posture_gains
 from cosim.hexapod.stability import stability_margins
 from cosim.hexapod.walk import WalkResults
-from cosim.leg import kinematics
 
 #: The standing time before the plan starts, s: the contact and the servos' integrators settle in it.
 SETTLE_S = 0.5
@@ -284,9 +285,94 @@ def longest_run(flags):
     return int((edges[1::2] - edges[0::2]).max())
 
 
+def leg_frame_origins(Q, lengths):
+    """Origins of a leg's four DH frames in its base frame, for many legs and configurations at once.
+
+    The leg's DH table (:func:`cosim.leg.kinematics.dh_table`: alpha = -pi/2, 0, 0; no offsets) written
+    out: the hip turns the leg's plane by theta_1, knee and ankle fold it, so the origins are
+    ``(r c_1, r s_1, z)`` with ``r = L1 + L2 c_2 + L3 c_23`` and ``z = -(L2 s_2 + L3 s_23)``, built up link by
+    link. The loop calls it every step for the six feet: one numpy expression instead of six chains of
+    4x4 products.
+
+    Parameters
+    ----------
+    Q : array_like, shape (..., 3)
+        Joint angles, rad.
+    lengths : array_like, shape (..., 3)
+        Link lengths L1, L2, L3, m (broadcast against ``Q``).
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 3)
+        The origins t_0..t_3, m.
+    """
+    Q = np.asarray(Q, dtype=float)
+    L = np.broadcast_to(np.asarray(lengths, dtype=float), Q.shape)
+    t1, t2, t23 = Q[..., 0], Q[..., 1], Q[..., 1] + Q[..., 2]
+    r = np.stack([np.zeros_like(t1), L[..., 0], L[..., 0] + L[..., 1] * np.cos(t2),
+                  L[..., 0] + L[..., 1] * np.cos(t2) + L[..., 2] * np.cos(t23)], axis=-1)
+    z = np.stack([np.zeros_like(t1), np.zeros_like(t1), -L[..., 1] * np.sin(t2),
+                  -L[..., 1] * np.sin(t2) - L[..., 2] * np.sin(t23)], axis=-1)
+    return np.stack([r * np.cos(t1)[..., None], r * np.sin(t1)[..., None], z], axis=-1)
+
+
+def feet_in_leg_frames(Q, lengths):
+    """The feet of :func:`leg_frame_origins` alone (its t_3), shape (n, 3), m, for ``Q`` and ``lengths`` (n, 3).
+
+    The same formula in fewer numpy calls: the loop runs it every step.
+    """
+    angles = Q.copy()
+    angles[:, 2] += Q[:, 1]
+    c, s = np.cos(angles), np.sin(angles)
+    r = lengths[:, 0] + lengths[:, 1] * c[:, 1] + lengths[:, 2] * c[:, 2]
+    return np.column_stack([r * c[:, 0], r * s[:, 0], -(lengths[:, 1] * s[:, 1] + lengths[:, 2] * s[:, 2])])
+
+
+class NativeClosedLaws:
+    """The six legs' closed law in C (:mod:`cosim.engine.compiled`, the same arithmetic as the Python law).
+
+    One ctypes call per leg on preallocated rows, with no per-call conversion: the Python law's scalar
+    arithmetic was most of the dynamic walk's loop. Built by :meth:`of`, which says None when the
+    controllers are not the plain closed law or no C compiler is at hand (the loop then calls them).
+    """
+
+    def __init__(self, params):
+        lib = compiled.load()
+        self.params = np.ascontiguousarray(params, dtype=float)  # (6, 18)
+        n = len(self.params)
+        self.q, self.x, self.x_d, self.v_d, self.qdot = (np.zeros((n, 3)) for _ in range(5))
+        self.diag = np.zeros((n, compiled.N_DIAG))
+        arrays = (self.q, self.x, self.x_d, self.v_d, self.params, self.qdot, self.diag)
+        pointers = [[ctypes.cast(a.ctypes.data + i * a.strides[0], ctypes.POINTER(ctypes.c_double))
+                     for a in arrays] for i in range(n)]
+        fn = lib.cosim_closed_command
+        self._calls = [functools.partial(fn, *row) for row in pointers]
+
+    @classmethod
+    def of(cls, controllers):
+        """The compiled law of ``controllers`` (all closed), or None when they must run in Python."""
+        try:
+            specs = [compiled.controller_spec(c) for c in controllers]
+            if any(kind != "closed" for kind, _ in specs):
+                return None
+            return cls([p for _, p in specs])
+        except compiled.NativeError:
+            return None
+
+    def __call__(self, q, x, x_d, v_d):
+        """Joint speeds (n, 3) for the legs' angles, feet, targets and target velocities (n, 3 each).
+
+        The diagnostics are left in :attr:`diag` (n, 5), :data:`cosim.tables.CLOSED_DIAGNOSTICS` per leg.
+        """
+        self.q[:], self.x[:], self.x_d[:], self.v_d[:] = q, x, x_d, v_d
+        for call in self._calls:
+            call()
+        return self.qdot.copy()
+
+
 def walk_dynamic(robot, g, command, fmu_path, step=1e-3, controller="closed", progress=None, start_values=None,
                  ground=Ground(), payload_kg=0.0, payload_at=(0.0, 0.0, 0.0), posture=True, settle=SETTLE_S,
-                 plant=None):
+                 plant=None, engine="compiled"):
     """Co-simulate the hexapod walking with its own physics (one instance of the dynamic robot FMU).
 
     Parameters
@@ -314,6 +400,8 @@ def walk_dynamic(robot, g, command, fmu_path, step=1e-3, controller="closed", pr
         Standing time before the plan starts, s.
     plant : callable (start values) -> plant, optional
         The robot to walk (see :class:`FMUPlant`); default the FMU at ``fmu_path``.
+    engine : {"compiled", "python"}
+        Where the closed controllers' law runs: in C (:class:`NativeClosedLaws`, when it can) or in Python.
 
     Returns
     -------
@@ -337,11 +425,18 @@ def walk_dynamic(robot, g, command, fmu_path, step=1e-3, controller="closed", pr
     corrections = np.zeros((n1, 3))
     # The planned feet in the body frame (for the posture loop's lever arms).
     feet_body = np.stack([rl.leg_to_body(plan.foot_leg[i]) for i, rl in enumerate(robot.legs)])
+    foot_plan = np.stack([plan.foot_leg[i] for i in range(6)])  # (6, N, 3), leg frames
+    foot_plan_velocity = np.stack([plan.foot_leg_velocity[i] for i in range(6)])
+    lengths = np.array([leg.lengths for leg in legs])  # (6, 3)
+    iz = [col["body_z"], col["body_roll"], col["body_pitch"]]
+    zero_shift = np.zeros(6)
     n_settle = int(round(settle / step))
     for c in controllers:
         c.reset(n1)
     for c in settlers:
         c.reset(n_settle + 1)
+    native = NativeClosedLaws.of(controllers) if engine == "compiled" else None
+    diagnostics = np.empty((n1, 6, compiled.N_DIAG))
     bar = progress(n_settle + n1 - 1) if progress is not None else None
     plant = FMUPlant(fmu_path, start) if plant is None else plant(start)
     with plant:
@@ -350,15 +445,20 @@ def walk_dynamic(robot, g, command, fmu_path, step=1e-3, controller="closed", pr
 
         def command_at(k, t, y, ctrl):
             if posture:
-                loop.update(plan.body[k, [2, 3, 4]], y[[col["body_z"], col["body_roll"], col["body_pitch"]]])
-            shift = loop.foot_shift(feet_body[:, k]) if posture else np.zeros(6)
-            out = np.empty((6, 3))
-            for i, leg in enumerate(legs):
-                q = y[iq[i]]
-                target = plan.foot_leg[i][k] + np.array([0.0, 0.0, shift[i]])
-                out[i] = ctrl[i](t, q, kinematics.foot_position(q, leg), target, plan.foot_leg_velocity[i][k])
-                targets[i, k] = target
-            return out
+                loop.update(plan.body[k, 2:5], y[iz])
+            shift = loop.foot_shift(feet_body[:, k]) if posture else zero_shift
+            q = y[iq]  # (6, 3)
+            feet = feet_in_leg_frames(q, lengths)
+            target = foot_plan[:, k].copy()
+            target[:, 2] += shift
+            targets[:, k] = target
+            velocity = foot_plan_velocity[:, k]
+            if native is not None:
+                out = native(q, feet, target, velocity)
+                if ctrl is controllers:
+                    diagnostics[k] = native.diag
+                return out
+            return np.array([ctrl[i](t, q[i], feet[i], target[i], velocity[i]) for i in range(6)])
 
         for _ in range(n_settle):
             y = read()
@@ -379,13 +479,17 @@ def walk_dynamic(robot, g, command, fmu_path, step=1e-3, controller="closed", pr
             t_fmu += step
             if bar is not None:
                 bar.update(1)
+        if native is not None:
+            for i, c in enumerate(controllers):
+                c.record(plan.time, diagnostics[:, i])
         stall = plant.stall_torques()
         mass = plant.total_mass()
     if bar is not None:
         bar.close()
     return _results(robot, plan, legs, controllers, Y, col, U, targets, corrections, fmu_path, step, gains,
                     dict(ground=ground, payload_kg=payload_kg, payload_at=payload_at, posture=posture,
-                         settle=settle, stall=stall, mass=mass))
+                         settle=settle, stall=stall, mass=mass,
+                         engine="compiled" if native is not None else "python"))
 
 
 def _results(robot, plan, legs, controllers, Y, col, U, targets, corrections, fmu_path, step, gains, setting):
@@ -397,7 +501,7 @@ def _results(robot, plan, legs, controllers, Y, col, U, targets, corrections, fm
     joints = np.empty((6, n1, 4, 3))
     foot_des = np.empty((6, n1, 3))
     for i, rl in enumerate(robot.legs):
-        origins = np.array([kinematics.frame_origins(qk, rl.leg) for qk in q[i]])  # (N, 4, 3), leg frame
+        origins = leg_frame_origins(q[i], rl.leg.lengths)  # (N, 4, 3), leg frame
         joints[i] = np.einsum("kij,kmj->kmi", R, rl.leg_to_body(origins)) + t[:, None, :]
         foot_des[i] = np.einsum("kij,kj->ki", R, rl.leg_to_body(targets[i])) + t
     foot = np.stack([Y[:, [col[f"leg{i}_foot_{c}"] for c in "xyz"]] for i in range(1, 7)])
@@ -427,6 +531,7 @@ def _results(robot, plan, legs, controllers, Y, col, U, targets, corrections, fm
         "walk_time_s": plan.walk_time,
         "plan": plan.info,
         "controller": controllers[0].name,
+        "engine": setting["engine"],  # where the closed law ran (the plant is the FMU either way)
         "controller_reports": reports,
         "step": float(step),
         "fmu": str(fmu_path),

@@ -398,20 +398,19 @@ def plan_walk(robot, g, command, step):
 
     # Every foothold at once: leg i starts on its neutral point at t = 0, and each swing lands on the
     # neutral point carried to the middle of the coming stance (or to the walk's end).
-    hold_t = np.array([[0.0] + [min(t_touch + 0.5 * g.duty * T, T_walk) for _, t_touch in legs] for legs in swings],
-                      dtype=object)
-    flat_t = np.concatenate([np.asarray(h, dtype=float) for h in hold_t])
+    flat_t = np.array([t for legs in swings
+                       for t in [0.0] + [min(t_touch + 0.5 * g.duty * T, T_walk) for _, t_touch in legs]])
     hx, hy, hpsi = (np.broadcast_to(v, flat_t.shape) for v in frame_at(flat_t))
     hc, hs = np.cos(hpsi), np.sin(hpsi)
     holds, k = [], 0
     for i, legs in enumerate(swings):
         nx, ny = robot.legs[i].neutral
-        m = len(legs) + 1
-        pts = np.zeros((m, 3))
-        pts[:, 0] = hx[k:k + m] + hc[k:k + m] * nx - hs[k:k + m] * ny
-        pts[:, 1] = hy[k:k + m] + hs[k:k + m] * nx + hc[k:k + m] * ny
+        r = slice(k, k + len(legs) + 1)
+        pts = np.zeros((len(legs) + 1, 3))
+        pts[:, 0] = hx[r] + hc[r] * nx - hs[r] * ny
+        pts[:, 1] = hy[r] + hs[r] * nx + hc[r] * ny
         holds.append(pts)
-        k += m
+        k = r.stop
 
     eps = 1e-9 * step
     stance = np.ones((n + 1, 6), dtype=bool)
@@ -434,13 +433,17 @@ def plan_walk(robot, g, command, step):
         for j, (a, b) in enumerate(zip(starts, ends)):  # each stance stands on its foothold
             foot_world[i, a:b] = holds[i][j]
 
-    # Targets in each leg's base frame: (T_wb M_i)^-1 p, the body rotation written on components.
+    # Targets in each leg's base frame: (T_wb M_i)^-1 p = M_R^T (R_wb^T (p - t_wb) - M_t), written on
+    # components laid out first (numpy runs along the points; half the time of einsum on 3x3 blocks).
     foot_leg = np.empty_like(foot_world)
-    R_wb, t_wb = body_T[:, :3, :3], body_T[:, :3, 3]
+    R = np.ascontiguousarray(body_T[:, :3, :3].transpose(1, 2, 0))  # (3, 3, n+1)
+    t_wb = np.ascontiguousarray(body_T[:, :3, 3].T)
     for i, rl in enumerate(robot.legs):
-        d = foot_world[i] - t_wb
-        p_body = R_wb[:, 0] * d[:, 0:1] + R_wb[:, 1] * d[:, 1:2] + R_wb[:, 2] * d[:, 2:3]  # R^T d
-        foot_leg[i] = rl.body_to_leg(p_body)
+        d = foot_world[i].T - t_wb
+        M = rl.mount.transform()
+        p_body = [R[0, a] * d[0] + R[1, a] * d[1] + R[2, a] * d[2] - M[a, 3] for a in range(3)]
+        for b in range(3):
+            foot_leg[i, :, b] = M[0, b] * p_body[0] + M[1, b] * p_body[1] + M[2, b] * p_body[2]
     v = np.empty_like(foot_leg)
     v[:, :-1] = np.diff(foot_leg, axis=1) / step
     v[:, -1] = 0.0

@@ -398,9 +398,13 @@ def stance_forces(foot_world, stance, com, weight):
 
 
 def to_leg_frame(robot_leg, body_T, f_world):
-    """Forces (shape (N, 3), world) resolved in the leg's base frame: ``(R_wb R_mount)^T f``."""
-    R = body_T[:, :3, :3] @ robot_leg.mount.transform()[:3, :3]
-    return _rotate(np.swapaxes(R, 1, 2), f_world)
+    """Forces (shape (N, 3), world) resolved in the leg's base frame: ``(R_wb R_mount)^T f``.
+
+    As ``R_mount^T (R_wb^T f)``: the body's rotation on components, the mount's as one (N, 3) x (3, 3)
+    product (a stacked product of 3x3 blocks is many times slower).
+    """
+    f_body = _rotate(np.swapaxes(body_T[:, :3, :3], 1, 2), np.asarray(f_world, dtype=float))
+    return f_body @ robot_leg.mount.transform()[:3, :3]
 
 
 def holding_start_values(fmu, leg, f_leg):

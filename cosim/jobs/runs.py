@@ -83,7 +83,8 @@ def walk_run(spec, pool=None, start_values=None, progress=None, robot=None):
         return dynamic_walk.walk_dynamic(r, gait.gait(spec.gait, r), spec.walk_command(), spec.robot_fmu,
                                          step=spec.step, controller=spec.controller, progress=progress,
                                          start_values=start_values, ground=ground, payload_kg=spec.payload_kg,
-                                         payload_at=spec.payload_at, posture=spec.posture == "on")
+                                         payload_at=spec.payload_at, posture=spec.posture == "on",
+                                         engine=spec.engine)
     return walk.walk(r, gait.gait(spec.gait, r), spec.walk_command(), spec.fmu, step=spec.step,
                      controller=spec.controller, progress=progress, start_values=start_values, pool=pool,
                      engine=spec.engine)

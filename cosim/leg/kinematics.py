@@ -464,7 +464,8 @@ def link_com_positions(Q, leg, rc):
     rc = np.asarray(rc, dtype=float)
     out = np.empty((len(Q), 3, 3))
     for i, (x, y, z, t) in enumerate(_joint_frames(Q, leg)):
-        out[:, i] = (x * rc[i, 0] + y * rc[i, 1] + z * rc[i, 2] + t).T
+        for c in range(3):
+            out[:, i, c] = x[c] * rc[i, 0] + y[c] * rc[i, 1] + z[c] * rc[i, 2] + t[c]
     return out
 
 
@@ -489,34 +490,40 @@ def link_mass_moment(Q, leg, rc, masses):
     2D array, shape (n, 3), kg m
     """
     rc = np.asarray(rc, dtype=float)
-    total = 0.0
+    total = [0.0, 0.0, 0.0]
     for i, (x, y, z, t) in enumerate(_joint_frames(Q, leg)):
-        total = total + masses[i] * (x * rc[i, 0] + y * rc[i, 1] + z * rc[i, 2] + t)
-    return np.asarray(total).T
+        for c in range(3):
+            total[c] = total[c] + masses[i] * (x[c] * rc[i, 0] + y[c] * rc[i, 1] + z[c] * rc[i, 2] + t[c])
+    out = np.empty((len(Q), 3))
+    for c in range(3):
+        out[:, c] = total[c]
+    return out
 
 
 def _joint_frames(Q, leg):
     """Each link's joint frame (frame i-1 turned by theta_i) in the base frame, for many configurations.
 
-    Yields, for links 1..3, its axes x, y, z and origin t, each of shape (3, n)
-    (components first, so numpy runs along the n points): the DH products
-    written on columns, since batched 4x4 matrix products were most of a
-    walk's results assembly.
+    Yields, for links 1..3, its axes x, y, z and origin t, each a tuple of its
+    three components: a 1D array of shape (n,) each, or a Python float while
+    the component is still a constant of the base frame. The DH products
+    written on components, since batched 4x4 matrix products were most of a
+    walk's results assembly; the constants stay out of the arrays (they were
+    half of what was left), with the same values.
     """
     Q = np.asarray(Q, dtype=float)
-    n = len(Q)
-    zero, one = np.zeros(n), np.ones(n)
-    z, t = np.stack([zero, zero, one]), np.zeros((3, n))
+    z, t = (0.0, 0.0, 1.0), (0.0, 0.0, 0.0)
     for i, row in enumerate(dh_table(leg)):
         th = Q[:, i] + row.theta_offset
         ct, st = np.cos(th), np.sin(th)
         if i == 0:
             # The base frame's own axes turned: the same values as the products below, without them.
-            x, y = np.stack([ct, st, zero]), np.stack([-st, ct, zero])
+            x, y = (ct, st, 0.0), (-st, ct, 0.0)
         else:
-            x, y = x * ct + y * st, y * ct - x * st
+            x, y = (tuple(a * ct + b * st for a, b in zip(x, y)),
+                    tuple(b * ct - a * st for a, b in zip(x, y)))
         yield x, y, z, t
         # On to frame i: Trans_z(d) Trans_x(a) Rot_x(alpha), the fixed rest of the DH row.
         ca, sa = np.cos(row.alpha), np.sin(row.alpha)
-        t = t + x * row.a + z * row.d
-        y, z = y * ca + z * sa, z * ca - y * sa
+        t = tuple(tc + xc * row.a + zc * row.d for tc, xc, zc in zip(t, x, z))
+        y, z = (tuple(yc * ca + zc * sa for yc, zc in zip(y, z)),
+                tuple(zc * ca - yc * sa for yc, zc in zip(y, z)))
