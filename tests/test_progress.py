@@ -35,6 +35,20 @@ def _drain(fd, timeout=0.5):
     return out.decode(errors="replace")
 
 
+def _on_terminal(cmd, timeout=120):
+    """Run ``cmd`` (in the project, stdout piped) with its stderr on a pseudo-terminal: (process, stdout, terminal text)."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    master, slave = _pty()
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=slave, stdin=subprocess.DEVNULL)
+    os.close(slave)
+    chunks = []
+    while out := _drain(master, timeout=timeout):
+        chunks.append(out)
+    stdout, _ = proc.communicate(timeout=300)
+    os.close(master)
+    return proc, stdout, "".join(chunks)
+
+
 def _count_to_three(**kwargs):
     b = progress.bar(total=3, unit="walk", desc="payload tripod", **kwargs)
     for _ in range(3):
@@ -79,28 +93,20 @@ def test_lines_go_to_stdout_above_the_bar(monkeypatch, capsys):
     assert capsys.readouterr().out == "  [ 1] body 1.0000 kg\n"
 
 
+#: The Python loop over six cycles: slow enough (a few seconds) that the bar, shown after one second, appears.
+WALK = [sys.executable, "-m", "cosim", "walk", "--cycles", "6", "--no-plot", "--engine", "python"]
+
+
 def _walk(stderr, *args):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    # The Python loop over six cycles: slow enough (a few seconds) that the bar, shown after one second, appears.
-    cmd = [sys.executable, "-m", "cosim", "walk", "--cycles", "6", "--no-plot", "--engine", "python", *args]
-    return subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=stderr, stdin=subprocess.DEVNULL)
+    return subprocess.Popen(WALK + [str(a) for a in args], cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=stderr,
+                            stdin=subprocess.DEVNULL)
 
 
 @pytest.mark.slow
 @pytest.mark.fmu
 def test_a_walk_shows_its_steps_on_a_terminal_only(tmp_path):
-    master, slave = _pty()
-    proc = _walk(slave, "--out", tmp_path / "tty")
-    os.close(slave)
-    chunks = []
-    while True:
-        out = _drain(master, timeout=60)
-        if not out:
-            break
-        chunks.append(out)
-    proc.communicate(timeout=300)
-    os.close(master)
-    on_tty = "".join(chunks)
+    proc, _, on_tty = _on_terminal(WALK + ["--out", str(tmp_path / "tty")], timeout=60)
     assert proc.returncode == 0, on_tty
     assert "/16000 " in on_tty and "step" in on_tty, on_tty[-2000:]  # 6 cycles of 8/3 s at 1 ms
     piped = _walk(subprocess.PIPE, "--out", tmp_path / "pipe")
@@ -120,16 +126,7 @@ def test_a_walk_shows_its_steps_on_a_terminal_only(tmp_path):
 def test_payload_shows_its_walks_and_the_mass_tried_on_a_terminal_only(tmp_path, dyn_fmu):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     cmd = [sys.executable, "-m", "cosim", "payload", "--fmu", dyn_fmu, "--gait", "tripod"]
-    master, slave = _pty()
-    proc = subprocess.Popen(cmd + ["--out", str(tmp_path / "tty")], cwd=ROOT, env=env, stdout=subprocess.PIPE,
-                            stderr=slave, stdin=subprocess.DEVNULL)
-    os.close(slave)
-    chunks = []
-    while out := _drain(master, timeout=120):
-        chunks.append(out)
-    stdout, _ = proc.communicate(timeout=300)
-    os.close(master)
-    on_tty = "".join(chunks)
+    proc, stdout, on_tty = _on_terminal(cmd + ["--out", str(tmp_path / "tty")])
     assert proc.returncode == 0, on_tty
     lines = [line for line in stdout.decode().splitlines() if line.startswith("  [")]
     assert f"payload tripod: {len(lines)} walks done" in on_tty  # one per walk line on stdout
@@ -149,16 +146,7 @@ def test_the_sweep_bar_counts_the_failures(tmp_path, leg_fmu):
                      "[grid]\nstroke = [10.0, 20.0, 1000.0]\n")
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     cmd = [sys.executable, "-m", "cosim", "sweep", str(sweep), "--workers", "1", "--no-plot"]
-    master, slave = _pty()
-    proc = subprocess.Popen(cmd + ["--out", str(tmp_path / "tty")], cwd=ROOT, env=env, stdout=subprocess.PIPE,
-                            stderr=slave, stdin=subprocess.DEVNULL)
-    os.close(slave)
-    chunks = []
-    while out := _drain(master, timeout=120):
-        chunks.append(out)
-    proc.communicate(timeout=300)
-    os.close(master)
-    on_tty = "".join(chunks)
+    _, _, on_tty = _on_terminal(cmd + ["--out", str(tmp_path / "tty")])
     assert "sweep:" in on_tty and "3/3" in on_tty and "failed=1" in on_tty, on_tty
     piped = subprocess.run(cmd + ["--out", str(tmp_path / "pipe")], cwd=ROOT, env=env, capture_output=True,
                            timeout=300)

@@ -217,30 +217,26 @@ def _simulate(spec, args):
     from cosim.jobs import runs
 
     results.check_out_dir(args.out)  # before the run, not after it
-    from cosim.jobs import progress
-
     res = runs.simulate_run(spec, progress=None if args.quiet else _progress_bar)
-    writers, bar = progress.counted(figures.run_writers(plot=not args.no_plot, draw_leg=args.draw_leg and not args.no_plot),
-                                    quiet=args.quiet, desc="figures")
-    try:
-        written = results.write_results(res, args.out, writers=writers)
-    finally:
-        bar.close()
-    print(res.summary_text())
-    for path in written:
-        print(f"  wrote {path}")
-    return 0
+    return _write_run(res, args, figures.run_writers(plot=not args.no_plot, draw_leg=args.draw_leg and not args.no_plot))
+
 
 def _walk(spec, args):
     from cosim.engine import results
     from cosim.jobs import runs
 
     results.check_out_dir(args.out)  # before the run, not after it
+    res = runs.walk_run(spec, progress=None if args.quiet else _progress_bar)
+    return _write_run(res, args, _walk_writers(args))
+
+
+def _write_run(res, args, writers):
+    """Write a run's results with ``writers`` to ``args.out``, print its summary and what was written; returns 0."""
+    from cosim.engine import results
     from cosim.jobs import progress
 
-    res = runs.walk_run(spec, progress=None if args.quiet else _progress_bar)
-    # The figures take longer than the walk itself (the GIF most): a bar over them on a terminal.
-    writers, bar = progress.counted(_walk_writers(args), quiet=args.quiet, desc="figures")
+    # The figures can take longer than the run itself (a walk's GIF most): a bar over them on a terminal.
+    writers, bar = progress.counted(writers, quiet=args.quiet, desc="figures")
     try:
         written = results.write_results(res, args.out, writers=writers)
     finally:

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cosim.errors import CosimError
-from cosim.fmi.fmu import file_identity
+from cosim.fmi.fmu import FileCache
 
 #: Columns of results.csv, in order.
 CSV_COLUMNS = (
@@ -181,25 +181,13 @@ def csv_text(results):
     return buf.getvalue()
 
 
-#: SHA-256 of files hashed in this process, by :func:`cosim.fmi.fmu.file_identity`.
-_SHA256 = {}
-
-
 def file_sha256(path):
     """Hex SHA-256 of a file, for recording which FMU produced a result.
 
-    Kept per process by the file's identity (path, inode, size, mtime), so a
-    sweep's points do not hash the same FMU again; a rebuilt file is hashed anew.
+    Kept per process by the file's identity (:class:`cosim.fmi.fmu.FileCache`),
+    so a sweep's points do not hash the same FMU again; a rebuilt file is hashed anew.
     """
-    key = file_identity(path)
-    if key is not None and key in _SHA256:
-        return _SHA256[key]
-    digest = _hash_file(path)
-    if key is not None:
-        if len(_SHA256) >= 64:
-            _SHA256.clear()
-        _SHA256[key] = digest
-    return digest
+    return _SHA256(path)
 
 
 def _hash_file(path):
@@ -208,6 +196,9 @@ def _hash_file(path):
         for chunk in iter(lambda: f.read(1 << 20), b""):
             h.update(chunk)
     return h.hexdigest()
+
+
+_SHA256 = FileCache(_hash_file, kept=64)
 
 
 @contextlib.contextmanager

@@ -24,7 +24,6 @@ confirmed by the tests):
 from __future__ import annotations
 
 import contextlib
-import math
 import os
 import sys
 import tempfile
@@ -251,19 +250,8 @@ def run_ssp(ssp_path, identifiers=None, stop=None):
     structure = ssp.read_ssp(ssp_path)  # one-line SSPError for anything unusable
     mod = ecospy()
     if identifiers is None:
-        identifiers = [f"{c.name}::{n}" for c in structure.components
-                       for n, kind in c.connectors.items() if kind == "output"]
-    T = structure.stop if stop is None else float(stop)
-    if not (math.isfinite(T) and T > structure.start):
-        raise ssp.SSPError(f"{ssp_path}: the stop time must be after the start time {structure.start:g} s, "
-                           f"got {T:g} s")
-    from cosim.engine.master import check_step_count
-
-    check_step_count((T - structure.start) / structure.step, structure.step)
-    n = int(round((T - structure.start) / structure.step))
-    if n < 1 or not math.isclose(structure.start + n * structure.step, T, rel_tol=1e-9, abs_tol=1e-12):
-        raise ssp.SSPError(f"{ssp_path}: the run from {structure.start:g} s to {T:g} s "
-                           f"is not a whole number of {structure.step:g} s steps")
+        identifiers = structure.outputs()
+    T, n = structure.steps(stop, ssp_path)
     with quiet_stdio() as printed:
         try:
             sim = mod.EcosSimulation(step_size=structure.step, ssp_path=os.path.abspath(ssp_path))

@@ -164,24 +164,16 @@ def run_system(structure, fmus, identifiers=None, stop=None, what="the system"):
     EcosRun
         The same result type as Ecos's runs, keyed by the identifiers.
     """
-    from cosim.engine.master import check_step_count
     from cosim.exchange.ssp import SSPError
     from cosim.fmi.fmu import read_model_description
 
     lib = libcosimpy()
     if identifiers is None:
-        identifiers = [f"{c.name}::{n}" for c in structure.components
-                       for n, kind in c.connectors.items() if kind == "output"]
-    T = structure.stop if stop is None else float(stop)
-    if not (math.isfinite(T) and T > structure.start):
-        raise SSPError(f"{what}: the stop time must be after the start time {structure.start:g} s, got {T:g} s")
-    check_step_count((T - structure.start) / structure.step, structure.step)
-    n = int(round((T - structure.start) / structure.step))
+        identifiers = structure.outputs()
+    T, n = structure.steps(stop, what)
     step_ns = int(round(structure.step * NANOSECONDS))
-    if n < 1 or not math.isclose(structure.start + n * structure.step, T, rel_tol=1e-9, abs_tol=1e-12) \
-            or not math.isclose(step_ns / NANOSECONDS, structure.step, rel_tol=1e-12):
-        raise SSPError(f"{what}: the run from {structure.start:g} s to {T:g} s is not a whole number of "
-                       f"{structure.step:g} s steps in libcosim's integer nanoseconds")
+    if not math.isclose(step_ns / NANOSECONDS, structure.step, rel_tol=1e-12):
+        raise SSPError(f"{what}: the step {structure.step:g} s is not a whole number of libcosim's integer nanoseconds")
     for c in structure.components:
         check_fmi_version(fmus[c.name])
     refs = {c.name: {v.name: v.valueReference for v in read_model_description(fmus[c.name]).modelVariables}

@@ -88,6 +88,31 @@ class SystemStructure:
                 return c
         raise KeyError(name)
 
+    def outputs(self):
+        """Every output connector as ``component::connector``, in the SSD's order: what an engine records."""
+        return [f"{c.name}::{n}" for c in self.components for n, kind in c.connectors.items() if kind == "output"]
+
+    def steps(self, stop, where):
+        """The run to ``stop`` (s; None: the SSD's stopTime) as (stop time, s; number of steps).
+
+        Raises
+        ------
+        SSPError
+            Naming ``where`` (the SSP file), for a stop time not after the start
+            or a run that is not a whole number of steps.
+        """
+        from cosim.engine.master import check_step_count
+
+        T = self.stop if stop is None else float(stop)
+        if not (math.isfinite(T) and T > self.start):
+            raise SSPError(f"{where}: the stop time must be after the start time {self.start:g} s, got {T:g} s")
+        check_step_count((T - self.start) / self.step, self.step)
+        n = int(round((T - self.start) / self.step))
+        if n < 1 or not math.isclose(self.start + n * self.step, T, rel_tol=1e-9, abs_tol=1e-12):
+            raise SSPError(f"{where}: the run from {self.start:g} s to {T:g} s "
+                           f"is not a whole number of {self.step:g} s steps")
+        return T, n
+
 
 def ssd_xml(structure):
     """The SystemStructure.ssd text (bytes, UTF-8) of ``structure``."""

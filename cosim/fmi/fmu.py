@@ -18,10 +18,6 @@ import numpy as np
 
 from cosim.errors import FMICallError, FMUError
 
-#: Model descriptions read in this process, by file identity (see :func:`file_identity`); most recent last.
-_DESCRIPTIONS = {}
-_DESCRIPTIONS_KEPT = 32
-
 
 def file_identity(path):
     """What identifies a file's contents without reading it: (real path, device, inode, size, mtime in ns).
@@ -37,6 +33,41 @@ def file_identity(path):
     if not os.path.isfile(path):
         return None
     return (os.path.realpath(path), st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
+
+
+class FileCache:
+    """Values computed from files, kept in this process by :func:`file_identity`: one file, one computation.
+
+    A sweep's points read the same FMU, robot file and hashes again and
+    again; a rebuilt or replaced file has another identity and is read anew.
+    The values are shared: read them, never change them.
+
+    Parameters
+    ----------
+    load : callable (path) -> object
+        Computes the value of a file (raises as it likes: nothing is kept then).
+    kept : int
+        Files kept at most; the least recently used goes first.
+    """
+
+    def __init__(self, load, kept):
+        self.load = load
+        self.kept = kept
+        self._values = {}
+
+    def __call__(self, path):
+        """The value of the file at ``path`` (computed unless kept; a path that is no regular file is never kept)."""
+        key = file_identity(path)
+        if key is None:
+            return self.load(path)
+        try:
+            value = self._values.pop(key)
+        except KeyError:
+            value = self.load(path)
+        self._values[key] = value  # most recently used last
+        while len(self._values) > self.kept:
+            del self._values[next(iter(self._values))]
+        return value
 
 
 def read_model_description(path):
@@ -57,16 +88,7 @@ def read_model_description(path):
         If the file is missing, is not an FMU, is not FMI 3.0, or has no
         Co-Simulation interface.
     """
-    path = os.fspath(path)
-    key = file_identity(path)
-    md = _DESCRIPTIONS.pop(key, None) if key is not None else None
-    if md is None:
-        md = _read_model_description(path)
-    if key is not None:
-        _DESCRIPTIONS[key] = md
-        while len(_DESCRIPTIONS) > _DESCRIPTIONS_KEPT:
-            del _DESCRIPTIONS[next(iter(_DESCRIPTIONS))]
-    return md
+    return _DESCRIPTIONS(os.fspath(path))
 
 
 def _read_model_description(path):
@@ -90,6 +112,10 @@ def _read_model_description(path):
 
 #: The FMI versions this driver runs (fmpy's FMU3Slave and FMU2Slave), by major version.
 FMI_VERSIONS = (3, 2)
+
+
+#: Model descriptions read in this process (:func:`read_model_description`).
+_DESCRIPTIONS = FileCache(_read_model_description, kept=32)
 
 
 def fmi_major(md):

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim.errors import ConfigError
+from cosim.fmi.fmu import FileCache
 from cosim.hexapod.frames import body_transform  # noqa: F401  (re-exported: part of the robot's API)
 from cosim.leg import kinematics
 from cosim.leg.description import STUDY_LEG, Leg
@@ -213,23 +214,9 @@ def load_robot(path=None):
     ConfigError
         One line naming the file, the entry and what is wrong.
     """
-    from cosim.fmi.fmu import file_identity
-
-    path = DEFAULT_ROBOT if path is None else os.fspath(path)
     # Read once per process and file (a sweep's walks load the same robot at every point); the
     # Robot is frozen, and a changed file has another identity.
-    key = file_identity(path)
-    if key is not None and key in _ROBOTS:
-        return _ROBOTS[key]
-    robot = _load_robot(path)
-    if key is not None:
-        if len(_ROBOTS) >= 16:
-            _ROBOTS.clear()
-        _ROBOTS[key] = robot
-    return robot
-
-
-_ROBOTS = {}
+    return _ROBOTS(DEFAULT_ROBOT if path is None else os.fspath(path))
 
 
 def _load_robot(path):
@@ -244,6 +231,9 @@ def _load_robot(path):
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(f"robot file {path} is not valid TOML: {exc}") from exc
     return robot_from_dict(data, path)
+
+
+_ROBOTS = FileCache(_load_robot, kept=16)
 
 
 def robot_from_dict(data, source="<dict>"):
