@@ -245,15 +245,22 @@ class ContactDefaults:
     mu : float
         Coulomb friction coefficient, rubber on wood or concrete.
     v_eps : float
-        Sliding speed, m/s, over which the friction force rises to mu f_n
-        (regularised Coulomb friction: a stance foot creeps at most at this
-        order of speed under a tangential load below mu f_n).
+        Friction: the creep speed of a stuck foot, m/s, per unit of its
+        tangential load over mu f_n (the slow limit of the friction is
+        mu f_n v_t / v_eps, velocity-regularised Coulomb friction).
+    slip_time : float
+        Friction: the time in which a sliding foot's tangential contact
+        spring (the normal stiffness and damping, anchored where the foot
+        last stuck) is drawn back onto the Coulomb cone, s; a lifted foot's
+        spring is released in the same time. Coulomb friction regularised
+        by displacement: a stuck foot does not creep.
     """
 
     stiffness: float = 5000.0
     damping: float = 50.0
     mu: float = 0.8
     v_eps: float = 1e-3
+    slip_time: float = 0.002
 
 
 CONTACT = ContactDefaults()
@@ -338,13 +345,12 @@ FMUS = (
     FMU("HexapodLegClosedController", "HexapodLeg.ClosedController",
         "the closed-loop resolved-rate controller (damped, speed-limited)"),
     # FMI 3 only: the FMI 2 build would double the longest compile of the list (about a minute) for no importer
-    # that needs it. Adaptive: a stance foot's regularised friction is a stiff damper (mu f_n / v_eps, about
-    # 5000 N s/m on the foot's small effective mass), so fixed-step RK4 is unstable above about 0.05 ms (its
-    # friction chatters: 17-36 % torque error at 0.1-0.5 ms) and costs as much as the adaptive step below
-    # it (the figures: docs/hexapod.md, the bound: tests/test_robot_dynamic.py).
+    # that needs it. Fixed-step RK4, one step per 1 ms communication step: the contact's friction is a spring
+    # (no stiff damper), so 1 ms is stable and within 1.2 % of rk45's torques over a tripod walk, at about
+    # half its time (the figures: docs/hexapod.md, the bound: tests/test_robot_dynamic.py).
     FMU("HexapodRobotDynamic", "HexapodLeg.RobotDynamic",
         "the whole hexapod with its own physics: free body, six dynamic legs, foot-ground contact with friction",
-        fmi2=False, integrator="rk45"),
+        fmi2=False, integrator="rk4:0.001"),
 )
 
 

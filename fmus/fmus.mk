@@ -37,4 +37,4 @@ MODEL.fmus/fmi2/HexapodLegClosedController.fmu := HexapodLeg.ClosedController
 INTEGRATOR.fmus/fmi2/HexapodLegClosedController.fmu := rk45
 # the whole hexapod with its own physics: free body, six dynamic legs, foot-ground contact with friction
 MODEL.fmus/HexapodRobotDynamic.fmu := HexapodLeg.RobotDynamic
-INTEGRATOR.fmus/HexapodRobotDynamic.fmu := rk45
+INTEGRATOR.fmus/HexapodRobotDynamic.fmu := rk4:0.001

@@ -29,6 +29,9 @@ def build_model(robot, dyn_fmu, mu=tables.CONTACT.mu, stiffness=tables.CONTACT.s
     spec.option.gravity = [0.0, 0.0, -tables.GRAVITY]
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    # Friction as hard as the normal contact is soft (MuJoCo's impratio, recommended with elliptic cones to keep
+    # feet from slipping): our stance feet stick, and MuJoCo's default (1) lets a loaded foot creep.
+    spec.option.impratio = 10.0
     spec.body("body").add_freejoint()
     # Direct stiffness and damping (negative solref) at a constant impedance: MuJoCo's static compliance
     # depends on both (see calibrated_impedance).

@@ -64,3 +64,19 @@ def tripod_walks(robot_fmu, mujoco_model):
 def test_tripod_advance_per_cycle_agrees_within_three_percent(tripod_walks):
     ours, theirs = tripod_walks
     assert ours["advance_per_cycle_m"] == pytest.approx(theirs["advance_per_cycle_m"], rel=0.03)
+
+
+@pytest.mark.slow
+def test_tripod_peak_torques_agree(tripod_walks):
+    """Peak servo torques per joint over a three-cycle tripod walk, ours against MuJoCo's.
+
+    Ankles and the middle and rear knees within 10 %. The front knees and the hips carry the horizontal foot
+    forces, which three stuck stance feet share in a statically indeterminate way: ours keep the stretch a
+    foot touched down with (a spring that creeps back in about a second), MuJoCo's soft friction constraint
+    keeps no history; there the bound is 25 % (measured: front knees about -20 %, hips -18 % to -4 %).
+    """
+    ours, theirs = tripod_walks
+    for a, b in zip(ours["joints"], theirs["joints"]):
+        assert (a["leg"], a["joint"]) == (b["leg"], b["joint"])
+        loose = a["joint"] == "hip" or (a["joint"] == "knee" and a["leg"].endswith("front"))
+        assert a["peak_torque_Nm"] == pytest.approx(b["peak_torque_Nm"], rel=0.25 if loose else 0.10), a

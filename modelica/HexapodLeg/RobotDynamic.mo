@@ -21,7 +21,8 @@ model RobotDynamic "The hexapod with its own physics: a free-floating body, six 
   parameter Types.TranslationalSpringConstant k_contact = 5000 "Normal contact stiffness per foot";
   parameter Types.TranslationalDampingConstant d_contact = 50 "Normal contact damping per foot (the normal force never pulls)";
   parameter Real mu(unit = "1") = 0.8 "Coulomb friction coefficient between foot and ground";
-  parameter Types.Velocity v_eps = 0.001 "Regularisation speed of the friction: the tangential force is mu f_n v_t / sqrt(|v_t|^2 + v_eps^2)";
+  parameter Types.Velocity v_eps = 0.001 "Creep speed of a stuck foot per unit of its tangential load over mu f_n: the friction's slow limit is mu f_n v_t / v_eps";
+  parameter Types.Time tau_slip = 0.002 "Time in which a sliding foot's tangential spring is drawn back onto the friction cone (and a lifted foot's released)";
   parameter Real k_quat(unit = "1/s") = 10 "Rate at which the quaternion's norm is pulled back to 1 (drift correction; the rotation matrix is normalised anyway)";
   parameter Types.Length leg1_L1 = 0.05 "Length of link 1 of leg 1 (left_front), DH a_1";
   parameter Types.Length leg1_L2 = 0.1 "Length of link 2 of leg 1 (left_front), DH a_2";
@@ -391,6 +392,15 @@ model RobotDynamic "The hexapod with its own physics: a free-floating body, six 
   Types.Velocity l1_vn "Leg 1: foot velocity along the ground normal";
   Types.Velocity l1_vt[3] "Leg 1: foot velocity along the ground (tangential)";
   Types.Force l1_fn "Leg 1: normal force of the ground on the foot";
+  Types.Position l1_dlt_x(start = 0) "Leg 1: stretch of the foot's tangential contact spring, x, world frame (state: the foot's displacement along the ground since it last stuck)";
+  Types.Position l1_dlt_y(start = 0) "Leg 1: stretch of the foot's tangential contact spring, y, world frame (state: the foot's displacement along the ground since it last stuck)";
+  Types.Position l1_dlt_z(start = 0) "Leg 1: stretch of the foot's tangential contact spring, z, world frame (state: the foot's displacement along the ground since it last stuck)";
+  Types.Position l1_dlt[3] "Leg 1: stretch of the foot's tangential contact spring, world frame";
+  Types.Position l1_dlt_c[3] "Leg 1: the stretch held within the friction cone, |k dlt_c| <= mu f_n";
+  Real l1_cone(unit = "1") "Leg 1: factor (0..1] that brings the stretch onto the friction cone";
+  Real l1_creep(unit = "1/s") "Leg 1: rate at which a stuck foot's spring creeps back: k / max(mu f_n / v_eps, k tau_slip)";
+  Types.Force l1_ft_s[3] "Leg 1: tangential spring and damper force before the Coulomb limit";
+  Real l1_lim(unit = "1") "Leg 1: factor (0..1] of the Coulomb limit on the tangential force";
   Types.Force l1_ft[3] "Leg 1: friction force of the ground on the foot, world frame";
   Types.Force l1_f[3] "Leg 1: force of the ground on the foot, world frame";
   Real l1_in_contact(unit = "1") "Leg 1: 1 while the foot presses on the ground, else 0";
@@ -451,6 +461,15 @@ model RobotDynamic "The hexapod with its own physics: a free-floating body, six 
   Types.Velocity l2_vn "Leg 2: foot velocity along the ground normal";
   Types.Velocity l2_vt[3] "Leg 2: foot velocity along the ground (tangential)";
   Types.Force l2_fn "Leg 2: normal force of the ground on the foot";
+  Types.Position l2_dlt_x(start = 0) "Leg 2: stretch of the foot's tangential contact spring, x, world frame (state: the foot's displacement along the ground since it last stuck)";
+  Types.Position l2_dlt_y(start = 0) "Leg 2: stretch of the foot's tangential contact spring, y, world frame (state: the foot's displacement along the ground since it last stuck)";
+  Types.Position l2_dlt_z(start = 0) "Leg 2: stretch of the foot's tangential contact spring, z, world frame (state: the foot's displacement along the ground since it last stuck)";
+  Types.Position l2_dlt[3] "Leg 2: stretch of the foot's tangential contact spring, world frame";
+  Types.Position l2_dlt_c[3] "Leg 2: the stretch held within the friction cone, |k dlt_c| <= mu f_n";
+  Real l2_cone(unit = "1") "Leg 2: factor (0..1] that brings the stretch onto the friction cone";
+  Real l2_creep(unit = "1/s") "Leg 2: rate at which a stuck foot's spring creeps back: k / max(mu f_n / v_eps, k tau_slip)";
+  Types.Force l2_ft_s[3] "Leg 2: tangential spring and damper force before the Coulomb limit";
+  Real l2_lim(unit = "1") "Leg 2: factor (0..1] of the Coulomb limit on the tangential force";
   Types.Force l2_ft[3] "Leg 2: friction force of the ground on the foot, world frame";
   Types.Force l2_f[3] "Leg 2: force of the ground on the foot, world frame";
   Real l2_in_contact(unit = "1") "Leg 2: 1 while the foot presses on the ground, else 0";
@@ -511,6 +530,15 @@ model RobotDynamic "The hexapod with its own physics: a free-floating body, six 
   Types.Velocity l3_vn "Leg 3: foot velocity along the ground normal";
   Types.Velocity l3_vt[3] "Leg 3: foot velocity along the ground (tangential)";
   Types.Force l3_fn "Leg 3: normal force of the ground on the foot";
+  Types.Position l3_dlt_x(start = 0) "Leg 3: stretch of the foot's tangential contact spring, x, world frame (state: the foot's displacement along the ground since it last stuck)";
+  Types.Position l3_dlt_y(start = 0) "Leg 3: stretch of the foot's tangential contact spring, y, world frame (state: the foot's displacement along the ground since it last stuck)";
+  Types.Position l3_dlt_z(start = 0) "Leg 3: stretch of the foot's tangential contact spring, z, world frame (state: the foot's displacement along the ground since it last stuck)";
+  Types.Position l3_dlt[3] "Leg 3: stretch of the foot's tangential contact spring, world frame";
+  Types.Position l3_dlt_c[3] "Leg 3: the stretch held within the friction cone, |k dlt_c| <= mu f_n";
+  Real l3_cone(unit = "1") "Leg 3: factor (0..1] that brings the stretch onto the friction cone";
+  Real l3_creep(unit = "1/s") "Leg 3: rate at which a stuck foot's spring creeps back: k / max(mu f_n / v_eps, k tau_slip)";
+  Types.Force l3_ft_s[3] "Leg 3: tangential spring and damper force before the Coulomb limit";
+  Real l3_lim(unit = "1") "Leg 3: factor (0..1] of the Coulomb limit on the tangential force";
   Types.Force l3_ft[3] "Leg 3: friction force of the ground on the foot, world frame";
   Types.Force l3_f[3] "Leg 3: force of the ground on the foot, world frame";
   Real l3_in_contact(unit = "1") "Leg 3: 1 while the foot presses on the ground, else 0";
@@ -571,6 +599,15 @@ model RobotDynamic "The hexapod with its own physics: a free-floating body, six 
   Types.Velocity l4_vn "Leg 4: foot velocity along the ground normal";
   Types.Velocity l4_vt[3] "Leg 4: foot velocity along the ground (tangential)";
   Types.Force l4_fn "Leg 4: normal force of the ground on the foot";
+  Types.Position l4_dlt_x(start = 0) "Leg 4: stretch of the foot's tangential contact spring, x, world frame (state: the foot's displacement along the ground since it last stuck)";
+  Types.Position l4_dlt_y(start = 0) "Leg 4: stretch of the foot's tangential contact spring, y, world frame (state: the foot's displacement along the ground since it last stuck)";
+  Types.Position l4_dlt_z(start = 0) "Leg 4: stretch of the foot's tangential contact spring, z, world frame (state: the foot's displacement along the ground since it last stuck)";
+  Types.Position l4_dlt[3] "Leg 4: stretch of the foot's tangential contact spring, world frame";
+  Types.Position l4_dlt_c[3] "Leg 4: the stretch held within the friction cone, |k dlt_c| <= mu f_n";
+  Real l4_cone(unit = "1") "Leg 4: factor (0..1] that brings the stretch onto the friction cone";
+  Real l4_creep(unit = "1/s") "Leg 4: rate at which a stuck foot's spring creeps back: k / max(mu f_n / v_eps, k tau_slip)";
+  Types.Force l4_ft_s[3] "Leg 4: tangential spring and damper force before the Coulomb limit";
+  Real l4_lim(unit = "1") "Leg 4: factor (0..1] of the Coulomb limit on the tangential force";
   Types.Force l4_ft[3] "Leg 4: friction force of the ground on the foot, world frame";
   Types.Force l4_f[3] "Leg 4: force of the ground on the foot, world frame";
   Real l4_in_contact(unit = "1") "Leg 4: 1 while the foot presses on the ground, else 0";
@@ -631,6 +668,15 @@ model RobotDynamic "The hexapod with its own physics: a free-floating body, six 
   Types.Velocity l5_vn "Leg 5: foot velocity along the ground normal";
   Types.Velocity l5_vt[3] "Leg 5: foot velocity along the ground (tangential)";
   Types.Force l5_fn "Leg 5: normal force of the ground on the foot";
+  Types.Position l5_dlt_x(start = 0) "Leg 5: stretch of the foot's tangential contact spring, x, world frame (state: the foot's displacement along the ground since it last stuck)";
+  Types.Position l5_dlt_y(start = 0) "Leg 5: stretch of the foot's tangential contact spring, y, world frame (state: the foot's displacement along the ground since it last stuck)";
+  Types.Position l5_dlt_z(start = 0) "Leg 5: stretch of the foot's tangential contact spring, z, world frame (state: the foot's displacement along the ground since it last stuck)";
+  Types.Position l5_dlt[3] "Leg 5: stretch of the foot's tangential contact spring, world frame";
+  Types.Position l5_dlt_c[3] "Leg 5: the stretch held within the friction cone, |k dlt_c| <= mu f_n";
+  Real l5_cone(unit = "1") "Leg 5: factor (0..1] that brings the stretch onto the friction cone";
+  Real l5_creep(unit = "1/s") "Leg 5: rate at which a stuck foot's spring creeps back: k / max(mu f_n / v_eps, k tau_slip)";
+  Types.Force l5_ft_s[3] "Leg 5: tangential spring and damper force before the Coulomb limit";
+  Real l5_lim(unit = "1") "Leg 5: factor (0..1] of the Coulomb limit on the tangential force";
   Types.Force l5_ft[3] "Leg 5: friction force of the ground on the foot, world frame";
   Types.Force l5_f[3] "Leg 5: force of the ground on the foot, world frame";
   Real l5_in_contact(unit = "1") "Leg 5: 1 while the foot presses on the ground, else 0";
@@ -691,6 +737,15 @@ model RobotDynamic "The hexapod with its own physics: a free-floating body, six 
   Types.Velocity l6_vn "Leg 6: foot velocity along the ground normal";
   Types.Velocity l6_vt[3] "Leg 6: foot velocity along the ground (tangential)";
   Types.Force l6_fn "Leg 6: normal force of the ground on the foot";
+  Types.Position l6_dlt_x(start = 0) "Leg 6: stretch of the foot's tangential contact spring, x, world frame (state: the foot's displacement along the ground since it last stuck)";
+  Types.Position l6_dlt_y(start = 0) "Leg 6: stretch of the foot's tangential contact spring, y, world frame (state: the foot's displacement along the ground since it last stuck)";
+  Types.Position l6_dlt_z(start = 0) "Leg 6: stretch of the foot's tangential contact spring, z, world frame (state: the foot's displacement along the ground since it last stuck)";
+  Types.Position l6_dlt[3] "Leg 6: stretch of the foot's tangential contact spring, world frame";
+  Types.Position l6_dlt_c[3] "Leg 6: the stretch held within the friction cone, |k dlt_c| <= mu f_n";
+  Real l6_cone(unit = "1") "Leg 6: factor (0..1] that brings the stretch onto the friction cone";
+  Real l6_creep(unit = "1/s") "Leg 6: rate at which a stuck foot's spring creeps back: k / max(mu f_n / v_eps, k tau_slip)";
+  Types.Force l6_ft_s[3] "Leg 6: tangential spring and damper force before the Coulomb limit";
+  Real l6_lim(unit = "1") "Leg 6: factor (0..1] of the Coulomb limit on the tangential force";
   Types.Force l6_ft[3] "Leg 6: friction force of the ground on the foot, world frame";
   Types.Force l6_f[3] "Leg 6: force of the ground on the foot, world frame";
   Real l6_in_contact(unit = "1") "Leg 6: 1 while the foot presses on the ground, else 0";
@@ -832,7 +887,21 @@ equation
   l1_vt = l1_vf - l1_vn * n_g;
   l1_fn = noEvent(if l1_s < 0 and -k_contact * l1_s - d_contact * l1_vn > 0 then -k_contact * l1_s - d_contact * l1_vn else 0);
   l1_in_contact = noEvent(if l1_fn > 0 then 1 else 0);
-  l1_ft = -mu * l1_fn * l1_vt / sqrt(l1_vt * l1_vt + v_eps * v_eps);
+  // Friction: a tangential spring and damper (the normal's k and d) anchored where the foot last stuck,
+  // bounded by the Coulomb cone, in series with a creep damper mu f_n / v_eps. Slowly loaded, a stuck foot
+  // creeps as velocity-regularised Coulomb friction has it (|f_t| = mu f_n |v_t| / v_eps); quickly, the spring
+  // acts, so the stiff damper does not limit an explicit integrator's step. A sliding foot's anchor follows
+  // it: the stretch beyond the cone relaxes in tau_slip, as does a lifted foot's.
+  l1_cone = noEvent(if k_contact * sqrt(l1_dlt * l1_dlt) > mu * l1_fn then mu * l1_fn / (k_contact * sqrt(l1_dlt * l1_dlt)) else 1);
+  l1_dlt_c = l1_cone * l1_dlt;
+  l1_dlt = {l1_dlt_x, l1_dlt_y, l1_dlt_z};
+  l1_creep = k_contact / noEvent(if mu * l1_fn / v_eps > k_contact * tau_slip then mu * l1_fn / v_eps else k_contact * tau_slip);
+  der(l1_dlt_x) = l1_in_contact * l1_vt[1] - (l1_dlt[1] - l1_dlt_c[1]) / tau_slip - l1_creep * l1_dlt_c[1];
+  der(l1_dlt_y) = l1_in_contact * l1_vt[2] - (l1_dlt[2] - l1_dlt_c[2]) / tau_slip - l1_creep * l1_dlt_c[2];
+  der(l1_dlt_z) = l1_in_contact * l1_vt[3] - (l1_dlt[3] - l1_dlt_c[3]) / tau_slip - l1_creep * l1_dlt_c[3];
+  l1_ft_s = -k_contact * l1_dlt_c - d_contact * l1_vt;
+  l1_lim = noEvent(if sqrt(l1_ft_s * l1_ft_s) > mu * l1_fn then mu * l1_fn / sqrt(l1_ft_s * l1_ft_s) else 1);
+  l1_ft = l1_lim * l1_ft_s;
   l1_f = l1_fn * n_g + l1_ft;
   // Servos, as in LegDynamic.
   l1_hip_servo.tau_stall = tau_stall_1;
@@ -985,7 +1054,21 @@ equation
   l2_vt = l2_vf - l2_vn * n_g;
   l2_fn = noEvent(if l2_s < 0 and -k_contact * l2_s - d_contact * l2_vn > 0 then -k_contact * l2_s - d_contact * l2_vn else 0);
   l2_in_contact = noEvent(if l2_fn > 0 then 1 else 0);
-  l2_ft = -mu * l2_fn * l2_vt / sqrt(l2_vt * l2_vt + v_eps * v_eps);
+  // Friction: a tangential spring and damper (the normal's k and d) anchored where the foot last stuck,
+  // bounded by the Coulomb cone, in series with a creep damper mu f_n / v_eps. Slowly loaded, a stuck foot
+  // creeps as velocity-regularised Coulomb friction has it (|f_t| = mu f_n |v_t| / v_eps); quickly, the spring
+  // acts, so the stiff damper does not limit an explicit integrator's step. A sliding foot's anchor follows
+  // it: the stretch beyond the cone relaxes in tau_slip, as does a lifted foot's.
+  l2_cone = noEvent(if k_contact * sqrt(l2_dlt * l2_dlt) > mu * l2_fn then mu * l2_fn / (k_contact * sqrt(l2_dlt * l2_dlt)) else 1);
+  l2_dlt_c = l2_cone * l2_dlt;
+  l2_dlt = {l2_dlt_x, l2_dlt_y, l2_dlt_z};
+  l2_creep = k_contact / noEvent(if mu * l2_fn / v_eps > k_contact * tau_slip then mu * l2_fn / v_eps else k_contact * tau_slip);
+  der(l2_dlt_x) = l2_in_contact * l2_vt[1] - (l2_dlt[1] - l2_dlt_c[1]) / tau_slip - l2_creep * l2_dlt_c[1];
+  der(l2_dlt_y) = l2_in_contact * l2_vt[2] - (l2_dlt[2] - l2_dlt_c[2]) / tau_slip - l2_creep * l2_dlt_c[2];
+  der(l2_dlt_z) = l2_in_contact * l2_vt[3] - (l2_dlt[3] - l2_dlt_c[3]) / tau_slip - l2_creep * l2_dlt_c[3];
+  l2_ft_s = -k_contact * l2_dlt_c - d_contact * l2_vt;
+  l2_lim = noEvent(if sqrt(l2_ft_s * l2_ft_s) > mu * l2_fn then mu * l2_fn / sqrt(l2_ft_s * l2_ft_s) else 1);
+  l2_ft = l2_lim * l2_ft_s;
   l2_f = l2_fn * n_g + l2_ft;
   // Servos, as in LegDynamic.
   l2_hip_servo.tau_stall = tau_stall_1;
@@ -1138,7 +1221,21 @@ equation
   l3_vt = l3_vf - l3_vn * n_g;
   l3_fn = noEvent(if l3_s < 0 and -k_contact * l3_s - d_contact * l3_vn > 0 then -k_contact * l3_s - d_contact * l3_vn else 0);
   l3_in_contact = noEvent(if l3_fn > 0 then 1 else 0);
-  l3_ft = -mu * l3_fn * l3_vt / sqrt(l3_vt * l3_vt + v_eps * v_eps);
+  // Friction: a tangential spring and damper (the normal's k and d) anchored where the foot last stuck,
+  // bounded by the Coulomb cone, in series with a creep damper mu f_n / v_eps. Slowly loaded, a stuck foot
+  // creeps as velocity-regularised Coulomb friction has it (|f_t| = mu f_n |v_t| / v_eps); quickly, the spring
+  // acts, so the stiff damper does not limit an explicit integrator's step. A sliding foot's anchor follows
+  // it: the stretch beyond the cone relaxes in tau_slip, as does a lifted foot's.
+  l3_cone = noEvent(if k_contact * sqrt(l3_dlt * l3_dlt) > mu * l3_fn then mu * l3_fn / (k_contact * sqrt(l3_dlt * l3_dlt)) else 1);
+  l3_dlt_c = l3_cone * l3_dlt;
+  l3_dlt = {l3_dlt_x, l3_dlt_y, l3_dlt_z};
+  l3_creep = k_contact / noEvent(if mu * l3_fn / v_eps > k_contact * tau_slip then mu * l3_fn / v_eps else k_contact * tau_slip);
+  der(l3_dlt_x) = l3_in_contact * l3_vt[1] - (l3_dlt[1] - l3_dlt_c[1]) / tau_slip - l3_creep * l3_dlt_c[1];
+  der(l3_dlt_y) = l3_in_contact * l3_vt[2] - (l3_dlt[2] - l3_dlt_c[2]) / tau_slip - l3_creep * l3_dlt_c[2];
+  der(l3_dlt_z) = l3_in_contact * l3_vt[3] - (l3_dlt[3] - l3_dlt_c[3]) / tau_slip - l3_creep * l3_dlt_c[3];
+  l3_ft_s = -k_contact * l3_dlt_c - d_contact * l3_vt;
+  l3_lim = noEvent(if sqrt(l3_ft_s * l3_ft_s) > mu * l3_fn then mu * l3_fn / sqrt(l3_ft_s * l3_ft_s) else 1);
+  l3_ft = l3_lim * l3_ft_s;
   l3_f = l3_fn * n_g + l3_ft;
   // Servos, as in LegDynamic.
   l3_hip_servo.tau_stall = tau_stall_1;
@@ -1291,7 +1388,21 @@ equation
   l4_vt = l4_vf - l4_vn * n_g;
   l4_fn = noEvent(if l4_s < 0 and -k_contact * l4_s - d_contact * l4_vn > 0 then -k_contact * l4_s - d_contact * l4_vn else 0);
   l4_in_contact = noEvent(if l4_fn > 0 then 1 else 0);
-  l4_ft = -mu * l4_fn * l4_vt / sqrt(l4_vt * l4_vt + v_eps * v_eps);
+  // Friction: a tangential spring and damper (the normal's k and d) anchored where the foot last stuck,
+  // bounded by the Coulomb cone, in series with a creep damper mu f_n / v_eps. Slowly loaded, a stuck foot
+  // creeps as velocity-regularised Coulomb friction has it (|f_t| = mu f_n |v_t| / v_eps); quickly, the spring
+  // acts, so the stiff damper does not limit an explicit integrator's step. A sliding foot's anchor follows
+  // it: the stretch beyond the cone relaxes in tau_slip, as does a lifted foot's.
+  l4_cone = noEvent(if k_contact * sqrt(l4_dlt * l4_dlt) > mu * l4_fn then mu * l4_fn / (k_contact * sqrt(l4_dlt * l4_dlt)) else 1);
+  l4_dlt_c = l4_cone * l4_dlt;
+  l4_dlt = {l4_dlt_x, l4_dlt_y, l4_dlt_z};
+  l4_creep = k_contact / noEvent(if mu * l4_fn / v_eps > k_contact * tau_slip then mu * l4_fn / v_eps else k_contact * tau_slip);
+  der(l4_dlt_x) = l4_in_contact * l4_vt[1] - (l4_dlt[1] - l4_dlt_c[1]) / tau_slip - l4_creep * l4_dlt_c[1];
+  der(l4_dlt_y) = l4_in_contact * l4_vt[2] - (l4_dlt[2] - l4_dlt_c[2]) / tau_slip - l4_creep * l4_dlt_c[2];
+  der(l4_dlt_z) = l4_in_contact * l4_vt[3] - (l4_dlt[3] - l4_dlt_c[3]) / tau_slip - l4_creep * l4_dlt_c[3];
+  l4_ft_s = -k_contact * l4_dlt_c - d_contact * l4_vt;
+  l4_lim = noEvent(if sqrt(l4_ft_s * l4_ft_s) > mu * l4_fn then mu * l4_fn / sqrt(l4_ft_s * l4_ft_s) else 1);
+  l4_ft = l4_lim * l4_ft_s;
   l4_f = l4_fn * n_g + l4_ft;
   // Servos, as in LegDynamic.
   l4_hip_servo.tau_stall = tau_stall_1;
@@ -1444,7 +1555,21 @@ equation
   l5_vt = l5_vf - l5_vn * n_g;
   l5_fn = noEvent(if l5_s < 0 and -k_contact * l5_s - d_contact * l5_vn > 0 then -k_contact * l5_s - d_contact * l5_vn else 0);
   l5_in_contact = noEvent(if l5_fn > 0 then 1 else 0);
-  l5_ft = -mu * l5_fn * l5_vt / sqrt(l5_vt * l5_vt + v_eps * v_eps);
+  // Friction: a tangential spring and damper (the normal's k and d) anchored where the foot last stuck,
+  // bounded by the Coulomb cone, in series with a creep damper mu f_n / v_eps. Slowly loaded, a stuck foot
+  // creeps as velocity-regularised Coulomb friction has it (|f_t| = mu f_n |v_t| / v_eps); quickly, the spring
+  // acts, so the stiff damper does not limit an explicit integrator's step. A sliding foot's anchor follows
+  // it: the stretch beyond the cone relaxes in tau_slip, as does a lifted foot's.
+  l5_cone = noEvent(if k_contact * sqrt(l5_dlt * l5_dlt) > mu * l5_fn then mu * l5_fn / (k_contact * sqrt(l5_dlt * l5_dlt)) else 1);
+  l5_dlt_c = l5_cone * l5_dlt;
+  l5_dlt = {l5_dlt_x, l5_dlt_y, l5_dlt_z};
+  l5_creep = k_contact / noEvent(if mu * l5_fn / v_eps > k_contact * tau_slip then mu * l5_fn / v_eps else k_contact * tau_slip);
+  der(l5_dlt_x) = l5_in_contact * l5_vt[1] - (l5_dlt[1] - l5_dlt_c[1]) / tau_slip - l5_creep * l5_dlt_c[1];
+  der(l5_dlt_y) = l5_in_contact * l5_vt[2] - (l5_dlt[2] - l5_dlt_c[2]) / tau_slip - l5_creep * l5_dlt_c[2];
+  der(l5_dlt_z) = l5_in_contact * l5_vt[3] - (l5_dlt[3] - l5_dlt_c[3]) / tau_slip - l5_creep * l5_dlt_c[3];
+  l5_ft_s = -k_contact * l5_dlt_c - d_contact * l5_vt;
+  l5_lim = noEvent(if sqrt(l5_ft_s * l5_ft_s) > mu * l5_fn then mu * l5_fn / sqrt(l5_ft_s * l5_ft_s) else 1);
+  l5_ft = l5_lim * l5_ft_s;
   l5_f = l5_fn * n_g + l5_ft;
   // Servos, as in LegDynamic.
   l5_hip_servo.tau_stall = tau_stall_1;
@@ -1597,7 +1722,21 @@ equation
   l6_vt = l6_vf - l6_vn * n_g;
   l6_fn = noEvent(if l6_s < 0 and -k_contact * l6_s - d_contact * l6_vn > 0 then -k_contact * l6_s - d_contact * l6_vn else 0);
   l6_in_contact = noEvent(if l6_fn > 0 then 1 else 0);
-  l6_ft = -mu * l6_fn * l6_vt / sqrt(l6_vt * l6_vt + v_eps * v_eps);
+  // Friction: a tangential spring and damper (the normal's k and d) anchored where the foot last stuck,
+  // bounded by the Coulomb cone, in series with a creep damper mu f_n / v_eps. Slowly loaded, a stuck foot
+  // creeps as velocity-regularised Coulomb friction has it (|f_t| = mu f_n |v_t| / v_eps); quickly, the spring
+  // acts, so the stiff damper does not limit an explicit integrator's step. A sliding foot's anchor follows
+  // it: the stretch beyond the cone relaxes in tau_slip, as does a lifted foot's.
+  l6_cone = noEvent(if k_contact * sqrt(l6_dlt * l6_dlt) > mu * l6_fn then mu * l6_fn / (k_contact * sqrt(l6_dlt * l6_dlt)) else 1);
+  l6_dlt_c = l6_cone * l6_dlt;
+  l6_dlt = {l6_dlt_x, l6_dlt_y, l6_dlt_z};
+  l6_creep = k_contact / noEvent(if mu * l6_fn / v_eps > k_contact * tau_slip then mu * l6_fn / v_eps else k_contact * tau_slip);
+  der(l6_dlt_x) = l6_in_contact * l6_vt[1] - (l6_dlt[1] - l6_dlt_c[1]) / tau_slip - l6_creep * l6_dlt_c[1];
+  der(l6_dlt_y) = l6_in_contact * l6_vt[2] - (l6_dlt[2] - l6_dlt_c[2]) / tau_slip - l6_creep * l6_dlt_c[2];
+  der(l6_dlt_z) = l6_in_contact * l6_vt[3] - (l6_dlt[3] - l6_dlt_c[3]) / tau_slip - l6_creep * l6_dlt_c[3];
+  l6_ft_s = -k_contact * l6_dlt_c - d_contact * l6_vt;
+  l6_lim = noEvent(if sqrt(l6_ft_s * l6_ft_s) > mu * l6_fn then mu * l6_fn / sqrt(l6_ft_s * l6_ft_s) else 1);
+  l6_ft = l6_lim * l6_ft_s;
   l6_f = l6_fn * n_g + l6_ft;
   // Servos, as in LegDynamic.
   l6_hip_servo.tau_stall = tau_stall_1;
@@ -1787,8 +1926,16 @@ frame), the six legs of <code>LegDynamic</code> (the same links, bodies and
 servos, on the mounts of the robot file) and at every foot a compliant
 contact with the ground plane: normal force
 <code>f_n = max(0, -k s - d ds/dt)</code> while the foot is pressed in by
-<code>s &lt; 0</code> (it never pulls), regularised Coulomb friction
-<code>f_t = -mu f_n v_t / sqrt(|v_t|^2 + v_eps^2)</code>. The ground plane
+<code>s &lt; 0</code> (it never pulls), and Coulomb friction regularised by a tangential spring:
+<code>f_t = -k d_c - d v_t</code>, bounded by <code>|f_t| &lt;= mu f_n</code>,
+where <code>d</code> is the foot's displacement along the ground since it
+last stuck (a state per foot), held within the cone (<code>|k d_c| &lt;= mu
+f_n</code>); a sliding foot's excess displacement relaxes in
+<code>tau_slip</code>, and a lifted foot's to zero. In series with the
+spring, a creep damper <code>mu f_n / v_eps</code> lets a stuck foot
+creep under a lasting load as velocity-regularised Coulomb friction
+<code>mu f_n v_t / v_eps</code> would (the rate <code>k / max(mu f_n /
+v_eps, k tau_slip)</code>). The ground plane
 passes through <code>(0, 0, z_ground)</code> with the normal
 <code>Rot_y(slope_y) Rot_x(slope_x) e_z</code>. The body carries a payload,
 a point mass <code>m_payload</code> at <code>payload_x..z</code> of the body
