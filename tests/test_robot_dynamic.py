@@ -385,6 +385,34 @@ def test_dynamic_tripod_walk_follows_its_plan(robot_fmu, tmp_path):
     assert res.table().shape == (len(res.time), len(names))
 
 
+@pytest.mark.slow
+def test_on_stiff_grippy_ground_the_dynamic_walk_approaches_the_quasi_static_one(robot_fmu, dyn_fmu):
+    """Ten times the contact stiffness, mu 1.5: the body follows the plan within 1 mm and 0.1 deg, and away
+    from the load swaps the servo torques are the quasi-static walk's (the kinematic walk with the dynamic leg
+    FMU, vertical-only foot forces) but for the small horizontal forces the stuck stance feet share."""
+    from cosim.hexapod import dynamic_walk, gait, walk
+
+    tripod, command = gait.GAITS["tripod"], gait.WalkCommand(cycles=2)
+    ground = dynamic_walk.Ground(mu=1.5, stiffness=10 * tables.CONTACT.stiffness)
+    dyn = dynamic_walk.walk_dynamic(ROBOT, tripod, command, robot_fmu, ground=ground)
+    qs = walk.walk(ROBOT, tripod, command, dyn_fmu, engine="compiled")
+    assert np.array_equal(dyn.time, qs.time)
+    assert np.linalg.norm(dyn.body_actual[:, :3] - dyn.body[:, :3], axis=1).max() < 1e-3
+    assert np.abs(dyn.body_actual[:, 3:] - dyn.body[:, 3:]).max() < np.radians(0.1)
+    # Away from the swaps: 0.1 s either side of any foot landing or lifting in either walk.
+    swaps = np.flatnonzero(np.any(np.diff(dyn.contact.astype(int), axis=0) != 0, axis=1)
+                           | np.any(np.diff(qs.stance.astype(int), axis=0) != 0, axis=1))
+    away = np.ones(len(dyn.time), bool)
+    for k in swaps:
+        away[max(0, k - 100):k + 100] = False
+    assert 0.3 < away.mean() < 0.9
+    tau_d = np.stack([dyn.outputs[i][f"tau_{j}"] for i in range(6) for j in (1, 2, 3)], axis=1)[away]
+    tau_q = np.stack([qs.outputs[i][f"tau_{j}"] for i in range(6) for j in (1, 2, 3)], axis=1)[away]
+    stall = tables.SERVO[0].values[0]
+    assert np.abs(tau_d - tau_q).max() < 0.1 * stall
+    assert np.abs(tau_d - tau_q).mean() < 0.1 * np.abs(tau_q).mean()
+
+
 def test_a_dynamic_payload_walks_at_least_three_cycles(tmp_path):
     from conftest import run_cli
     from cosim.jobs import specs

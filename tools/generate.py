@@ -158,8 +158,8 @@ def modelica_outputs(names=None):
         with open(os.path.join(TEMPLATES, fname), encoding="utf-8") as fh:
             text = render(fh.read(), names, fname)
         first, sep, rest = text.partition("\n")
-        if first != "within HexapodLeg;":
-            raise TemplateError(f"{fname}:1: a template starts with 'within HexapodLeg;'")
+        if first not in ("within HexapodLeg;", "within;"):  # a class of the package, or the package itself
+            raise TemplateError(f"{fname}:1: a template starts with 'within HexapodLeg;' (or 'within;')")
         out[f"{MODELICA_OUT}/{fname[:-3]}"] = f"{first} {MODELICA_NOTE.format(name=fname[:-3])}{sep}{rest}"
     return out
 
