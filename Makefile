@@ -137,8 +137,8 @@ lint: $(STAMP)
 	$(PY) -m ruff check cosim tests bench fmus
 	.venv/bin/lint-imports
 
-# Sections 9-10 of the report run the dynamic leg too.
-report: $(STAMP) $(LEG_FMU) $(DYN_FMU) $(THREE_JS)
+# Sections 9-10 of the report run the dynamic leg too, section 12 the dynamic robot (its searches: minutes).
+report: $(STAMP) $(LEG_FMU) $(DYN_FMU) fmus/HexapodRobotDynamic.fmu $(THREE_JS)
 	$(PY) -m cosim report --fmu $(LEG_FMU) --dynamic-fmu $(DYN_FMU) --out reports $(REPORT_LENGTHS) $(REPORT_ARGS)
 
 design: $(STAMP) $(DYN_FMU)

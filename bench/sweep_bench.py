@@ -167,19 +167,30 @@ def throughput(sweep, workers):
             "client_cpu_s": client_cpu, "points_per_s": n / seconds}
 
 
+def median_run(runs):
+    """The run of median points per second among ``runs`` (one worker count), with every repeat's figure."""
+    ranked = sorted(runs, key=lambda r: r["points_per_s"])
+    return {**ranked[(len(ranked) - 1) // 2], "repeats_points_per_s": [r["points_per_s"] for r in runs]}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--fmu", default=os.path.join(ROOT, "fmus", "HexapodLeg.fmu"))
     ap.add_argument("--dynamic-fmu", default=os.path.join(ROOT, "fmus", "HexapodLegDynamic.fmu"),
                     help="the dynamic leg, for the payload search's figure")
     ap.add_argument("--points", type=int, default=100, help="points in the sweep (a square grid; default 100)")
-    ap.add_argument("--quick", action="store_true", help="9 points (tests)")
+    ap.add_argument("--repeats", type=int, default=3, help="throughput runs per worker count, alternating "
+                    "(default 3; the median counts)")
+    ap.add_argument("--quick", action="store_true", help="9 points, one repeat (tests)")
     ap.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     args = ap.parse_args(argv)
     try:
         per_point = point_figures(args.fmu, args.dynamic_fmu, args.quick)
         sweep = bench_sweep(args.fmu, 9 if args.quick else args.points)
-        runs = [throughput(sweep, w) for w in (1, 2)]
+        # Alternately, repeat by repeat, so that other work on the machine loads both alike; the medians count.
+        repeats = 1 if args.quick else args.repeats
+        all_runs = [throughput(sweep, w) for _ in range(repeats) for w in (1, 2)]
+        runs = [median_run([r for r in all_runs if r["workers"] == w]) for w in (1, 2)]
     except CosimError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -191,7 +202,8 @@ def main(argv=None):
               f"{p['loops'] // p['points']} loop{'s' if p['loops'] > p['points'] else ''} "
               f"{1e3 * p['loop_s'] / p['points']:9.1f} ms: ratio {p['ratio']:.2f}")
     ratio = runs[1]["points_per_s"] / runs[0]["points_per_s"]
-    print(f"sweep throughput ({runs[0]['points']} points, step scenario, L2 x L3 grid):")
+    print(f"sweep throughput ({runs[0]['points']} points, step scenario, L2 x L3 grid; median of "
+          f"{len(runs[0]['repeats_points_per_s'])} alternating runs):")
     for r in runs:
         failed = f", {r['failed']} points failed" if r["failed"] else ""
         print(f"  {r['workers']} worker{'s' if r['workers'] > 1 else ' '}: {r['points_per_s']:7.2f} points/s "
@@ -202,7 +214,7 @@ def main(argv=None):
         with open(args.json + ".partial", "w") as f:
             json.dump({"sweep_points_per_s_1": runs[0]["points_per_s"],
                        "sweep_points_per_s_2": runs[1]["points_per_s"],
-                       "sweep_ratio_2_1": ratio, "runs": runs,
+                       "sweep_ratio_2_1": ratio, "runs": runs, "all_runs": all_runs,
                        **{f"{p['command']}_point_over_loop": p["ratio"] for p in per_point},
                        "point_over_loop_goal": POINT_GOAL, "points": per_point}, f, indent=2)
         os.replace(args.json + ".partial", args.json)

@@ -54,3 +54,38 @@ class UnreachableError(CosimError, ValueError):
 
 class SingularityError(CosimError, ArithmeticError):
     """The leg reached a configuration where the Jacobian cannot be solved."""
+
+
+def read_toml(path, what, hint=""):
+    """The parsed TOML file ``path``, a user's ``what`` file (robot, sweep, trajectory), or one ConfigError line.
+
+    Every file a user writes is read here, so a missing file, an unreadable one, one that is not UTF-8 and
+    one that is not TOML get the same four messages whatever the file is for.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+    what : str
+        The kind of file, as the message names it: ``"robot"``, ``"sweep"``, ``"trajectory"``.
+    hint : str, optional
+        What to do when the file is missing, e.g. ``"pass --robot FILE"``.
+
+    Returns
+    -------
+    dict
+    """
+    import tomllib
+
+    try:
+        with open(path, "rb") as f:
+            return tomllib.load(f)
+    except FileNotFoundError:
+        raise ConfigError(f"{what} file not found: {path}" + (f" ({hint})" if hint else "")) from None
+    except IsADirectoryError:
+        raise ConfigError(f"the {what} file {path} is a directory; pass the path of a .toml file") from None
+    except OSError as exc:
+        raise ConfigError(f"cannot read the {what} file {path}: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"the {what} file {path} is not valid TOML: not UTF-8 text; save it as UTF-8") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"the {what} file {path} is not valid TOML: {exc}") from None

@@ -119,6 +119,14 @@ OPEN_LAYOUT = Layout("OPEN", (
     Field("singular_tol", 1, "1", "smallest admitted |det J_v| / (L2 L3 (L1 + L2 + L3))"),
 ))
 
+#: The dynamic robot's posture loop (cosim.hexapod.posture.PostureLoop), for the compiled walk loop
+#: (cosim/engine/native/robot_loop.c); its step is the walk's.
+POSTURE_LAYOUT = Layout("POSTURE", (
+    Field("kp", 1, "1", "proportional gain of the PI laws on height, roll and pitch"),
+    Field("ki", 1, "1/s", "integral gain of the PI laws"),
+    Field("on", 1, "1", "run the posture loop (1) or track the planned feet unshifted (0)"),
+))
+
 #: The closed law's diagnostics per call, in order (the columns the compiled loop writes).
 CLOSED_DIAGNOSTICS = ("sigma_min", "damping", "speed_scale", "limit_blocked", "velocity_deficit")
 #: The open law's diagnostics: the normalised det J_v, then (0, 1, 0, 0) in the closed law's places.

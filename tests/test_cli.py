@@ -89,7 +89,7 @@ def test_malformed_toml(leg_fmu, tmp_path):
     f.write_text('units = "mm"\npoints = [[0, 1, 2]\n')
     out = tmp_path / "out"
     proc = run_cli("simulate", "--fmu", leg_fmu, "--trajectory", f, "--out", out)
-    assert_one_line_error(proc, "malformed TOML", str(f))
+    assert_one_line_error(proc, "not valid TOML", str(f))
     assert_no_outputs(out)
 
 
@@ -236,7 +236,7 @@ def test_trajectory_file_that_is_not_text(leg_fmu, tmp_path):
     f.write_bytes(b"\xff\xfe\x00 garbage")
     out = tmp_path / "out"
     proc = run_cli("simulate", "--fmu", leg_fmu, "--trajectory", f, "--out", out)
-    assert_one_line_error(proc, "malformed TOML", "UTF-8")
+    assert_one_line_error(proc, "not valid TOML", "UTF-8")
     assert_no_outputs(out)
 
 

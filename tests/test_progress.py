@@ -165,6 +165,7 @@ def test_the_report_counts_its_sections_on_a_terminal(monkeypatch):
     monkeypatch.setattr(report.analysis, "analyse", lambda *a, **k: None)
     monkeypatch.setattr(report, "file_sha256", lambda path: "1" * 64)
     monkeypatch.setattr(report, "hexapod_section", lambda *a, **k: "")
+    monkeypatch.setattr(report, "dynamic_robot_section", lambda *a, **k: "")
     for module in (report.sections_kinematics, report.sections_simulation, report.sections_dynamics,
                    report.sections_controller):
         for name in dir(module):

@@ -26,9 +26,20 @@ FIGURES = ("fig-singularity-map", "fig-leg-initial", "fig-loop", "fig-foot-path-
 HEXAPOD_FIGURES = (("fig-11-layout",) + tuple(f"fig-11-gait-{g}" for g in ("tripod", "ripple", "amble", "wave"))
                    + tuple(f"fig-11-footprints-{g}" for g in ("tripod", "ripple", "amble", "wave"))
                    + ("fig-11-margins", "fig-11-torques", "fig-11-forces"))
-FIGURES = FIGURES + HEXAPOD_FIGURES
+#: Section 12's (the dynamic robot against the quasi-static model, issue 19); the L2 report runs no searches,
+#: so it has no slope figure.
+ROBOT_FIGURES = ("fig-12-swap", "fig-12-slopes")
+FIGURES = FIGURES + HEXAPOD_FIGURES + ROBOT_FIGURES
 #: The section (1-based) each of FIGURES is in.
-FIGURE_SECTIONS = [4, 6, 7, 8, 8, 8, 8, 9, 9, 10, 10] + [11] * len(HEXAPOD_FIGURES)
+FIGURE_SECTIONS = [4, 6, 7, 8, 8, 8, 8, 9, 9, 10, 10] + [11] * len(HEXAPOD_FIGURES) + [12] * len(ROBOT_FIGURES)
+#: What section 12 runs in each report (the full sets are `make report`'s; these keep the fixture within a minute).
+ROBOT_ARGS = {"default": ["--payload-gaits", "tripod", "--slopes", 10, "--slope-directions", "up"],
+              "L2": ["--searches", "off"]}
+
+
+def figures(name):
+    """The figures of report ``name``, in order."""
+    return FIGURES if name == "default" else tuple(f for f in FIGURES if f != "fig-12-slopes")
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +49,7 @@ def reports(leg_fmu, tmp_path_factory):
     for name, extra in (("default", []), ("L2", ["--lengths", 0.05, 0.12, 0.10])):
         d = tmp_path_factory.mktemp(name)
         t0 = time.perf_counter()
-        proc = run_cli("report", "--fmu", leg_fmu, "--dynamic-fmu", DYN_FMU, "--out", d, *extra)
+        proc = run_cli("report", "--fmu", leg_fmu, "--dynamic-fmu", DYN_FMU, "--out", d, *extra, *ROBOT_ARGS[name])
         print(f"report ({name}) made in {time.perf_counter() - t0:.1f} s")  # benchmarks print, never fail
         assert proc.returncode == 0, proc.stderr
         out[name] = (d, (d / "report.html").read_text(encoding="utf-8"), (d / "report.pdf").read_bytes())
@@ -60,23 +71,23 @@ def images(html):
 
 
 def test_both_files_with_every_section_in_order(reports):
-    for d, html, _pdf in reports.values():
+    for name, (d, html, _pdf) in reports.items():
         assert sorted(p.name for p in d.iterdir()) == ["report.html", "report.pdf"]
         heads = re.findall(r"<h2>(\d+)\. ([^<]+)</h2>", html)
-        assert [int(n) for n, _ in heads] == list(range(1, 12)) and len(SECTIONS) == 11
+        assert [int(n) for n, _ in heads] == list(range(1, 13)) and len(SECTIONS) == 12
         assert [h for _, h in heads] == list(SECTIONS)
-        pos = [html.index(f'id="{f}"') for f in FIGURES]
+        pos = [html.index(f'id="{f}"') for f in figures(name)]
         assert pos == sorted(pos)
         sections_of = [html[: p].count("<h2>") for p in pos]
-        assert sections_of == FIGURE_SECTIONS
+        assert sections_of == [s for f, s in zip(FIGURES, FIGURE_SECTIONS) if f in figures(name)]
 
 
 def test_pdf_opens_and_holds_every_figure(reports):
-    for _, html, pdf in reports.values():
+    for name, (_, html, pdf) in reports.items():
         assert pdf.startswith(b"%PDF-") and pdf.rstrip().endswith(b"%%EOF")
         n_images = len(re.findall(rb"/Subtype\s*/Image", pdf))
         n_pages = len(re.findall(rb"/Type\s*/Page\b", pdf))
-        assert n_images == len(FIGURES) == html.count("<img ")
+        assert n_images == len(figures(name)) == html.count("<img ")
         assert n_pages >= 10
 
 
@@ -98,7 +109,7 @@ def test_captions_name_the_run(reports, leg_fmu):
     for name, mm in (("default", "50, 100, 100"), ("L2", "50, 120, 100")):
         _, html, _ = reports[name]
         captions = dict(re.findall(r'<figure id="([\w-]+)" class="fig">.*?<figcaption>(.*?)</figcaption>', html, re.S))
-        assert list(captions) == list(FIGURES)
+        assert list(captions) == list(figures(name))
         run_captions = [c for c in captions.values() if "Run: scenario" in c]
         assert len(run_captions) == 7  # 4 in section 8, 2 in section 9, the target step in section 10
         for fig in ("fig-foot-path-stroke", "fig-time-stroke", "fig-foot-path-step", "fig-time-step"):
@@ -133,7 +144,7 @@ def test_numbers_follow_the_lengths(reports):
     # Only the study's lengths are compared entry by entry with its table.
     assert "truncated, not rounded (rounds to -64.28)" in a and "truncated, not rounded" not in b
     ia, ib = images(a), images(b)
-    for fig in FIGURES:
+    for fig in figures("L2"):
         if fig != "fig-loop" and fig not in HEXAPOD_FIGURES:  # the loop diagram does not depend on the lengths
             assert ia[fig] != ib[fig], fig
     # Only with other lengths than the FMUs' do sections 9 and 10 say how the bodies follow them.
@@ -213,3 +224,79 @@ def test_section_11_numbers_are_those_of_walks_run_here(reports, leg_fmu):
     w2 = dyn_l2["weakest_joint"]
     assert f"at {w2['peak_torque_Nm']:.3f} N·m, {100 * w2['peak_share_of_stall']:.1f} % of its stall torque" in section_l2
     assert w2["peak_torque_Nm"] != w["peak_torque_Nm"]
+
+
+def _cells(html, table_id):
+    """The body rows of the section's table ``table_id``: list of lists of cell texts."""
+    block = re.search(rf'<div id="{table_id}">(.*?)</div>', html, re.S).group(1)
+    body = block[block.index("<tbody>"):]
+    return [[re.sub(r"<[^>]+>", "", c) for c in re.findall(r"<td[^>]*>(.*?)</td>", row)]
+            for row in re.findall(r"<tr>(.*?)</tr>", body, re.S)]
+
+
+def _steady(res):
+    """Rows from the end of the first cycle to the end of the last whole one, by the walk's own times."""
+    T, end = res.meta["cycle_time_s"], res.meta["walk_time_s"]
+    return (res.time >= T - 1e-9) & (res.time <= np.floor(end / T + 1e-9) * T + 1e-9)
+
+
+def _quasi_carries(res):
+    """No saturation flag at any point, every peak below stall (the quasi-static rule, from the arrays)."""
+    stall = res.meta["stall_torque_Nm"]
+    return not any(res.outputs[i][f"sat_{j}"].any() or np.abs(res.outputs[i][f"tau_{j}"]).max() >= stall[j - 1]
+                   for i in range(6) for j in (1, 2, 3))
+
+
+def _dynamic_carries(res):
+    """The stated dynamic rule, from the arrays: over the steady cycles no saturated run over 20 ms, the body
+    within 10 mm and 10 deg of its plan; no stance slip over 5 mm."""
+    rows = _steady(res)
+    h = res.meta["step"]
+    for i in range(6):
+        for j in (1, 2, 3):
+            run = 0
+            for flag in res.outputs[i][f"sat_{j}"][rows] > 0.5:
+                run = run + 1 if flag else 0
+                if run * h > 0.02 + 1e-12:
+                    return False
+    sag = np.abs(res.body[rows, 2] - res.body_actual[rows, 2]).max()
+    tilt = np.abs(res.body[rows][:, 3:5] - res.body_actual[rows][:, 3:5]).max()
+    return sag <= 0.01 and tilt <= np.radians(10) and res.summary()["max_stance_slip_mm"] <= 5.0
+
+
+def test_section_12_numbers_are_those_of_walks_run_here(reports):
+    # Section 12 (issue 19): its tables against walks run here, outside the report.
+    from cosim.jobs import runs, specs
+
+    _, html, _ = reports["default"]
+    quasi = runs.walk_run(specs.WalkSpec(fmu=str(DYN_FMU), cycles=3))
+    dynamic = runs.walk_run(specs.WalkSpec(body="dynamic", cycles=3))
+    peaks = _cells(html, "tab-12-peaks")
+    assert len(peaks) == 18
+    for k, (leg, joint, q, d, _) in enumerate(peaks):
+        i, j = divmod(k, 3)
+        assert leg == quasi.meta["leg_names"][i] and joint == ("hip", "knee", "ankle")[j]
+        for value, res in ((q, quasi), (d, dynamic)):
+            assert float(value) == pytest.approx(np.abs(res.outputs[i][f"tau_{j + 1}"][_steady(res)]).max(),
+                                                 abs=5e-4), (leg, joint)
+    # Sag and tilt: the dynamic walk's own arrays.
+    body = dict((r[0], r[1]) for r in _cells(html, "tab-12-body"))
+    sag = dynamic.body[:, 2] - dynamic.body_actual[:, 2]
+    assert body["largest sag"] == f"{1e3 * sag.max():.2f} mm"
+    assert body["largest pitch against the plan"] == (
+        f"{np.degrees(np.abs(dynamic.body_actual[:, 4] - dynamic.body[:, 4]).max()):.3f}°")
+    # The payloads: the mass in the table carries, 1 % more does not, by each model's rule (walked here).
+    (gait, q_kg, _, d_kg, *_), = _cells(html, "tab-12-payload")
+    assert gait == "tripod"
+    for mass, spec, carries in ((float(q_kg), specs.WalkSpec(fmu=str(DYN_FMU), cycles=1), _quasi_carries),
+                                (float(d_kg), specs.WalkSpec(body="dynamic", cycles=3), _dynamic_carries)):
+        assert carries(runs.walk_run(spec.replace(body_mass=mass))), (spec.body, mass)
+        assert not carries(runs.walk_run(spec.replace(body_mass=1.01 * mass))), (spec.body, mass)
+    # Payload against slope: up 10 deg is --slope 0 -10.
+    (direction, angle, slope, s_kg, *_), = _cells(html, "tab-12-slopes")
+    assert (direction, angle, slope) == ("up", "10", "0 -10")
+    on_slope = specs.WalkSpec(body="dynamic", cycles=3, slope=(0.0, -np.radians(10)))
+    assert _dynamic_carries(runs.walk_run(on_slope.replace(body_mass=float(s_kg))))
+    assert not _dynamic_carries(runs.walk_run(on_slope.replace(body_mass=1.01 * float(s_kg))))
+    # Without searches (--searches off) the section says so.
+    assert "Not searched in this report" in reports["L2"][1] and 'id="tab-12-payload"' not in reports["L2"][1]

@@ -7,6 +7,7 @@ equations to more digits than the FMU's own step tolerance (1e-7) gives.
 """
 
 import ctypes
+import json
 import shutil
 
 import numpy as np
@@ -444,6 +445,31 @@ def test_posture_gains_put_the_crossover_where_asked():
         assert g.achieved_phase_margin_deg >= 60.0
 
 
+def test_posture_gains_from_the_disk_cache_are_the_designs(tmp_path, monkeypatch):
+    """A fresh process reads the design from posture_gains.json; the entry is python-control's design, a
+    corrupt file is designed again and rewritten whole, and another step is another entry."""
+    from cosim.hexapod import posture
+
+    monkeypatch.setenv("COSIM_NATIVE_CACHE", str(tmp_path))
+    posture.design_posture_gains.cache_clear()
+    first = posture.design_posture_gains(25.0, 1e-3)
+    assert first == posture._design(25.0, 1e-3, 1.0, 60.0)
+    path = tmp_path / "posture_gains.json"
+    assert len(json.loads(path.read_text())) == 1
+    posture.design_posture_gains.cache_clear()
+    monkeypatch.setattr(posture, "_design", lambda *a: pytest.fail("designed again, not read from the cache"))
+    assert posture.design_posture_gains(25.0, 1e-3) == first
+    monkeypatch.undo()
+    monkeypatch.setenv("COSIM_NATIVE_CACHE", str(tmp_path))
+    path.write_text("{not json")
+    posture.design_posture_gains.cache_clear()
+    assert posture.design_posture_gains(25.0, 1e-3) == first
+    posture.design_posture_gains(25.0, 2e-3)
+    assert len(json.loads(path.read_text())) == 2
+    assert not list(tmp_path.glob("*.partial"))
+    posture.design_posture_gains.cache_clear()
+
+
 def test_the_posture_loop_shifts_the_feet_against_the_error():
     """Body low: every foot target goes down (the feet push it up); rolled right: the left feet go down."""
     from cosim.hexapod.posture import PostureGains, PostureLoop
@@ -587,3 +613,95 @@ def test_the_compiled_law_gives_the_python_laws_commands(robot_fmu):
     for oa, ob in zip(a.outputs, b.outputs):
         for k in (k for k in ob if k.startswith("ctrl_")):
             np.testing.assert_allclose(oa[k], ob[k], rtol=0, atol=1e-15)  # C's hypot may round differently
+
+
+def _reports_close(a, b):
+    """The controllers' reports of two walks equal but for the last digit of C's hypot (sigma_min)."""
+    assert len(a) == len(b)
+    for ra, rb in zip(a, b):
+        assert ra.keys() == rb.keys()
+        for key, value in ra.items():
+            assert value == (pytest.approx(rb[key], rel=1e-14, abs=0) if isinstance(value, float) else rb[key]), key
+
+
+@pytest.mark.parametrize("setting", [
+    {},
+    {"payload_kg": 0.6, "payload_at": (0.03, -0.02, 0.04), "slope": (np.radians(4.0), np.radians(-6.0))},
+], ids=["tripod", "payload-slope"])
+def test_the_compiled_loop_walks_as_the_python_loop(robot_fmu, setting):
+    """The whole loop in C (cosim/engine/native/robot_loop.c) against walk_dynamic's Python loop on the real FMU.
+
+    The Python loop is numpy and the Python laws (cosim.control); the C loop its own arithmetic: the FMU's
+    outputs, the commands, the shifted targets and the posture corrections agree bit for bit.
+    """
+    from cosim.hexapod import dynamic_walk, gait
+
+    class Bar:
+        """A progress display: the steps done, as the loops report them."""
+
+        def __init__(self, total):
+            self.total, self.done = total, []
+
+        def update(self, k):
+            self.done.append(k)
+
+        def close(self):
+            bars.append(self)
+
+    setting, bars = dict(setting), []
+    ground = dynamic_walk.Ground(slope=setting.pop("slope", (0.0, 0.0)))
+    runs = {engine: dynamic_walk.walk_dynamic(ROBOT, gait.GAITS["tripod"], gait.WalkCommand(cycles=1), robot_fmu,
+                                              settle=0.05, engine=engine, ground=ground, progress=Bar, **setting)
+            for engine in ("compiled", "python")}
+    a, b = runs["compiled"], runs["python"]
+    assert len(bars) == 2
+    for bar in bars:  # both count the FMU's steps up to their number: 50 standing, then one per plan point but the last
+        assert bar.total == 50 + len(a.time) - 1 and bar.done[-1] == bar.total and bar.done == sorted(bar.done)
+    assert (a.meta["engine"], b.meta["engine"]) == ("compiled", "python")
+    assert np.ptp(a.body_actual[:, 0]) > 0.5 * np.ptp(a.body[:, 0]) > 0  # it walked, as planned
+    assert np.abs(a.posture).max() > 0  # the posture loop worked
+    exact = [k for k, name in enumerate(b.columns) if "ctrl_" not in name]
+    assert a.columns == b.columns and len(exact) > 150
+    # Every output, command, target, force and correction; the laws' own diagnostics below.
+    np.testing.assert_array_equal(a.table()[:, exact], b.table()[:, exact])
+    _reports_close(a.meta["controller_reports"], b.meta["controller_reports"])
+    for oa, ob in zip(a.outputs, b.outputs):
+        for k in (k for k in ob if k.startswith("ctrl_")):
+            np.testing.assert_allclose(oa[k], ob[k], rtol=0, atol=1e-15)  # C's hypot may round differently
+
+
+def test_both_loops_stop_on_a_failing_step_with_the_same_line(robot_fmu):
+    """A negative body mass: the FMU's step fails while standing; both loops say so in one line, at its time."""
+    from cosim.errors import FMICallError
+    from cosim.hexapod import dynamic_walk, gait
+
+    lines = []
+    for engine in ("compiled", "python"):
+        with pytest.raises(FMICallError) as err:
+            dynamic_walk.walk_dynamic(ROBOT, gait.GAITS["tripod"], gait.WalkCommand(cycles=1), robot_fmu,
+                                      settle=0.05, engine=engine, start_values={"m_body": -1.0})
+        lines.append(str(err.value))
+    assert lines[0] == lines[1] and "\n" not in lines[0]
+    assert "fmi3DoStep" in lines[0] and "'robot'" in lines[0]
+
+
+class NaNPlant(IntegratingPlant):
+    """The integrating stand-in whose body height turns NaN after ten steps."""
+
+    steps = 0
+
+    def step(self, t, h):
+        super().step(t, h)
+        self.steps += 1
+        if self.steps == 10:
+            self.y[self.col["body_z"]] = np.nan
+
+
+def test_a_non_finite_output_stops_the_python_loop_in_one_line(robot_fmu):
+    from cosim.errors import FMUError
+    from cosim.hexapod import dynamic_walk, gait
+
+    with pytest.raises(FMUError) as err:
+        dynamic_walk.walk_dynamic(ROBOT, gait.GAITS["tripod"], gait.WalkCommand(cycles=1), robot_fmu, settle=0.05,
+                                  plant=NaNPlant, engine="python")
+    assert "body_z = nan" in str(err.value) and "t = 0.01 s" in str(err.value) and "\n" not in str(err.value)

@@ -14,6 +14,7 @@ the file.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 import os
@@ -22,7 +23,7 @@ import shutil
 import numpy as np
 import pytest
 
-from cosim.engine import master
+from cosim.engine import compiled, master
 from cosim.errors import UnreachableError
 from cosim.fmi import fmu as fmu_mod
 from cosim.hexapod import gait, loads, stability
@@ -152,13 +153,15 @@ def test_walk_results_equal_the_per_point_reference(leg_fmu, dyn_fmu, which, mon
         seen.update(foot_world=foot_world, stance=stance, com=com, weight=weight)
         return forces_of(foot_world, stance, com, weight)
 
-    def recorded_com(robot, body_T, Q, mass):
-        coms.append((robot, body_T, Q, mass, com_of(robot, body_T, Q, mass)))
-        return coms[-1][-1]
+    def recorded_com(robot, body_T, Q, mass, **kw):
+        coms.append((robot, body_T, Q, mass, com_of(robot, body_T, Q, mass, **kw)))
+        # numpy's and the compiled library's sums, each against the reference below.
+        coms.append((robot, body_T, Q, mass, com_of(robot, body_T, Q, mass, native=not kw.get("native"))))
+        return coms[-2][-1]
 
-    def recorded_results(robot, plan, channels, *args):
+    def recorded_results(robot, plan, channels, *args, **kw):
         seen.update(robot=robot, plan=plan, channels=channels)
-        return results_of(robot, plan, channels, *args)
+        return results_of(robot, plan, channels, *args, **kw)
 
     monkeypatch.setattr(walk_mod, "stance_forces", recorded_forces)
     monkeypatch.setattr(walk_mod, "robot_com", recorded_com)
@@ -177,13 +180,13 @@ def test_walk_results_equal_the_per_point_reference(leg_fmu, dyn_fmu, which, mon
                 joints[i, n, m] = (plan.body_T[k] @ M @ np.append(p, 1.0))[:3]
     close(res.joints[:, rows], joints, "joints")
     close(res.foot[:, rows], joints[:, :, 3], "foot")
-    assert len(coms) == 2  # the planned legs' (for the forces) and the sensed legs' (the results)
+    assert len(coms) == 4  # the planned legs' (for the forces) and the sensed legs' (the results), both ways
     for robot, body_T, Q, mass, com in coms:
         ref = np.empty((len(rows), 3))
         for n, k in enumerate(rows):
             total = mass.body * (body_T[k] @ np.append(robot.body_com, 1.0))[:3]
             for i, rl in enumerate(robot.legs):
-                P = _link_coms_reference(Q[i, k:k + 1], rl.leg, mass.coms[i])[0]
+                P = _link_coms_reference(Q[i][k:k + 1], rl.leg, mass.coms[i])[0]
                 for j in range(3):
                     total += mass.links[i, j] * (body_T[k] @ rl.mount.transform() @ np.append(P[j], 1.0))[:3]
             ref[n] = total / mass.total
@@ -207,17 +210,20 @@ def test_walk_results_equal_the_per_point_reference(leg_fmu, dyn_fmu, which, mon
 
     r = walk_robot(spec)
     plan = gait.plan_walk(r, gait.gait(spec.gait, r), spec.walk_command(), spec.step)
+    native = gait.plan_walk(r, gait.gait(spec.gait, r), spec.walk_command(), spec.step, native=True)
     close(body_transforms(plan.body), np.array([body_transform(*row) for row in plan.body]), "body_T")
     close(plan.body_T, np.array([body_transform(*row) for row in plan.body]), "plan.body_T")
     for i, rl in enumerate(r.legs):  # the planned angles: the standing pose's branch of all four
         Q = kin.inverse_kinematics_all(plan.foot_leg[i], rl.leg)
         b = int(np.nanargmin(np.sum((Q[0] - np.asarray(rl.leg.q0)) ** 2, axis=1)))
         close(plan.q_path[i], Q[:, b], f"q_path[{i}]")
+        close(native.q_path[i], Q[:, b], f"q_path[{i}], compiled")
     rc = np.array([[0.4 * L, 0.01, -0.005] for L in r.legs[0].leg.lengths])
     close(kin.link_com_positions(res.q[0, ::50], r.legs[0].leg, rc),
           _link_coms_reference(res.q[0, ::50], r.legs[0].leg, rc), "link centres of mass")
 
-    reference = walk_mod.WalkResults(**{**vars(res), "margin": margin, "forces": forces})
+    fields = {f.name: getattr(res, f.name) for f in dataclasses.fields(res)}
+    reference = walk_mod.WalkResults(**{**fields, "margin": margin, "forces": forces})
     close(res.summary(), reference.summary(), "summary")
 
 
@@ -295,6 +301,143 @@ def test_margins_and_forces_equal_the_reference_on_awkward_stances():
     for k in range(N):
         ref[stance[k], k] = loads.distribute_weight(feet[stance[k], k], com[k], 42.0)
     close(F, ref, "forces")
+
+
+# -- the compiled library's kinematics (cosim/engine/native/kinematics.c) ---------------------------
+
+compiled_only = pytest.mark.skipif(not compiled.available()[0], reason="no compiled library (no C compiler)")
+
+
+def _wandering_path(rng, n, leg, wide):
+    """Foot positions of joint paths that wander far (several turns, branch changes) or stay close."""
+    q = np.cumsum(rng.normal(0.0, 0.5 if wide else 0.03, (n, 3)), axis=0) + leg.q0
+    return np.array([kin.foot_position(x, leg) for x in q])
+
+
+@compiled_only
+def test_compiled_inverse_kinematics_equals_the_per_point_reference():
+    leg = STUDY_LEG.replace(lengths=(0.04, 0.11, 0.09))
+    rng = np.random.default_rng(5)
+    # In and out of reach, on and near the hip axis, at the workspace's radii.
+    P = rng.uniform(-1.1, 1.1, (3000, 3)) * sum(leg.lengths)
+    P[:20, :2] = 0.0
+    P[20:40] = _wandering_path(rng, 20, leg, wide=True)
+    Q = compiled.inverse_kinematics_all(P, leg)
+    for k, p in enumerate(P):
+        ref = kin.inverse_kinematics(p, leg)  # the finite branches, in order
+        got = Q[k][np.all(np.isfinite(Q[k]), axis=1)]
+        assert got.shape == ref.shape, k
+        close(got, ref, f"branches at {k}")
+    for b in range(4):
+        close(compiled.inverse_kinematics_branch(P, leg, b), Q[:, b], f"branch {b}")
+    # Rows a stride apart (a channel's Y[:, 3:6]) give the same values.
+    wide = np.zeros((len(P), 7))
+    wide[:, 2:5] = P
+    close(compiled.inverse_kinematics_all(wide[:, 2:5], leg), Q, "strided rows")
+
+
+@compiled_only
+def test_compiled_branch_path_equals_the_per_sample_reference():
+    leg = STUDY_LEG
+    rng = np.random.default_rng(9)
+    for trial in range(24):
+        n = int(rng.integers(1, 400))
+        Q = kin.inverse_kinematics_all(_wandering_path(rng, n, leg, wide=trial % 2), leg)
+        Q[rng.random(n) < 0.1] = np.nan
+        q0 = np.asarray(leg.q0) + rng.normal(0.0, 2.0, 3)
+        close(compiled.nearest_branch_path(q0, Q), tr.nearest_branch_path(q0, Q), f"trial {trial}")
+
+
+@compiled_only
+@pytest.mark.parametrize("build", [lambda p0: tr.stroke(p0), lambda p0: tr.step_cycle(p0, cycles=2)])
+def test_path_checks_with_the_compiled_kernels_equal_numpys(build):
+    leg = STUDY_LEG
+    traj = build(kin.foot_position(np.array(leg.q0), leg))
+    traj.check_limits(leg, kernels=compiled.PATH_KERNELS)
+    # Hip limits the path leaves (the stroke below 60 deg, the step above 120): named alike with either set.
+    tight = leg.replace(qlim=((math.radians(60.0), math.radians(120.0)),) + tuple(leg.qlim[1:]))
+    messages = []
+    for kernels in (None, compiled.PATH_KERNELS):
+        with pytest.raises(UnreachableError) as err:
+            traj.check_limits(tight, kernels=kernels)
+        messages.append(str(err.value))
+    assert messages[0] == messages[1] and "hip" in messages[0]
+    # Without waypoints, the path's own check: the sample where it leaves the limits.
+    bare = tr.Trajectory(traj.segments, traj.name)
+    messages = []
+    for kernels in (None, compiled.PATH_KERNELS):
+        with pytest.raises(UnreachableError, match="leaves the hip's limits") as err:
+            bare.check_limits(tight, kernels=kernels)
+        messages.append(str(err.value))
+    assert messages[0] == messages[1]
+
+
+@compiled_only
+def test_compiled_leg_mass_moment_equals_the_4x4_reference():
+    leg = STUDY_LEG.replace(lengths=(0.045, 0.105, 0.095))
+    rng = np.random.default_rng(13)
+    Q = rng.uniform(-4.0, 4.0, (200, 3))
+    rc = np.array([[0.4 * L, 0.01, -0.005] for L in leg.lengths])
+    masses = np.array([0.05, 0.12, 0.09])
+    yaw = 0.7
+    mount = np.array([[math.cos(yaw), -math.sin(yaw), 0.0, 0.06], [math.sin(yaw), math.cos(yaw), 0.0, -0.03],
+                      [0.0, 0.0, 1.0, 0.01], [0.0, 0.0, 0.0, 1.0]])
+    acc = np.full((len(Q), 3), 0.25)
+    compiled.leg_mass_moment(Q, leg, rc, masses, mount, acc)
+    coms = _link_coms_reference(Q, leg, rc)  # (n, 3 links, 3), leg base frame
+    ref = 0.25 + np.array([sum(m * (mount @ np.append(c, 1.0))[:3] for m, c in zip(masses, P)) for P in coms])
+    close(acc, ref, "mass moment in the body")
+    close(kin.link_mass_moment(Q, leg, rc, masses), [sum(m * c for m, c in zip(masses, P)) for P in coms],
+          "numpy's mass moment")
+
+
+# -- small fast paths -------------------------------------------------------------------------------
+
+def test_stance_slip_equals_the_per_stance_reference():
+    rng = np.random.default_rng(17)
+    for trial in range(12):
+        N = 300
+        stance = rng.random((N, 6)) < 0.7
+        stance[:, 2] = trial % 3 != 0  # a leg that never stands, or always does
+        foot = rng.normal(size=(6, N, 3))
+        res = walk_mod.WalkResults(np.arange(N) * 1e-3, None, None, None, stance, foot=foot)
+        ref = np.zeros(6)
+        for i in range(6):
+            for a, b in res.stance_intervals(i):
+                ref[i] = max(ref[i], max(math.dist(foot[i, k], foot[i, a]) for k in range(a, b + 1)))
+        close(res.stance_slip(), ref, f"trial {trial}")
+
+
+def test_a_trajectory_is_evaluated_as_each_segment_would_at_each_time():
+    traj = tr.step_cycle(kin.foot_position(np.array(STUDY_LEG.q0), STUDY_LEG), cycles=2)
+    t = np.concatenate([np.linspace(-0.5, traj.duration + 0.5, 997), [traj.segments[1].t0, traj.duration]])
+    for times in (np.sort(t), np.random.default_rng(1).permutation(t), t[-1:]):
+        for what in ("position", "velocity"):
+            ref = []
+            for x in times:
+                seg = next((s for s in traj.segments if s.t0 <= x < s.t1), None)
+                if seg is None and x < traj.segments[0].t0:
+                    seg = traj.segments[0]  # before the start: the first segment's formula, as _evaluate
+                if seg is None:
+                    ref.append(traj.end if what == "position" else np.zeros(3))
+                else:
+                    ref.append(getattr(seg, what)(np.array([x]))[0])
+            close(getattr(traj, what)(times), np.array(ref), what)
+
+
+def test_row_norms_are_numpys_norms():
+    D = np.random.default_rng(3).normal(size=(4, 50, 3)) * np.logspace(-8, 8, 50)[None, :, None]
+    assert np.array_equal(kin.row_norms(D), np.linalg.norm(D, axis=-1))
+
+
+def test_a_leg_given_tuples_of_floats_is_still_checked():
+    for bad in [dict(lengths=(0.05, float("nan"), 0.1)), dict(lengths=(0.05, -0.1, 0.1)),
+                dict(qlim=((0.0, 1.0), (1.0, 0.5), (0.0, 1.0))), dict(qlim=((0.0, float("inf")),) * 3),
+                dict(q0=(0.1, float("nan"), 0.2))]:
+        with pytest.raises(ValueError):
+            STUDY_LEG.replace(**bad)
+    leg = STUDY_LEG.replace(lengths=(np.float64(0.05), 0.1, 0.1), q0=np.array([1.0, 0.5, 1.0]))
+    assert all(type(x) is float for x in leg.lengths + leg.q0)
 
 
 # -- parsed and hashed once per file ----------------------------------------------------------------

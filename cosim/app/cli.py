@@ -148,10 +148,14 @@ def _report(spec, args):
         # Checked first: sections 9-10 come after the study's eight, which take a while to compute.
         raise CosimError(f"dynamic leg FMU not found: {spec.dynamic_fmu} (build it with 'make fmu' or pass "
                          "--dynamic-fmu PATH)")
+    if not os.path.isfile(spec.robot_fmu):
+        raise CosimError(f"dynamic robot FMU not found: {spec.robot_fmu} (build it with 'make fmu' or pass "
+                         "--robot-fmu PATH)")
     from cosim.fmi.leg_fmu import leg_from_fmu
 
     leg = None if spec.lengths is None else leg_from_fmu(spec.fmu, lengths=spec.lengths)
-    written, seconds = report.build(args.out, fmu=spec.fmu, leg=leg, dynamic_fmu=spec.dynamic_fmu, quiet=args.quiet)
+    written, seconds = report.build(args.out, fmu=spec.fmu, leg=leg, dynamic_fmu=spec.dynamic_fmu, quiet=args.quiet,
+                                    spec=spec)
     for path in written:
         print(f"  wrote {path}")
     print(f"report made in {seconds:.1f} s")
@@ -271,6 +275,12 @@ def _payload(spec, args):
         if not args.quiet:
             progress.write(bar, line)
 
+    if spec.slopes is not None:
+        try:
+            rows = runs.slope_payload_run(spec, report=report, trying=trying)
+        finally:
+            bar.close()
+        return _write_slopes(rows, args, time.perf_counter() - t0)
     try:
         found, meta = runs.payload_run(spec, report=report, trying=trying)
     finally:
@@ -287,6 +297,29 @@ def _payload(spec, args):
             payload_figure(data, target("payload.png"))
     print(payload.summary_text(found, meta))
     print(f"  {len(found.steps)} walks in {data['seconds']:.1f} s")
+    for name in names:
+        print(f"  wrote {os.path.join(args.out, name)}")
+    return 0
+
+
+def _write_slopes(rows, args, seconds):
+    """``payload --slopes``: slopes.json (every search's payload.json), slopes.png, the table printed."""
+    import os
+
+    from cosim.engine import results
+    from cosim.hexapod import payload
+
+    names = ["slopes.json"] + ([] if args.no_plot else ["slopes.png"])
+    with results.atomic_outputs(args.out) as target:
+        with open(target("slopes.json"), "w") as f:
+            json.dump({"seconds": seconds, "searches": rows}, f, indent=2, default=results.jsonable)
+            f.write("\n")
+        if not args.no_plot:
+            from cosim.figures.payload import slope_figure
+
+            slope_figure(rows, target("slopes.png"))
+    print(payload.slope_table_text(rows))
+    print(f"  {sum(r['evaluations'] for r in rows)} walks in {seconds:.1f} s")
     for name in names:
         print(f"  wrote {os.path.join(args.out, name)}")
     return 0

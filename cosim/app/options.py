@@ -49,6 +49,8 @@ def add_options(parser, spec_class, only=None):
             kwargs["choices"] = o.allowed()
         if o.names:
             kwargs.update(nargs=len(o.names), metavar=o.names)
+        elif o.many:
+            kwargs.update(nargs="+", metavar=o.metavar)
         elif o.metavar:
             kwargs["metavar"] = o.metavar
         if o.positional:

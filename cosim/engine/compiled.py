@@ -56,12 +56,13 @@ import numpy as np
 
 from cosim import tables
 from cosim.errors import CosimError, FMICallError, FMUError, SingularityError
+from cosim.leg.trajectory import PathKernels
 
 #: The C sources, in cosim/engine/native/, in the order they are compiled (the headers first: hashed, not compiled).
 NATIVE_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "native")
 #: cosim_layout.h is generated from cosim.tables by `make generate` (the parameter vectors' layout).
-HEADERS = ("cosim_native.h", "cosim_layout.h")
-SOURCES = ("controllers.c", "loop.c")
+HEADERS = ("cosim_native.h", "cosim_layout.h", "robot_loop.h")
+SOURCES = ("controllers.c", "loop.c", "kinematics.c", "robot_loop.c")
 #: Compiler flags. -ffp-contract=off: no fused multiply-add, so the C arithmetic is Python's.
 CFLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off", "-std=c99", "-Wall")
 #: Must equal COSIM_ABI_VERSION in cosim_native.h (the structs below mirror it).
@@ -101,8 +102,12 @@ def cache_dir():
     return os.path.join(os.path.expanduser("~"), ".cache", "hexapod-cosim")
 
 
+@functools.cache
 def fmi_include_dir():
-    """The directory of fmpy's copy of the FMI 3.0 C headers (fmi3FunctionTypes.h), which loop.c includes."""
+    """The directory of fmpy's copy of the FMI 3.0 C headers (fmi3FunctionTypes.h), which loop.c includes.
+
+    Located once per process (finding it costs more than the rest of a run's set-up).
+    """
     import importlib.util
 
     # Located, not imported: importing fmpy costs ~50 ms, and the master may not have needed it yet.
@@ -212,7 +217,17 @@ def _load(path):
     lib.cosim_run.argtypes = [ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, ctypes.c_double,
                               ctypes.POINTER(_CInstance), ctypes.c_int64, ctypes.POINTER(_CStatus)]
     lib.cosim_run.restype = ctypes.c_int64
+    i64 = ctypes.c_int64
+    lib.cosim_ik_branches.argtypes = [d3, i64, i64, d3, i64, d3]
+    lib.cosim_ik_branches.restype = None
+    lib.cosim_branch_path.argtypes = [d3, i64, d3, d3, d3]
+    lib.cosim_branch_path.restype = None
+    lib.cosim_leg_mass_moment.argtypes = [d3, i64, i64, d3, d3, d3, d3, d3]
+    lib.cosim_leg_mass_moment.restype = None
     return lib
+
+
+_last = []  # the library load() returned last
 
 
 def load():
@@ -223,7 +238,18 @@ def load():
     NativeError
         With a one-line reason (no compiler, build failure, unloadable library).
     """
-    return _load(library_path())
+    lib = _load(library_path())
+    _last[:] = [lib]
+    return lib
+
+
+def _loaded():
+    """The library :func:`load` gave last (a run checks :func:`available` first), else :func:`load`.
+
+    For the kinematics functions called many times in one run: the sources' stamps are checked once per
+    run, not once per call.
+    """
+    return _last[0] if _last else load()
 
 
 def available():
@@ -377,6 +403,105 @@ def open_command(q, xdot_d, params, det_sign=0.0):
                                       _ptr(_vec(params, N_OPEN_PARAMS, "open params")), ctypes.byref(sign),
                                       _ptr(qdot), _ptr(diag))
     return qdot, diag, bool(singular), sign.value
+
+
+# -- the kinematics around a run ------------------------------------------------------------
+
+def _rows_in(a, width, what):
+    """``a`` as a 2D float64 array of rows of ``width`` with contiguous rows (a copy only if needed) and its row stride."""
+    a = np.asarray(a, dtype=np.float64)
+    if a.ndim != 2 or a.shape[1] != width:
+        raise NativeError(f"{what} must have shape (n, {width}), got {a.shape}")
+    if a.strides[1] != 8 or a.strides[0] % 8 or a.strides[0] <= 0:
+        a = np.ascontiguousarray(a)
+    return a, a.strides[0] // 8
+
+
+def _ik(P, lengths, branch):
+    lib = _loaded()
+    P, stride = _rows_in(np.reshape(P, (-1, 3)) if np.ndim(P) != 2 else P, 3, "foot positions")
+    out = np.empty((len(P), 3 if branch >= 0 else 12))
+    if len(P):
+        lib.cosim_ik_branches(_ptr(P), len(P), stride, _ptr(np.array(lengths, dtype=float)), branch, _ptr(out))
+    return out
+
+
+def inverse_kinematics_all(P, leg):
+    """:func:`cosim.leg.kinematics.inverse_kinematics_all` in C (the same values to rounding): shape (n, 4, 3), rad.
+
+    Parameters
+    ----------
+    P : 2D array_like, shape (n, 3)
+        Foot positions, m, the leg's base frame.
+    leg : Leg
+    """
+    return _ik(P, leg.lengths, -1).reshape(-1, 4, 3)
+
+
+def inverse_kinematics_branch(P, leg, branch):
+    """:func:`cosim.leg.kinematics.inverse_kinematics_branch` in C: branch 0..3 at foot positions ``P``, shape (n, 3), rad."""
+    if branch not in range(4):
+        raise NativeError(f"branch must be 0..3, got {branch!r}")
+    return _ik(P, leg.lengths, int(branch))
+
+
+def nearest_branch_path(q0, Q):
+    """:func:`cosim.leg.trajectory.nearest_branch_path` in C (its own loop): the configurations followed, shape (n, 3), rad.
+
+    Parameters
+    ----------
+    q0 : 1D array_like, shape (3,), rad
+    Q : 3D array_like, shape (n, 4, 3), rad
+        Branches (NaN where absent), as :func:`inverse_kinematics_all` gives them.
+    """
+    lib = _loaded()
+    Q = np.ascontiguousarray(Q, dtype=np.float64)
+    if Q.ndim != 3 or Q.shape[1:] != (4, 3):
+        raise NativeError(f"branches must have shape (n, 4, 3), got {Q.shape}")
+    path, reached = np.empty((len(Q), 3)), np.empty(len(Q))
+    if len(Q):
+        lib.cosim_branch_path(_ptr(Q), len(Q), _ptr(_vec(q0, 3, "q0")), _ptr(path), _ptr(reached))
+    return path
+
+
+#: What :meth:`cosim.leg.trajectory.Trajectory.check_limits` runs on every path sample, here in C.
+PATH_KERNELS = PathKernels(inverse_kinematics_all, nearest_branch_path)
+
+
+def leg_mass_moment(Q, leg, rc, masses, mount, acc):
+    """Add a leg's ``sum_i m_i c_i`` at every configuration, carried into the body by its mount, to ``acc``.
+
+    :func:`cosim.leg.kinematics.link_mass_moment` then the mount's transform, in C, in the order
+    :func:`cosim.hexapod.walk.robot_com` does them with numpy (the same values to rounding).
+
+    Parameters
+    ----------
+    Q : 2D array, shape (n, 3)
+        Joint angles, rad.
+    leg : Leg
+        Its DH table (:func:`cosim.leg.kinematics.dh_table`).
+    rc : 2D array_like, shape (3, 3)
+        Each link's centre of mass in its joint frame, m.
+    masses : sequence of 3 floats
+        kg.
+    mount : 2D array_like, shape (3, 4) or (4, 4)
+        The leg base frame in the body: rotation, then origin (m).
+    acc : 2D array, shape (n, 3), float64, C-contiguous
+        Mass-weighted positions in the body frame, kg m; added to in place.
+    """
+    from cosim.leg.kinematics import dh_table
+
+    lib = _loaded()
+    Q, stride = _rows_in(Q, 3, "joint angles")
+    if not (isinstance(acc, np.ndarray) and acc.dtype == np.float64 and acc.shape == (len(Q), 3)
+            and acc.flags.c_contiguous and acc.flags.writeable):
+        raise NativeError(f"acc must be a writable C-contiguous float64 array of shape ({len(Q)}, 3)")
+    dh = np.array([(r.a, r.alpha, r.d, r.theta_offset) for r in dh_table(leg)], dtype=float).reshape(12)
+    rc = _vec(np.asarray(rc, dtype=float).reshape(-1), 9, "link centres of mass")
+    m = _vec(masses, 3, "link masses")
+    M = _vec(np.asarray(mount, dtype=float)[:3, :4].reshape(-1), 12, "mount")
+    if len(Q):
+        lib.cosim_leg_mass_moment(_ptr(Q), len(Q), stride, _ptr(dh), _ptr(rc), _ptr(m), _ptr(M), _ptr(acc))
 
 
 # -- the loop -------------------------------------------------------------------------------

@@ -259,8 +259,11 @@ def sampled_path(traj, time, step):
     v_des : 2D array, shape (n+1, 3), m/s
     """
     p_des = traj.position(time)
-    v_des = np.diff(p_des, axis=0) / step
-    return p_des, np.vstack([v_des, traj.velocity(time[-1:])])
+    v_des = np.empty_like(p_des)
+    np.subtract(p_des[1:], p_des[:-1], out=v_des[:-1])  # np.diff, written in place
+    v_des[:-1] /= step
+    v_des[-1] = traj.velocity(time[-1:])[0]
+    return p_des, v_des
 
 
 def extra_outputs(fmu, known=STANDARD_OUTPUTS):
@@ -337,12 +340,21 @@ def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None,
         traj = make_trajectory(p0)
         traj.check_reach(leg)
         if controller.joint_limits is not None:
-            traj.check_limits(leg.replace(qlim=controller.joint_limits))
+            traj.check_limits(leg.replace(qlim=controller.joint_limits), kernels=_path_kernels(engine))
         time = time_grid(step, duration, traj.duration)
         p_des, v_des = sampled_path(traj, time, step)
         channel = Channel(fmu, outputs, controller, p_des, v_des)
         run_loop(time, step, [channel], progress, engine)
     return leg_results(channel, time, step, leg, fmu_path, scenario=traj.name)
+
+
+def _path_kernels(engine):
+    """The compiled library's path checks for the compiled engine when it can be used, else None (numpy's)."""
+    if engine != "compiled":
+        return None
+    from cosim.engine import compiled
+
+    return compiled.PATH_KERNELS if compiled.available()[0] else None
 
 
 def _run_leg(fmu_path, leg, q0):
@@ -387,7 +399,7 @@ def leg_results(channel, time, step, leg, fmu_path, scenario):
     width = len(STANDARD_OUTPUTS)
     outputs = {name: Y[:, width + i] for i, name in enumerate(channel.outputs[width:])}
     # The command computed at the last point is never applied: count the n steps only.
-    report = controller.report(np.linalg.norm(Y[:, 3:6] - channel.p_des, axis=1), applied=n)
+    report = controller.report(kinematics.row_norms(Y[:, 3:6] - channel.p_des), applied=n)
     if report is not None:
         meta["controller_report"] = report
     outputs.update(controller.signals())

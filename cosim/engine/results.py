@@ -17,6 +17,7 @@ import numpy as np
 
 from cosim.errors import CosimError
 from cosim.fmi.fmu import FileCache
+from cosim.leg.kinematics import row_norms
 
 #: Columns of results.csv, in order.
 CSV_COLUMNS = (
@@ -67,7 +68,7 @@ class Results:
     @property
     def error(self):
         """Foot tracking error |foot - foot_des| per point, shape (N,), in m."""
-        return np.linalg.norm(self.foot - self.foot_des, axis=1)
+        return row_norms(self.foot - self.foot_des)
 
     def summary(self):
         """Headline figures of the run (SI units), as a dict."""

@@ -55,3 +55,41 @@ def payload_figure(data, path=None):
     if path is not None:
         save(fig, path, dpi=150)
     return fig
+
+
+def slope_figure(rows, path=None, reference=None):
+    """The payload against the slope's angle, one line per direction; returns the Figure, saved to ``path`` if given.
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`cosim.jobs.runs.slope_payload_run`'s searches (``direction``, ``angle_rad``, ``payload_kg``,
+        ``saturating_kg``, ``gait``, ``command``).
+    path : str, optional
+    reference : tuple (label str, mass kg), optional
+        A payload to draw as a horizontal line (e.g. the quasi-static one on the flat).
+    """
+    fig = new_figure(figsize=(6.4, 4.2), constrained_layout=True)
+    ax = fig.add_subplot(1, 1, 1)
+    styles = {"up": ("tab:blue", "o", "-"), "across": ("tab:orange", "s", "--")}
+    for direction in dict.fromkeys(r["direction"] for r in rows):
+        rs = sorted((r for r in rows if r["direction"] == direction), key=lambda r: r["angle_rad"])
+        a = np.degrees([r["angle_rad"] for r in rs])
+        colour, marker, ls = styles.get(direction, ("k", "^", ":"))
+        ax.plot(a, [r["payload_kg"] for r in rs], ls=ls, marker=marker, color=colour, lw=1.5,
+                label=f"{direction} the slope: carries")
+        ax.plot(a, [r["saturating_kg"] for r in rs], ls="none", marker="x", color=colour, ms=5,
+                label=f"{direction}: the next mass walked fails")
+    if reference is not None:
+        ax.axhline(reference[1], color="k", ls=":", lw=1, label=reference[0])
+    ax.set_xlabel("slope angle (deg)")
+    ax.set_ylabel("payload: largest body mass carried (kg)")
+    ax.set_ylim(bottom=0)
+    ax.grid(True, lw=0.3)
+    ax.legend(fontsize=8, loc="lower left")
+    r0 = rows[0]
+    ax.set_title(f"Payload against slope, {r0['gait']['name']} gait, dynamic robot, "
+                 f"{1e3 * r0['command']['speed']:g} mm/s", fontsize=9)
+    if path is not None:
+        save(fig, path, dpi=150)
+    return fig

@@ -12,6 +12,7 @@ from __future__ import annotations
 import ctypes
 import os
 import shutil
+import stat
 import zipfile
 
 import numpy as np
@@ -20,19 +21,21 @@ from cosim.errors import FMICallError, FMUError
 
 
 def file_identity(path):
-    """What identifies a file's contents without reading it: (real path, device, inode, size, mtime in ns).
+    """What identifies a file's contents without reading it: (device, inode, size, mtime in ns).
 
     A rebuilt or replaced file (``make fmu`` writes a new one and renames it)
     changes its inode or its mtime, so a cache keyed by this never serves a
-    stale copy. None if ``path`` is not a regular file.
+    stale copy; the device and inode name the file whatever path leads to it
+    (one stat: resolving the real path cost more than the rest of a cache hit).
+    None if ``path`` is not a regular file.
     """
     try:
         st = os.stat(path)
     except OSError:
         return None
-    if not os.path.isfile(path):
+    if not stat.S_ISREG(st.st_mode):
         return None
-    return (os.path.realpath(path), st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
+    return (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
 
 
 class FileCache:

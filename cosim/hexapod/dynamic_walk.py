@@ -19,6 +19,7 @@ Units: SI inside (m, rad, s, kg, N).
 from __future__ import annotations
 
 import ctypes
+import dataclasses
 import functools
 import math
 from dataclasses import dataclass
@@ -26,9 +27,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim import tables
-from cosim.engine import compiled, master
+from cosim.engine import compiled, master, robot_loop
 from cosim.engine.results import file_sha256
-from cosim.fmi.fmu import CoSimulationFMU
+from cosim.errors import FMUError
+from cosim.fmi.fmu import CoSimulationFMU, non_finite_error
 from cosim.hexapod import dynamic_body as db
 from cosim.hexapod.frames import body_transforms
 from cosim.hexapod.gait import plan_walk
@@ -71,6 +73,51 @@ def quaternion(roll, pitch, yaw):
     cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
     return (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
             cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)
+
+
+def ground_rotation(slope):
+    """The ground's rotation ``Rot_y(slope_y) Rot_x(slope_x)`` (its third column is the ground normal), shape (3, 3)."""
+    cx, sx = math.cos(slope[0]), math.sin(slope[0])
+    cy, sy = math.cos(slope[1]), math.sin(slope[1])
+    return np.array([[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]]) @ np.array([[1.0, 0.0, 0.0], [0.0, cx, -sx],
+                                                                                  [0.0, sx, cx]])
+
+
+def on_ground(plan, slope):
+    """The plan walked on a ground plane inclined by ``slope`` (rad, about x and y): the flat plan turned onto it.
+
+    The plan is made for flat ground through the world origin; the ground plane passes through the origin
+    too (``z_ground`` = 0), so turning the whole plan (body and feet) by :func:`ground_rotation` puts every
+    planned stance foot on the inclined plane and the body parallel to it at its planned height above it:
+    the robot walks up, down or across the slope as it would walk on the flat, with gravity tilted against
+    it. The feet in the legs' frames (what the leg controllers track) do not change; the planned body pose
+    (what the posture loop holds and the results compare with) and the world feet do.
+
+    Parameters
+    ----------
+    plan : WalkPlan
+    slope : tuple of 2 floats, rad
+
+    Returns
+    -------
+    WalkPlan
+        ``plan`` itself on flat ground, else a copy with ``body``, ``body_T`` and ``foot_world`` turned.
+    """
+    if not any(slope):
+        return plan
+    R = ground_rotation(slope)
+    T = np.einsum("ij,kjl->kil", R, plan.body_T[:, :3, :])
+    body_T = plan.body_T.copy()
+    body_T[:, :3, :] = T
+    Rb = body_T[:, :3, :3]
+    # Roll, pitch, yaw of Rot_z(yaw) Rot_y(pitch) Rot_x(roll) (|pitch| < 90 deg on any slope the spec allows).
+    body = np.column_stack([body_T[:, :3, 3], np.arctan2(Rb[:, 2, 1], Rb[:, 2, 2]),
+                            np.arcsin(np.clip(-Rb[:, 2, 0], -1.0, 1.0)), np.arctan2(Rb[:, 1, 0], Rb[:, 0, 0])])
+    # Keep the yaw continuous where the flat plan's is (a turning walk goes past +-180 deg).
+    body[:, 5] = plan.body[:, 5] + np.angle(np.exp(1j * (body[:, 5] - plan.body[:, 5])))
+    foot_world = np.einsum("ij,lkj->lki", R, plan.foot_world)
+    return dataclasses.replace(plan, body=body, body_T=body_T, foot_world=foot_world,
+                               info={**plan.info, "slope_rad": [float(slope[0]), float(slope[1])]})
 
 
 def robot_start_values(robot, plan, payload_kg=0.0, payload_at=(0.0, 0.0, 0.0)):
@@ -129,12 +176,7 @@ class DynamicWalkResults(WalkResults):
 
     def steady_rows(self):
         """Rows of the steady cycles: from the end of the first cycle to the end of the last whole one."""
-        T, t = self.meta["cycle_time_s"], self.time
-        walk_end = self.meta["walk_time_s"]
-        cycles = math.floor(walk_end / T + 1e-9)
-        if cycles < 2:
-            return np.flatnonzero(t <= walk_end)
-        return np.flatnonzero((t >= T - 1e-9) & (t <= cycles * T + 1e-9))
+        return steady_rows(self)
 
     def dynamic_summary(self):
         """The dynamic walk's own figures (SI unless the key says otherwise), for summary.json."""
@@ -276,6 +318,20 @@ class PayloadCriterion:
         return dict(self.__dict__)
 
 
+def steady_rows(res):
+    """Rows of a walk's steady cycles (any :class:`~cosim.hexapod.walk.WalkResults`, planned or dynamic body).
+
+    From the end of the first cycle (the start-up) to the end of the last whole one (before the stop); the
+    whole walk when it has fewer than two whole cycles.
+    """
+    T, t = res.meta["cycle_time_s"], res.time
+    walk_end = res.meta["walk_time_s"]
+    cycles = math.floor(walk_end / T + 1e-9)
+    if cycles < 2:
+        return np.flatnonzero(t <= walk_end)
+    return np.flatnonzero((t >= T - 1e-9) & (t <= cycles * T + 1e-9))
+
+
 def longest_run(flags):
     """The longest run of True in a 1D bool array, in samples."""
     flags = np.asarray(flags, dtype=bool)
@@ -401,13 +457,16 @@ def walk_dynamic(robot, g, command, fmu_path, step=1e-3, controller="closed", pr
     plant : callable (start values) -> plant, optional
         The robot to walk (see :class:`FMUPlant`); default the FMU at ``fmu_path``.
     engine : {"compiled", "python"}
-        Where the closed controllers' law runs: in C (:class:`NativeClosedLaws`, when it can) or in Python.
+        ``"compiled"``: the closed controllers' law in C (:class:`NativeClosedLaws`, when it can), and on
+        the robot FMU itself the whole stepping loop (:mod:`cosim.engine.robot_loop`: outputs, posture
+        loop, feet, laws, commands, step); ``"python"``: this function's loop and the Python laws, the
+        reference the compiled loop repeats bit for bit.
 
     Returns
     -------
     DynamicWalkResults
     """
-    plan = plan_walk(robot, g, command, step)
+    plan = on_ground(plan_walk(robot, g, command, step), ground.slope)
     legs = [rl.leg.replace(q0=plan.q0[i]) for i, rl in enumerate(robot.legs)]
     controllers = [master.make_controller(controller, leg, step) for leg in legs]
     settlers = [master.make_controller(controller, leg, step) for leg in legs]
@@ -442,6 +501,8 @@ def walk_dynamic(robot, g, command, fmu_path, step=1e-3, controller="closed", pr
     with plant:
         read, write, do_step = plant.read, plant.write, plant.step
         t_fmu = 0.0
+        # The whole loop in C (cosim.engine.robot_loop) when the law is and the plant is the FMU itself.
+        in_c = native is not None and isinstance(plant, FMUPlant) and robot_loop.unsupported(plant.fmu) is None
 
         def command_at(k, t, y, ctrl):
             if posture:
@@ -460,25 +521,39 @@ def walk_dynamic(robot, g, command, fmu_path, step=1e-3, controller="closed", pr
                 return out
             return np.array([ctrl[i](t, q[i], feet[i], target[i], velocity[i]) for i in range(6)])
 
-        for _ in range(n_settle):
-            y = read()
-            write(command_at(0, None, y, settlers).ravel())
-            do_step(t_fmu, step)
-            t_fmu += step
-            if bar is not None:
-                bar.update(1)
-        for k in range(n1):
-            y = read()
-            Y[k] = y
-            U[:, k] = command_at(k, float(plan.time[k]), y, controllers)
-            corrections[k] = loop.correction
-            if k == n1 - 1:
-                break
-            write(U[:, k].ravel())
-            do_step(t_fmu, step)
-            t_fmu += step
-            if bar is not None:
-                bar.update(1)
+        def checked(y, j):
+            # As the compiled loop does (cosim_robot_run): outputs read after a step must be finite.
+            if j > 0 and not np.isfinite(y).all():
+                raise _non_finite(plant, names, y, t_fmu)
+            return y
+
+        if in_c:
+            robot_loop.run(robot_loop.RobotWalk(
+                fmu=plant.fmu, out_names=names, cmd_names=db.names(db.COMMAND), iq=iq, iz=iz, params=native.params,
+                posture=robot_loop.posture_params(gains.kp, gains.ki, posture), n_settle=n_settle, step=step,
+                body_plan=plan.body[:, 2:5], feet_body=feet_body, foot_plan=foot_plan,
+                foot_velocity=foot_plan_velocity, Y=Y, U=U, targets=targets, corrections=corrections,
+                D=diagnostics), update=bar.update if bar is not None else None)
+        else:
+            for j in range(n_settle):
+                y = checked(read(), j)
+                write(command_at(0, None, y, settlers).ravel())
+                do_step(t_fmu, step)
+                t_fmu += step
+                if bar is not None:
+                    bar.update(j + 1)
+            for k in range(n1):
+                y = checked(read(), n_settle + k)
+                Y[k] = y
+                U[:, k] = command_at(k, float(plan.time[k]), y, controllers)
+                corrections[k] = loop.correction
+                if k == n1 - 1:
+                    break
+                write(U[:, k].ravel())
+                do_step(t_fmu, step)
+                t_fmu += step
+                if bar is not None:
+                    bar.update(n_settle + k + 1)
         if native is not None:
             for i, c in enumerate(controllers):
                 c.record(plan.time, diagnostics[:, i])
@@ -492,6 +567,15 @@ def walk_dynamic(robot, g, command, fmu_path, step=1e-3, controller="closed", pr
                          engine="compiled" if native is not None else "python"))
 
 
+def _non_finite(plant, names, values, t):
+    """The one-line FMUError of non-finite outputs read from ``plant`` at its time ``t`` (s)."""
+    fmu = getattr(plant, "fmu", None)
+    if fmu is not None:
+        return non_finite_error(fmu, names, values, t)
+    bad = next(n for n, v in zip(names, values) if not np.isfinite(v))
+    return FMUError(f"the robot plant returned {bad} = {float(values[names.index(bad)])!r} at t = {t:.6g} s")
+
+
 def _results(robot, plan, legs, controllers, Y, col, U, targets, corrections, fmu_path, step, gains, setting):
     n1 = len(plan.time)
     body_actual = Y[:, [col[n] for n in db.BODY_POSITION + db.BODY_ANGLES]]
@@ -502,7 +586,7 @@ def _results(robot, plan, legs, controllers, Y, col, U, targets, corrections, fm
     foot_des = np.empty((6, n1, 3))
     for i, rl in enumerate(robot.legs):
         origins = leg_frame_origins(q[i], rl.leg.lengths)  # (N, 4, 3), leg frame
-        joints[i] = np.einsum("kij,kmj->kmi", R, rl.leg_to_body(origins)) + t[:, None, :]
+        joints[i] = rl.leg_to_body(origins) @ R.transpose(0, 2, 1) + t[:, None, :]  # matmul: 3x einsum's speed
         foot_des[i] = np.einsum("kij,kj->ki", R, rl.leg_to_body(targets[i])) + t
     foot = np.stack([Y[:, [col[f"leg{i}_foot_{c}"] for c in "xyz"]] for i in range(1, 7)])
     forces = np.stack([Y[:, [col[f"leg{i}_f_{c}"] for c in "xyz"]] for i in range(1, 7)])

@@ -300,7 +300,7 @@ def _min_jerk(u):
     return u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
 
 
-def plan_walk(robot, g, command, step):
+def plan_walk(robot, g, command, step, native=False):
     """Plan a walk of ``robot`` in gait ``g`` under ``command``, sampled every ``step`` s.
 
     Parameters
@@ -310,6 +310,10 @@ def plan_walk(robot, g, command, step):
     command : WalkCommand
     step : float
         Communication step, s.
+    native : bool
+        The targets' inverse kinematics in the compiled library
+        (:func:`cosim.engine.compiled.inverse_kinematics_branch`, the same values)
+        when it can be used, else numpy.
 
     Returns
     -------
@@ -445,17 +449,18 @@ def plan_walk(robot, g, command, step):
         for b in range(3):
             foot_leg[i, :, b] = M[0, b] * p_body[0] + M[1, b] * p_body[1] + M[2, b] * p_body[2]
     v = np.empty_like(foot_leg)
-    v[:, :-1] = np.diff(foot_leg, axis=1) / step
+    np.subtract(foot_leg[:, 1:], foot_leg[:, :-1], out=v[:, :-1])  # np.diff, written in place
+    v[:, :-1] /= step
     v[:, -1] = 0.0
 
-    q_path = check_targets(robot, foot_leg, time)
+    q_path = check_targets(robot, foot_leg, time, native=native)
     return WalkPlan(time, T, T_walk, body, body_T, stance, foot_world, foot_leg, v, q_path[:, 0].copy(), q_path,
                     g, command,
                     {"body_height_m": height, "swing_time_s": swing_time,
                      "stride_m": foot_speed(command, robot) * g.duty * T})
 
 
-def check_targets(robot, foot_leg, time):
+def check_targets(robot, foot_leg, time, native=False):
     """Check every foot target against its leg's reach and joint limits; the initial angles.
 
     The path of each leg is followed on the inverse-kinematics branch of
@@ -468,6 +473,8 @@ def check_targets(robot, foot_leg, time):
     foot_leg : 3D array, shape (6, n+1, 3)
         Targets, m, each leg's base frame.
     time : 1D array, shape (n+1,), s
+    native : bool
+        See :func:`plan_walk`.
 
     Returns
     -------
@@ -481,15 +488,24 @@ def check_targets(robot, foot_leg, time):
     joint_names = ("hip", "knee", "ankle")
     q_path = np.empty((len(robot.legs),) + foot_leg.shape[1:])
     failures = []  # (time index, message) of each leg's first failure: the earliest is reported
+    ik_all, ik_branch = kinematics.inverse_kinematics_all, kinematics.inverse_kinematics_branch
+    if native:
+        from cosim.engine import compiled
+
+        if compiled.available()[0]:
+            ik_all, ik_branch = compiled.inverse_kinematics_all, compiled.inverse_kinematics_branch
     for i, rl in enumerate(robot.legs):
         leg = rl.leg
         # The branch of the standing pose: the one nearest the robot's q0 at the first target;
         # then that branch alone along the path (a quarter of the work of all four).
-        first = kinematics.inverse_kinematics_all(foot_leg[i, :1], leg)[0]
+        first = ik_all(foot_leg[i, :1], leg)[0]
         d = np.where(np.all(np.isfinite(first), axis=1), np.sum((first - np.asarray(leg.q0)) ** 2, axis=1), np.inf)
-        path = kinematics.inverse_kinematics_branch(foot_leg[i], leg, int(np.argmin(d)))
-        bad = ~np.all(np.isfinite(path), axis=1)
+        path = ik_branch(foot_leg[i], leg, int(np.argmin(d)))
         lo, hi = np.array(leg.lower), np.array(leg.upper)
+        if np.all((path >= lo - 1e-9) & (path <= hi + 1e-9)):  # reached (not NaN) and inside: the usual case
+            q_path[i] = path
+            continue
+        bad = ~np.all(np.isfinite(path), axis=1)
         below, above = path < lo - 1e-9, path > hi + 1e-9
         beyond = np.any(below | above, axis=1)
         if bad.any() or beyond.any():

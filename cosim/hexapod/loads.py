@@ -62,11 +62,18 @@ def distribute_weight(feet, com, weight):
     return np.linalg.lstsq(A, b, rcond=None)[0]
 
 
+def _as_slice(rows):
+    """Ascending indices ``rows`` as a slice when they are one unbroken run (cheaper to index with), else themselves."""
+    if len(rows) and rows[-1] - rows[0] == len(rows) - 1:
+        return slice(int(rows[0]), int(rows[-1]) + 1)
+    return rows
+
+
 def distribute_weight_all(feet, stance, com, weight):
     """:func:`distribute_weight` at every point of a walk at once (that function is the reference).
 
     Points with three or more stance feet, finite and not all on one line,
-    are solved together: with three, the square system itself; with more,
+    are solved together: with three, the square system itself (Cramer's rule); with more,
     the least-norm solution ``f = Q R^-T b`` from the QR factors of ``A^T``
     (the solution lstsq gives, to rounding); the others go to
     :func:`distribute_weight` one by one.
@@ -93,22 +100,34 @@ def distribute_weight_all(feet, stance, com, weight):
         legs = np.flatnonzero(mask)
         if len(legs) == 0:
             continue
+        if len(legs) == 3:
+            # Three feet: the balance [1 1 1; dx; dy] f = (M g, 0, 0) is square, its one solution the least-norm
+            # one; by Cramer's rule f_j = M g C_j / det, C_j the cofactor of the first row's entry j (the signed
+            # area the other two feet make with the centre of mass), det = C_1 + C_2 + C_3. On 1D columns of
+            # the points (gathering (r, 3, 2) blocks cost more than the solve).
+            at = _as_slice(rows)
+            cx, cy = com[at, 0], com[at, 1]
+            dx = [feet[j, at, 0] - cx for j in legs]
+            dy = [feet[j, at, 1] - cy for j in legs]
+            C = [dx[1] * dy[2] - dx[2] * dy[1], dx[2] * dy[0] - dx[0] * dy[2], dx[0] * dy[1] - dx[1] * dy[0]]
+            det = C[0] + C[1] + C[2]
+            scale = np.ones(len(rows))  # the matrix's largest entry
+            for v in dx + dy:
+                np.maximum(scale, np.abs(v), out=scale)
+            # Feet (nearly) on one line, or not finite: no exact balance; the reference's least squares there.
+            one_by_one = ~((np.abs(det) > 1e-9 * scale ** 3) & np.isfinite(det) & np.isfinite(weight))
+            det[one_by_one] = 1.0
+            share = weight / det
+            for j, Cj in zip(legs, C):
+                F[j, at] = Cj * share
+            for k in np.flatnonzero(one_by_one):
+                F[legs, rows[k]] = distribute_weight(feet[legs, rows[k]], com[rows[k]], weight)
+            continue
         P = np.moveaxis(feet[legs][:, rows], 0, 1)  # (r, m, 2)
         c = com[rows]
         one_by_one = ~(np.all(np.isfinite(P), axis=(1, 2)) & np.all(np.isfinite(c), axis=1)
                        & np.isfinite(weight))
-        if len(legs) == 3:
-            # Three feet: the balance is square, its one solution is the least-norm one.
-            A = np.concatenate([np.ones(P.shape[:2] + (1,)), P - c[:, None, :]], axis=2).swapaxes(1, 2)
-            A[one_by_one] = np.eye(3)
-            scale = np.abs(A).max(axis=(1, 2))
-            # Feet (nearly) on one line: no exact balance; the reference's least squares there.
-            one_by_one |= np.abs(np.linalg.det(A)) <= 1e-9 * scale ** 3
-            A[one_by_one] = np.eye(3)
-            b = np.zeros((len(rows), 3, 1))
-            b[:, 0, 0] = weight
-            F[np.ix_(legs, rows)] = np.linalg.solve(A, b)[..., 0].T
-        elif len(legs) > 3:
+        if len(legs) > 3:
             At = np.concatenate([np.ones(P.shape[:2] + (1,)), P - c[:, None, :]], axis=2)  # (r, m, 3)
             At[one_by_one] = 0.0
             Q, R = np.linalg.qr(At)

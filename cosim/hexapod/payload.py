@@ -29,6 +29,7 @@ Units: kg, N m, s.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -41,6 +42,25 @@ MIN_START_KG = 0.1
 
 #: Doublings before the search gives up looking for a saturating mass (0.1 kg * 2^20 is 100 t).
 MAX_DOUBLINGS = 20
+
+
+#: The ways a robot meets a slope of angle A: its walk forward up the hill, or along it with the hill on its left.
+#: As ``--slope X Y`` (normal ``Rot_y(Y) Rot_x(X) e_z``): up is (0, -A), the ground rising along +x, the walk's
+#: forward; across is (A, 0), the ground rising along +y, to the robot's left.
+SLOPE_DIRECTIONS = {"up": "walking forward up the hill (--slope 0 -A)",
+                    "across": "walking along the hill, the ground rising to the left (--slope A 0)"}
+
+
+def slope_of(direction, angle):
+    """The ground inclination (about x, about y), rad, of a hill of ``angle`` rad met in ``direction``.
+
+    See :data:`SLOPE_DIRECTIONS`.
+    """
+    if direction == "up":
+        return (0.0, -float(angle))
+    if direction == "across":
+        return (float(angle), 0.0)
+    raise ConfigError(f"unknown slope direction {direction!r}: choose one of {', '.join(SLOPE_DIRECTIONS)}")
 
 
 class PayloadError(ConfigError):
@@ -321,3 +341,15 @@ def summary_text(found, meta):
             f"  limiting joint        {w['leg']} {w['joint']}: {w['peak_torque_Nm']:.3f} N m = "
             f"{100 * w['peak_share_of_stall']:.2f} % of its {w['stall_torque_Nm']:.3f} N m stall at t = "
             f"{w['peak_time_s']:.3f} s")
+
+
+def slope_table_text(rows):
+    """The payload against slope as printed: a line per search (angle in deg, masses in kg)."""
+    r0 = rows[0]
+    lines = [f"payload against slope: {r0['gait']['name']} gait at {1e3 * r0['command']['speed']:g} mm/s, "
+             "dynamic robot (body mass, kg)",
+             f"  {'direction':<10}{'angle [deg]':>12}{'payload [kg]':>14}{'fails at [kg]':>15}  limiting joint"]
+    for r in rows:
+        lines.append(f"  {r['direction']:<10}{math.degrees(r['angle_rad']):>12g}{r['payload_kg']:>14.3f}"
+                     f"{r['saturating_kg']:>15.3f}  {r['limiting_leg']} {r['limiting_joint']}")
+    return "\n".join(lines)

@@ -27,7 +27,12 @@ Units: m, rad, s.
 
 from __future__ import annotations
 
+import contextlib
+import functools
+import hashlib
+import json
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -64,8 +69,26 @@ class PostureGains:
         return dict(self.__dict__)
 
 
+def _design_file():
+    from cosim.engine.compiled import cache_dir
+
+    return os.path.join(cache_dir(), "posture_gains.json")
+
+
+def _design_key(*args):
+    # The design's inputs and this module's source: a change to the design makes a new entry.
+    with open(__file__, "rb") as fh:
+        source = hashlib.sha256(fh.read()).hexdigest()[:16]
+    return json.dumps([source, *map(repr, args)])
+
+
+@functools.lru_cache(maxsize=64)
 def design_posture_gains(leg_gain, step, crossover_hz=1.0, phase_margin_deg=60.0):
     """PI gains of the posture loop: crossover and phase margin on the sampled loop (python-control).
+
+    Cached per process on its (hashable) arguments, and on disk beside the compiled library
+    (``posture_gains.json``, keyed by the arguments and this module's source): importing python-control
+    costs seconds, and every dynamic walk asks for the same design.
 
     Parameters
     ----------
@@ -87,6 +110,32 @@ def design_posture_gains(leg_gain, step, crossover_hz=1.0, phase_margin_deg=60.0
     ConfigError
         If the sampled loop has less phase margin (a crossover too close to the leg's).
     """
+    key, path = _design_key(leg_gain, step, crossover_hz, phase_margin_deg), _design_file()
+    try:
+        with open(path, encoding="utf-8") as fh:
+            known = json.load(fh)
+        return PostureGains(**known[key])
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    gains = _design(leg_gain, step, crossover_hz, phase_margin_deg)
+    try:
+        known = {}
+        with contextlib.suppress(OSError, ValueError):
+            with open(path, encoding="utf-8") as fh:
+                known = dict(json.load(fh))
+        known[key] = gains.as_dict()
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        partial = f"{path}.{os.getpid()}.partial"
+        with open(partial, "w", encoding="utf-8") as fh:
+            json.dump(known, fh)
+        os.replace(partial, path)  # atomic: a concurrent reader sees the old file or the new one
+    except OSError:
+        pass  # a read-only cache only costs the design again
+    return gains
+
+
+def _design(leg_gain, step, crossover_hz, phase_margin_deg):
+    """:func:`design_posture_gains` without the caches."""
     import control
 
     wc = 2 * math.pi * crossover_hz

@@ -16,12 +16,11 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 from dataclasses import dataclass
 
 import numpy as np
 
-from cosim.errors import ConfigError
+from cosim.errors import ConfigError, read_toml
 from cosim.fmi.fmu import FileCache
 from cosim.hexapod.frames import body_transform  # noqa: F401  (re-exported: part of the robot's API)
 from cosim.leg import kinematics
@@ -141,11 +140,14 @@ class Robot:
         """
         import dataclasses
 
-        legs = []
-        for rl in self.legs:
-            leg = rl.leg.replace(lengths=lengths)
-            foot = rl.body_to_leg([rl.neutral[0], rl.neutral[1], -self.stance_height])
-            legs.append(RobotLeg(leg.replace(q0=standing_angles(leg, foot)), rl.mount, rl.neutral))
+        if not self.legs:
+            return self
+        new = [rl.leg.replace(lengths=lengths) for rl in self.legs]
+        feet = np.array([rl.body_to_leg([rl.neutral[0], rl.neutral[1], -self.stance_height]) for rl in self.legs])
+        # The six share the lengths: every foot's branches in one call (row by row the values of one each).
+        Q = kinematics.inverse_kinematics_all(feet, new[0])
+        legs = [RobotLeg(leg.replace(q0=standing_angles(leg, foot, Q[i])), rl.mount, rl.neutral)
+                for i, (rl, leg, foot) in enumerate(zip(self.legs, new, feet))]
         return dataclasses.replace(self, legs=tuple(legs))
 
     @property
@@ -174,18 +176,23 @@ class Robot:
         }
 
 
-def standing_angles(leg, foot):
+def standing_angles(leg, foot, branches=None):
     """Joint angles (rad, shape (3,)) that put the foot at ``foot`` (m, leg base frame), inside the limits.
 
     Of the inverse-kinematics branches inside the joint limits, the one
-    nearest the leg's default initial angles.
+    nearest the leg's default initial angles. ``branches``: the four of
+    :func:`cosim.leg.kinematics.inverse_kinematics_all` at ``foot``
+    (shape (4, 3), NaN where absent) if already computed.
 
     Raises
     ------
     ConfigError
         If no branch reaches ``foot`` inside the limits.
     """
-    Q = kinematics.inverse_kinematics(foot, leg)
+    if branches is None:
+        Q = kinematics.inverse_kinematics(foot, leg)
+    else:
+        Q = branches[np.all(np.isfinite(branches), axis=1)]  # as inverse_kinematics keeps them
     ok = [q for q in Q if leg.within_limits(q)]
     if not ok:
         where = ", ".join(f"{1e3 * v:.1f}" for v in foot)
@@ -221,16 +228,7 @@ def load_robot(path=None):
 
 def _load_robot(path):
     """:func:`load_robot` without the cache."""
-    try:
-        with open(path, "rb") as f:
-            data = tomllib.load(f)
-    except FileNotFoundError:
-        raise ConfigError(f"robot file not found: {path} (pass --robot FILE, e.g. {DEFAULT_ROBOT})") from None
-    except OSError as exc:
-        raise ConfigError(f"cannot read the robot file {path}: {exc.strerror}") from exc
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"robot file {path} is not valid TOML: {exc}") from exc
-    return robot_from_dict(data, path)
+    return robot_from_dict(read_toml(path, "robot", f"pass --robot FILE, e.g. {DEFAULT_ROBOT}"), path)
 
 
 _ROBOTS = FileCache(_load_robot, kept=16)

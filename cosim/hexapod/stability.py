@@ -141,59 +141,69 @@ def stability_margins(feet, stance, com, tol=1e-9):
     stance = np.asarray(stance, dtype=bool)
     out = np.empty(len(com))
     for mask, pending in stance_groups(stance):
-        P = np.moveaxis(feet[mask][:, pending], 0, 1)  # (rows, m, 2)
-        c = com[pending]
-        if mask.sum() < 3:
-            out[pending] = [stability_margin(p, x) for p, x in zip(P, c)]
+        legs = np.flatnonzero(mask)
+        if len(legs) < 3:
+            P = np.moveaxis(feet[mask][:, pending], 0, 1)  # (rows, m, 2)
+            out[pending] = [stability_margin(p, x) for p, x in zip(P, com[pending])]
             continue
+        # On 1D columns, one per foot and coordinate (gathering (rows, m, 2) blocks cost more than the margins).
+        X, Y = [feet[j, pending, 0] for j in legs], [feet[j, pending, 1] for j in legs]
+        cx, cy = com[pending, 0], com[pending, 1]
         while len(pending):
-            done, margins = _margins_on_hull(P, c, tol)
+            done, margins = _margins_on_hull(X, Y, cx, cy, tol)
             if not done[0]:
                 # The first point's polygon is degenerate or not Qhull's: that point alone, by the reference.
                 done[:] = False
                 done[0] = True
-                out[pending[0]] = stability_margin(P[0], c[0])
+                out[pending[0]] = stability_margin(np.array([[x[0], y[0]] for x, y in zip(X, Y)]), (cx[0], cy[0]))
             else:
                 out[pending[done]] = margins[done]
             keep = ~done
-            pending, P, c = pending[keep], P[keep], c[keep]
+            pending, cx, cy = pending[keep], cx[keep], cy[keep]
+            X, Y = [x[keep] for x in X], [y[keep] for y in Y]
     return out
 
 
-def _margins_on_hull(P, c, tol):
-    """Margins of points ``c`` (shape (r, 2)) over feet ``P`` (shape (r, m, 2)) on the hull of ``P[0]``.
+def _margins_on_hull(X, Y, cx, cy, tol):
+    """Margins of points (cx, cy) over feet (X[j], Y[j]) on the hull of the feet of the first row.
+
+    Parameters
+    ----------
+    X, Y : lists of m 1D arrays, shape (r,)
+        Each foot's x and y at every row, m.
+    cx, cy : 1D arrays, shape (r,)
+        The centre of mass at every row, m.
 
     Returns
     -------
     ok : 1D bool array, shape (r,)
-        Rows the hull of ``P[0]`` is checked to be the hull of.
+        Rows the hull of the first row's feet is checked to be the hull of.
     margins : 1D array, shape (r,), m
         Their margins (meaningless where not ``ok``).
     """
-    r = len(P)
+    r = len(cx)
     try:
-        order = ConvexHull(P[0]).vertices
+        order = ConvexHull(np.array([[x[0], y[0]] for x, y in zip(X, Y)])).vertices.tolist()
     except QhullError:
         return np.zeros(r, dtype=bool), np.full(r, np.nan)
-    V = P[:, order]  # (r, v, 2), counter-clockwise
-    A, B = V, np.roll(V, -1, axis=1)
-    AB = B - A
-    # Every foot on the inner side of every edge, strictly unless it is the edge's own corner.
-    rel = P[:, None, :, :] - A[:, :, None, :]  # (r, v, m, 2)
-    cross = AB[:, :, None, 0] * rel[..., 1] - AB[:, :, None, 1] * rel[..., 0]
-    own = np.zeros((len(order), P.shape[1]), dtype=bool)
-    own[np.arange(len(order)), order] = True
-    own[np.arange(len(order)), np.roll(order, -1)] = True
-    ok = np.all((cross > tol) | own[None], axis=(1, 2))
-    # Unit outward normals (right of each counter-clockwise edge) and the signed distances of c.
-    def dot(a, b):  # over the last axis of length 2, written out (einsum is slow on such short rows)
-        return a[..., 0] * b[..., 0] + a[..., 1] * b[..., 1]
-
-    length = np.sqrt(dot(AB, AB))
-    n = np.stack([AB[..., 1], -AB[..., 0]], axis=2) / np.maximum(length, 1e-300)[..., None]
-    Ac = c[:, None, :] - A
-    signed = dot(n, Ac)
-    inside = np.all(signed <= 0, axis=1)
-    u = np.clip(dot(Ac, AB) / np.maximum(length ** 2, 1e-300), 0.0, 1.0)
-    dist = np.min(np.linalg.norm(A + u[..., None] * AB - c[:, None, :], axis=2), axis=1)
-    return ok, np.where(inside, -signed.max(axis=1), -dist)
+    ok = np.ones(r, dtype=bool)
+    inside = np.ones(r, dtype=bool)
+    signed = dist = None  # the largest signed distance and the smallest distance, over the edges so far
+    for e, a in enumerate(order):  # counter-clockwise edges a -> b
+        b = order[(e + 1) % len(order)]
+        abx, aby = X[b] - X[a], Y[b] - Y[a]
+        # Every other foot strictly on the inner side of the edge.
+        for j in range(len(X)):
+            if j != a and j != b:
+                ok &= abx * (Y[j] - Y[a]) - aby * (X[j] - X[a]) > tol
+        # The unit outward normal (right of the edge) and the signed distance of c; the distance to the edge.
+        length = np.sqrt(abx * abx + aby * aby)
+        scale = np.maximum(length, 1e-300)
+        acx, acy = cx - X[a], cy - Y[a]
+        s = aby / scale * acx + (-abx / scale) * acy
+        inside &= s <= 0
+        u = np.clip((acx * abx + acy * aby) / np.maximum(length ** 2, 1e-300), 0.0, 1.0)
+        ex, ey = X[a] + u * abx - cx, Y[a] + u * aby - cy
+        d = np.sqrt(ex * ex + ey * ey)
+        signed, dist = (s, d) if signed is None else (np.maximum(signed, s), np.minimum(dist, d))
+    return ok, np.where(inside, -signed, -dist)

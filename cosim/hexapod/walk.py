@@ -26,9 +26,32 @@ from cosim.fmi.leg_fmu import start_values as leg_start_values
 from cosim.fmi.params import instance_stall_torques, link_bodies
 from cosim.hexapod.gait import plan_walk
 from cosim.hexapod.stability import stability_margins
+from cosim.leg.kinematics import row_norms
 
 #: The dynamic leg's foot-force inputs (N, leg base frame): with them the stance legs carry the robot's weight.
 FOOT_FORCE = ("f_foot_x", "f_foot_y", "f_foot_z")
+
+
+class BuiltOnFirstUse:
+    """A dataclass field that may be given as a function of no arguments: called on first read, its value kept.
+
+    For what costs a run's time but few runs read (a sweep's points never
+    read the joints drawn by the figures).
+    """
+
+    def __set_name__(self, owner, name):
+        self.key = "_" + name
+
+    def __get__(self, obj, owner=None):
+        if obj is None:
+            return None  # the dataclass's default
+        value = obj.__dict__[self.key]
+        if callable(value):
+            value = obj.__dict__[self.key] = value()
+        return value
+
+    def __set__(self, obj, value):
+        obj.__dict__[self.key] = value
 
 
 @dataclass
@@ -52,6 +75,8 @@ class WalkResults:
         Sensed feet (each FMU's foot output carried into the world) and targets.
     joints : 3D array, shape (6, N, 4, 3), m
         Hip, knee, ankle and foot of every leg in the world: for drawing.
+        It and ``q`` may be given as functions of no arguments that return
+        them: called on first use (a sweep's summary reads neither).
     outputs : list of 6 dicts of str to 1D array, shape (N,)
         Every other output of each FMU instance (a dynamic leg's torques
         ``tau_1..3`` and saturation flags ``sat_1..3`` among them), then its
@@ -68,11 +93,11 @@ class WalkResults:
     com: np.ndarray
     margin: np.ndarray
     stance: np.ndarray
-    q: np.ndarray
-    qdot_cmd: np.ndarray
-    foot: np.ndarray
-    foot_des: np.ndarray
-    joints: np.ndarray
+    q: np.ndarray = BuiltOnFirstUse()
+    qdot_cmd: np.ndarray = None
+    foot: np.ndarray = None
+    foot_des: np.ndarray = None
+    joints: np.ndarray = BuiltOnFirstUse()
     outputs: list = field(default_factory=list)
     meta: dict = field(default_factory=dict)
     forces: np.ndarray = None
@@ -80,7 +105,7 @@ class WalkResults:
     @property
     def error(self):
         """Foot tracking error |foot - foot_des| per leg and point, shape (6, N), m."""
-        return np.linalg.norm(self.foot - self.foot_des, axis=2)
+        return row_norms(self.foot - self.foot_des)
 
     def stance_intervals(self, i):
         """(first, last) sample index of each stance of leg ``i`` (touch-down to lift-off)."""
@@ -90,11 +115,15 @@ class WalkResults:
 
     def stance_slip(self):
         """Largest distance each leg's sensed foot moves in the world during one stance, shape (6,), m."""
-        slip = np.zeros(6)
-        for i in range(6):
-            for a, b in self.stance_intervals(i):
-                d = np.linalg.norm(self.foot[i, a:b + 1] - self.foot[i, a], axis=1)
-                slip[i] = max(slip[i], float(d.max()))
+        slip = np.zeros(self.stance.shape[1])
+        index = np.arange(len(self.stance))
+        for i, s in enumerate(self.stance.T):
+            if not s.any():
+                continue
+            # Every stance sample against its stance's first (the touch-down of stance_intervals), at once.
+            first = np.maximum.accumulate(np.where(s & ~np.concatenate([[False], s[:-1]]), index, 0))
+            d = row_norms(self.foot[i] - np.take(self.foot[i], first, axis=0))
+            slip[i] = max(0.0, float(d[s].max()))
         return slip
 
     def summary(self):
@@ -247,7 +276,8 @@ def walk(robot, g, command, fmu_path, step=1e-3, controller="closed", progress=N
         raise ConfigError("walk takes a controller by name ('closed' or 'open') or a factory (leg, step) -> "
                           "Controller: one is made per leg")
     fmu_defaults(fmu_path)  # a wrong or incomplete FMU fails here, before the plan
-    plan = plan_walk(robot, g, command, step)
+    native = engine == "compiled"  # the kinematics around the loop in the compiled library too
+    plan = plan_walk(robot, g, command, step, native=native)
     legs = [rl.leg.replace(q0=plan.q0[i]) for i, rl in enumerate(robot.legs)]
     make = controller if callable(controller) else (lambda leg, h: master.make_controller(controller, leg, h))
     controllers = [make(leg, step) for leg in legs]
@@ -257,7 +287,7 @@ def walk(robot, g, command, fmu_path, step=1e-3, controller="closed", progress=N
             start = {**leg_start_values(leg), **dict(start_values or {})}
             fmus.append(stack.enter_context(master.opened(fmu_path, start, f"leg{i + 1}", pool)))
         mass = leg_masses(robot, fmus[0] if has_inputs(fmus[0], FOOT_FORCE) else None, legs, start_values)
-        com_plan = robot_com(robot, plan.body_T, plan.q_path, mass)
+        com_plan = robot_com(robot, plan.body_T, plan.q_path, mass, native=native)
         forces = stance_forces(plan.foot_world, plan.stance, com_plan, mass.total * mass.g)
         channels = []
         for i, (leg, fmu) in enumerate(zip(legs, fmus)):
@@ -274,7 +304,7 @@ def walk(robot, g, command, fmu_path, step=1e-3, controller="closed", progress=N
                                            schedule, values))
         master.run_loop(plan.time, step, channels, progress, engine)
         stall = instance_stall_torques(fmus[0])
-    res = walk_results(robot, plan, channels, legs, fmu_path, step, mass)
+    res = walk_results(robot, plan, channels, legs, fmu_path, step, mass, native=native)
     res.forces = forces
     res.meta["mass"] = mass.as_dict()
     res.meta["stall_torque_Nm"] = None if stall is None else stall.tolist()
@@ -358,20 +388,48 @@ def leg_masses(robot, dynamic_fmu, legs, start_values=None):
                      f"dynamic leg FMU ({os.path.basename(dynamic_fmu.path)})")
 
 
-def robot_com(robot, body_T, Q, mass):
-    """The robot's centre of mass in the world at every point, from joint angles ``Q`` (shape (6, N, 3)), m."""
+def compiled_available():
+    """Whether the compiled library can be used here (:func:`cosim.engine.compiled.available`)."""
+    from cosim.engine import compiled
+
+    return compiled.available()[0]
+
+
+def robot_com(robot, body_T, Q, mass, native=False):
+    """The robot's centre of mass in the world at every point (shape (N, 3), m), from each leg's joint angles.
+
+    ``Q``: shape (6, N, 3), or six arrays of shape (N, 3) (rows a stride apart allowed), rad.
+
+    ``native``: the legs' sums in the compiled library (:func:`cosim.engine.compiled.leg_mass_moment`, the
+    same values to rounding) when it can be used, else numpy.
+    """
     from cosim.leg.kinematics import link_mass_moment
 
-    R, t = body_T[:, :3, :3], body_T[:, :3, 3]
     # The mass-weighted sums first, each carried once into the next frame:
-    # sum m (R p + t) = R (sum m p) + (sum m) t, from each leg's base frame to the body, then to the world.
-    moment = np.broadcast_to(mass.body * np.asarray(robot.body_com, dtype=float), t.shape).copy()
-    for i, rl in enumerate(robot.legs):
-        M = rl.mount.transform()
-        leg_moment = link_mass_moment(Q[i], rl.leg, mass.coms[i], mass.links[i])  # (N, 3), leg base frame
-        moment += leg_moment @ M[:3, :3].T + float(np.sum(mass.links[i])) * M[:3, 3]
-    total = _rotate(R, moment) + mass.total * t
-    return total / mass.total
+    # sum m (R p + t) = R (sum m p) + (sum m) t, from each leg's base frame to the body, then to the world;
+    # on components (numpy runs along the points; (N, 3) x (3, 3) products are several times slower).
+    moment = [mass.body * float(c) for c in robot.body_com]  # kg m, body frame
+    if native and compiled_available():
+        from cosim.engine import compiled
+
+        acc = np.empty((len(body_T), 3))
+        acc[:] = moment
+        for i, rl in enumerate(robot.legs):
+            compiled.leg_mass_moment(Q[i], rl.leg, mass.coms[i], mass.links[i], rl.mount.transform(), acc)
+        moment = [acc[:, 0], acc[:, 1], acc[:, 2]]
+    else:
+        for i, rl in enumerate(robot.legs):
+            M = rl.mount.transform()
+            leg = link_mass_moment(Q[i], rl.leg, mass.coms[i], mass.links[i])  # (N, 3), leg base frame
+            m_leg = float(np.sum(mass.links[i]))
+            for c in range(3):
+                moment[c] = moment[c] + (leg[:, 0] * M[c, 0] + leg[:, 1] * M[c, 1] + leg[:, 2] * M[c, 2]
+                                         + m_leg * M[c, 3])
+    T = np.ascontiguousarray(body_T[:, :3, :].transpose(1, 2, 0))  # (3, 4, N): rows of R, then t
+    com = np.empty((len(body_T), 3))
+    for a in range(3):
+        com[:, a] = (T[a, 0] * moment[0] + T[a, 1] * moment[1] + T[a, 2] * moment[2] + mass.total * T[a, 3]) / mass.total
+    return com
 
 
 def _rotate(R, p):
@@ -426,35 +484,61 @@ def holding_start_values(fmu, leg, f_leg):
 
 
 
-def walk_results(robot, plan, channels, legs, fmu_path, step, mass):
-    """Assemble :class:`WalkResults` (world frame) from the six channels after the loop."""
-    n1 = len(plan.time)
-    R_wb, t_wb = plan.body_T[:, :3, :3], plan.body_T[:, :3, 3]
+#: Columns of a leg channel's outputs Y (leg base frame) of the points :attr:`WalkResults.joints` draws:
+#: the hip (None: the frame's origin), knee, ankle and foot (cosim.fmi.leg_fmu.STANDARD_OUTPUTS).
+JOINT_COLUMNS = (None, slice(6, 9), slice(9, 12), slice(3, 6))
+FOOT_COLUMNS = JOINT_COLUMNS[3]
 
-    q = np.stack([ch.Y[:, 0:3] for ch in channels])
-    # Hip, knee, ankle and foot of every leg in the body frame, then all into the world at once, laid
-    # out components first (3, leg, point of the leg, N) so that numpy runs along the N points.
-    body_points = np.empty((3, len(channels), 4, n1))
+
+def world_points(robot, body_T, channels, columns):
+    """One point of every leg carried from its base frame into the world at every sample: shape (6, N, 3), m.
+
+    Parameters
+    ----------
+    robot : Robot
+    body_T : 3D array, shape (N, 4, 4)
+        The body's pose in the world at each sample.
+    channels : list of 6 cosim.engine.master.Channel
+        After the loop: the point is ``Y[:, columns]`` of each (m, leg base frame).
+    columns : slice of 3 columns, or None
+        None: the leg frame's origin (the hip).
+
+    ``T_wb (M p)`` on components (numpy runs along the samples; stacked 3x3 and (N, 3) x (3, 3)
+    products are several times slower).
+    """
+    T = np.ascontiguousarray(body_T[:, :3, :].transpose(1, 2, 0))  # (3, 4, N): rows of R, then t
+    out = np.empty((len(channels), len(body_T), 3))
+    # Leg by leg (arrays of one leg's samples stay in cache; all six at once is slower).
     for i, ch in enumerate(channels):
         M = robot.legs[i].mount.transform()
-        body_points[:, i, 0] = M[:3, 3][:, None]  # the hip: the leg frame's origin
-        for m, cols in ((1, slice(6, 9)), (2, slice(9, 12)), (3, slice(3, 6))):
-            body_points[:, i, m] = (ch.Y[:, cols] @ M[:3, :3].T + M[:3, 3]).T
-    R = np.ascontiguousarray(R_wb.transpose(1, 2, 0))  # (3, 3, N)
-    world = np.empty_like(body_points)
-    for a in range(3):
-        world[a] = R[a, 0] * body_points[0] + R[a, 1] * body_points[1] + R[a, 2] * body_points[2] + t_wb[:, a]
-    joints = world.transpose(1, 3, 2, 0)  # (6, N, 4, 3)
-    foot = joints[:, :, 3].copy()
-    com = robot_com(robot, plan.body_T, q, mass)  # of the legs as sensed
+        if columns is None:
+            p = [float(M[a, 3]) for a in range(3)]
+        else:
+            y = [ch.Y[:, columns][:, c] for c in range(3)]
+            p = [M[a, 0] * y[0] + M[a, 1] * y[1] + M[a, 2] * y[2] + M[a, 3] for a in range(3)]
+        for a in range(3):
+            out[i, :, a] = T[a, 0] * p[0] + T[a, 1] * p[1] + T[a, 2] * p[2] + T[a, 3]
+    return out
+
+
+def walk_results(robot, plan, channels, legs, fmu_path, step, mass, native=False):
+    """Assemble :class:`WalkResults` (world frame) from the six channels after the loop (``native``: see :func:`robot_com`)."""
+    n1 = len(plan.time)
+    q = [ch.Y[:, 0:3] for ch in channels]  # each leg's rows (stacked when WalkResults.q is first read)
+    # The feet now; hip, knee, ankle and foot (for drawing) when first read, by the same arithmetic.
+    foot = world_points(robot, plan.body_T, channels, FOOT_COLUMNS)
+
+    def joints():
+        return np.stack([world_points(robot, plan.body_T, channels, c) for c in JOINT_COLUMNS], axis=2)
+
+    com = robot_com(robot, plan.body_T, q, mass, native=native)  # of the legs as sensed
     # Every point at once; stability_margin is the per-point reference (tests/test_speed_paths.py).
     margin = stability_margins(foot, plan.stance, com)
     width = len(STANDARD_OUTPUTS)
     outputs, reports = [], []
     for ch in channels:
         out = {name: ch.Y[:, width + j] for j, name in enumerate(ch.outputs[width:])}
-        err = np.linalg.norm(ch.Y[:, 3:6] - ch.p_des, axis=1)
-        reports.append(ch.controller.report(err, applied=n1 - 1))
+        reports.append(ch.controller.report(row_norms(ch.Y[:, 3:6] - ch.p_des), applied=n1 - 1))
         out.update(ch.controller.signals())
         outputs.append(out)
     meta = {
@@ -472,5 +556,5 @@ def walk_results(robot, plan, channels, legs, fmu_path, step, mass):
         "fmu_sha256": file_sha256(fmu_path),
         "q0_rad": [list(leg.q0) for leg in legs],
     }
-    return WalkResults(plan.time, plan.body, com, margin, plan.stance.copy(), q,
+    return WalkResults(plan.time, plan.body, com, margin, plan.stance.copy(), lambda: np.stack(q),
                        np.stack([ch.U for ch in channels]), foot, plan.foot_world.copy(), joints, outputs, meta)

@@ -8,6 +8,8 @@ numbers.
 
 from __future__ import annotations
 
+import math
+
 
 def simulate_run(spec, pool=None, start_values=None, progress=None):
     """One leg along a foot path.
@@ -130,6 +132,8 @@ def payload_run(spec, report=None, pool=None, start_values=None, trying=None):
 
             judge = PayloadCriterion()
             settings["criterion"] = judge.as_dict()
+            settings["ground"] = {"mu": spec.mu, "slope_rad": list(spec.slope),
+                                  "contact_stiffness_N_m": spec.contact_stiffness}
         return payload.find_payload(r, g, spec.walk_command(), walk_at, start_kg=spec.body_mass,
                                     tolerance_kg=spec.tolerance_kg, tolerance_rel=spec.tolerance_rel,
                                     report=report, settings=settings, judge=judge)
@@ -138,3 +142,45 @@ def payload_run(spec, report=None, pool=None, start_values=None, trying=None):
         with FMUPool() as pool:
             return search(pool)
     return search(pool)
+
+
+def slope_payload_run(spec, report=None, trying=None, done=None):
+    """The payload against slope: :func:`payload_run` at every angle of ``spec.slopes`` in each of its directions.
+
+    Parameters
+    ----------
+    spec : PayloadSpec
+        With ``slopes`` (rad) and ``slope_directions`` (see :data:`cosim.hexapod.payload.SLOPE_DIRECTIONS`).
+    report, trying
+        As for :func:`payload_run`; ``report`` also gets a line before each search.
+    done : dict of (float, float) to payload.json content, optional
+        Searches already made for this spec, by ground inclination (rad): not made again. The searches
+        made here are added to it, so a slope met twice (0 deg up and across) is searched once.
+
+    Returns
+    -------
+    list of dict
+        One per search, directions outermost: ``direction``, ``angle_rad``, ``slope_rad`` (the ground's
+        inclination about x and y) and payload.json's content (:func:`cosim.hexapod.payload.payload_json`).
+    """
+    import time
+
+    from cosim.errors import ConfigError
+    from cosim.hexapod import payload
+
+    if spec.slopes is None:
+        raise ConfigError("the payload against slope needs slope angles: pass --slopes DEG [DEG ...]")
+    done = {} if done is None else done
+    out = []
+    for direction in spec.slope_directions:
+        for angle in spec.slopes:
+            slope = tuple(x + 0.0 for x in payload.slope_of(direction, angle))  # + 0.0: -0.0 is 0.0
+            if slope not in done:
+                if report is not None:
+                    report(f"slope {direction} {math.degrees(angle):g} deg (--slope "
+                           f"{math.degrees(slope[0]):g} {math.degrees(slope[1]):g}):")
+                t0 = time.perf_counter()
+                found, meta = payload_run(spec.replace(slopes=None, slope=slope), report=report, trying=trying)
+                done[slope] = payload.payload_json(found, meta, time.perf_counter() - t0)
+            out.append({"direction": direction, "angle_rad": float(angle), "slope_rad": list(slope), **done[slope]})
+    return out

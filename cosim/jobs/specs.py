@@ -41,7 +41,7 @@ MAX_SLOPE_DEG = 45.0
 #: How the body moves in a walk: as planned, or by its own physics (the dynamic robot FMU).
 BODIES = ("planned", "dynamic")
 #: The walk options that only the dynamic robot uses.
-_DYNAMIC_ONLY = ("mu", "slope", "contact_stiffness", "payload_kg", "payload_at", "posture")
+_DYNAMIC_ONLY = ("mu", "slope", "contact_stiffness", "payload_kg", "payload_at", "posture", "slopes")
 _CONTACT = CONTACT
 #: rad per degree.
 DEG = math.pi / 180.0
@@ -96,6 +96,8 @@ class Option:
     names : tuple of str
         For a field of several values: the name of each (``L1 L2 L3``); a
         sweep varies one of them by its name.
+    many : bool
+        A field of one or more values, as many as given (a tuple; ``choices`` and ``check`` apply to each).
     choices : tuple or callable () -> iterable of str, optional
         The values allowed (a callable reads them from their registry).
     check : callable (typed value, Option) -> str or None, optional
@@ -115,6 +117,7 @@ class Option:
     user_unit: str | None = None
     scale: float = 1.0
     names: tuple = ()
+    many: bool = False
     choices: Any = None
     check: Any = None
     file: bool = False
@@ -262,12 +265,17 @@ def _checked(f, o, value):
         if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != len(o.names):
             raise SpecError(f"{{{name}}} takes {len(o.names)} values ({' '.join(o.names)}), got {value!r}", (name,))
         value = tuple(_scalar(name, o, v) for v in value)
+    elif o.many:
+        if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) < 1:
+            raise SpecError(f"{{{name}}} takes one or more values, got {value!r}", (name,))
+        value = tuple(_scalar(name, o, v) for v in value)
     else:
         value = _scalar(name, o, value)
     allowed = o.allowed()
-    if allowed is not None and value not in allowed:
-        raise SpecError(f"{{{name}}}: invalid choice: {value!r} (choose from {', '.join(map(repr, allowed))})",
-                        (name,))
+    for v in value if o.many else (value,):
+        if allowed is not None and v not in allowed:
+            raise SpecError(f"{{{name}}}: invalid choice: {v!r} (choose from {', '.join(map(repr, allowed))})",
+                            (name,))
     if o.check is not None:
         problem = o.check(o.to_user(value), o)
         if problem is not None:
@@ -397,6 +405,12 @@ def _described(registry, default):
     """``name (default): what; other: what`` of a registry of entries with a ``description``."""
     return "; ".join(f"{name}{' (default)' if name == default else ''}: {entry.description}"
                      for name, entry in registry().items())
+
+
+def _slope_directions():
+    from cosim.hexapod.payload import SLOPE_DIRECTIONS
+
+    return SLOPE_DIRECTIONS
 
 
 def _gait_help():
@@ -581,13 +595,23 @@ class PayloadSpec(_WalkOptions):
                                  unit="kg", check=positive)
     tolerance_rel: float = option(0.01, "relative bracket width to stop at (default {default}: 1 %)",
                                   check=positive)
+    # Payload against slope (issue 19): one search per angle and direction, instead of one at --slope.
+    slopes: tuple | None = option(None, "slope angles, deg: one search at each angle in each of --slope-directions "
+                                        "(instead of --slope), with --body dynamic; writes slopes.json and "
+                                        "slopes.png", unit="rad", user_unit="deg", scale=DEG, many=True,
+                                  check=within_slope, metavar="DEG")
+    slope_directions: tuple = option(("up", "across"), lambda: "with --slopes: " + "; ".join(
+        f"{k}: {v}" for k, v in _slope_directions().items()) + " (default: both)", type=str, many=True,
+        choices=_slope_directions, metavar="DIR")
 
     #: Gait cycles per walk of the dynamic robot: the first (the start-up) is not judged, two steady ones are.
     DYNAMIC_CYCLES: ClassVar[float] = 3.0
 
     def check(self):
-        """As for every walk; the dynamic robot walks at least :attr:`DYNAMIC_CYCLES` cycles."""
+        """As for every walk; the dynamic robot walks at least :attr:`DYNAMIC_CYCLES` cycles; slopes or a slope."""
         super().check()
+        if self.slopes is not None and any(self.slope):
+            raise SpecError("give {slopes} or {slope}, not both", ("slopes", "slope"))
         if self.body == "dynamic" and self.cycles is not None and self.cycles < self.DYNAMIC_CYCLES:
             raise SpecError(f"{{cycles}}: the dynamic payload is judged on the steady cycles after the first; "
                             f"give at least {self.DYNAMIC_CYCLES:g}", ("cycles",))
@@ -641,6 +665,19 @@ class ReportSpec(Spec):
     dynamic_fmu: str = option("fmus/HexapodLegDynamic.fmu", "the dynamic leg FMU of sections 9-10", type=str,
                               file=True)
     lengths: tuple | None = _lengths()
+    # Section 12, dynamic vs quasi-static (issue 19): what it runs.
+    robot_fmu: str = option("fmus/HexapodRobotDynamic.fmu", "the dynamic robot FMU of section 12", type=str,
+                            file=True)
+    searches: str = option("on", "section 12's payload searches: on (default), or off (its walks only)", type=str,
+                           choices=("on", "off"))
+    payload_gaits: tuple | None = option(None, "section 12: the gaits whose payload both models search "
+                                               "(default: every standard gait)", type=str, many=True,
+                                         choices=_gaits, metavar="GAIT")
+    slopes: tuple = option(tuple(a * DEG for a in (0.0, 5.0, 10.0, 15.0, 20.0)),
+                           "section 12: slope angles of the dynamic tripod's payload, deg", unit="rad",
+                           user_unit="deg", scale=DEG, many=True, check=within_slope, metavar="DEG")
+    slope_directions: tuple = option(("up", "across"), "section 12: the directions of --slopes (up, across)",
+                                     type=str, many=True, choices=_slope_directions, metavar="DIR")
 
 
 @dataclass(frozen=True)

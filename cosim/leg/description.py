@@ -14,6 +14,7 @@ study's DH table, :func:`cosim.leg.kinematics.dh_table`).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +27,11 @@ def _radians(degrees):
     return tuple(_radians(x) if isinstance(x, tuple) else float(np.deg2rad(x)) for x in degrees)
 
 
+def _floats(value, n):
+    """Whether ``value`` is a tuple of ``n`` Python floats (exactly float: what a Leg keeps)."""
+    return type(value) is tuple and len(value) == n and all(type(x) is float for x in value)
+
+
 def lengths_of(value):
     """``value`` (three numbers, m) as a checked tuple of three floats, as a :class:`Leg` keeps them.
 
@@ -34,6 +40,8 @@ def lengths_of(value):
     ConfigError
         Unless three positive finite numbers.
     """
+    if _floats(value, 3) and all(math.isfinite(x) and x > 0 for x in value):
+        return value  # a Leg's own (a copy made by replace): checked in Python, a tenth of numpy's cost
     try:
         L = np.asarray(value, dtype=float).reshape(-1)
     except (TypeError, ValueError):
@@ -51,6 +59,9 @@ def joint_limits(value):
     ConfigError
         Unless finite, with lower < upper for every joint.
     """
+    if (type(value) is tuple and len(value) == 3 and all(_floats(p, 2) for p in value)
+            and all(math.isfinite(lo) and math.isfinite(hi) and lo < hi for lo, hi in value)):
+        return value  # a Leg's own, as for lengths_of
     try:
         lim = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -95,10 +106,11 @@ class Leg:
         set_ = object.__setattr__  # frozen: normalise once, here
         set_(self, "lengths", lengths_of(self.lengths))
         set_(self, "qlim", joint_limits(self.qlim))
-        q0 = np.asarray(self.q0, dtype=float).reshape(-1)
-        if q0.shape != (3,) or not np.all(np.isfinite(q0)):
-            raise ConfigError(f"initial joint angles must be three finite numbers in rad, got {self.q0!r}")
-        set_(self, "q0", tuple(float(x) for x in q0))
+        if not (_floats(self.q0, 3) and all(math.isfinite(x) for x in self.q0)):
+            q0 = np.asarray(self.q0, dtype=float).reshape(-1)
+            if q0.shape != (3,) or not np.all(np.isfinite(q0)):
+                raise ConfigError(f"initial joint angles must be three finite numbers in rad, got {self.q0!r}")
+            set_(self, "q0", tuple(float(x) for x in q0))
         set_(self, "name", str(self.name))
 
     @property

@@ -327,6 +327,14 @@ def reachable_all(P, leg=STUDY_LEG) -> np.ndarray:
     return ok
 
 
+def row_norms(D):
+    """``np.linalg.norm(D, axis=-1)`` of 3-vectors (shape (..., 3)), the same values, summed on components.
+
+    (numpy's norm over a last axis of 3 is several times slower.)
+    """
+    return np.sqrt(D[..., 0] * D[..., 0] + D[..., 1] * D[..., 1] + D[..., 2] * D[..., 2])
+
+
 def _angles(q):
     # Fast path for the master's per-step call with a (3,) float64 array.
     if type(q) is np.ndarray and q.dtype == np.float64 and q.shape == (3,):
@@ -489,15 +497,51 @@ def link_mass_moment(Q, leg, rc, masses):
     -------
     2D array, shape (n, 3), kg m
     """
-    rc = np.asarray(rc, dtype=float)
+    rc = np.asarray(rc, dtype=float).tolist()
     total = [0.0, 0.0, 0.0]
     for i, (x, y, z, t) in enumerate(_joint_frames(Q, leg)):
+        m, (r0, r1, r2) = float(masses[i]), rc[i]
         for c in range(3):
-            total[c] = total[c] + masses[i] * (x[c] * rc[i, 0] + y[c] * rc[i, 1] + z[c] * rc[i, 2] + t[c])
+            total[c] = _sum(total[c], _mul(m, _sum(_mul(x[c], r0), _mul(y[c], r1), _mul(z[c], r2), t[c])))
     out = np.empty((len(Q), 3))
     for c in range(3):
         out[:, c] = total[c]
     return out
+
+
+def _is_zero(v):
+    return isinstance(v, float) and v == 0.0  # a constant (Python or numpy float), never an array
+
+
+def _mul(a, b):
+    """``a * b`` where either may be a constant: an exact 0 or 1 factor costs no array operation.
+
+    For finite values the result equals the product (up to the sign of a zero).
+    """
+    if _is_zero(a) or _is_zero(b):
+        return 0.0
+    if isinstance(a, float) and a == 1.0:
+        return b
+    if isinstance(b, float) and b == 1.0:
+        return a
+    return a * b
+
+
+def _sum(*terms):
+    """``terms[0] + terms[1] + ...`` left to right, the constant zeros left out (the same sum for finite values)."""
+    out = None
+    for term in terms:
+        if _is_zero(term):
+            continue
+        out = term if out is None else out + term
+    return 0.0 if out is None else out
+
+
+def _sub(a, b):
+    """``a - b``, a constant zero on either side costing no array operation."""
+    if _is_zero(b):
+        return a
+    return -b if _is_zero(a) else a - b
 
 
 def _joint_frames(Q, leg):
@@ -513,17 +557,17 @@ def _joint_frames(Q, leg):
     Q = np.asarray(Q, dtype=float)
     z, t = (0.0, 0.0, 1.0), (0.0, 0.0, 0.0)
     for i, row in enumerate(dh_table(leg)):
-        th = Q[:, i] + row.theta_offset
+        th = Q[:, i] + row.theta_offset if row.theta_offset else Q[:, i]
         ct, st = np.cos(th), np.sin(th)
         if i == 0:
             # The base frame's own axes turned: the same values as the products below, without them.
             x, y = (ct, st, 0.0), (-st, ct, 0.0)
         else:
-            x, y = (tuple(a * ct + b * st for a, b in zip(x, y)),
-                    tuple(b * ct - a * st for a, b in zip(x, y)))
+            x, y = (tuple(_sum(_mul(a, ct), _mul(b, st)) for a, b in zip(x, y)),
+                    tuple(_sub(_mul(b, ct), _mul(a, st)) for a, b in zip(x, y)))
         yield x, y, z, t
         # On to frame i: Trans_z(d) Trans_x(a) Rot_x(alpha), the fixed rest of the DH row.
-        ca, sa = np.cos(row.alpha), np.sin(row.alpha)
-        t = tuple(tc + xc * row.a + zc * row.d for tc, xc, zc in zip(t, x, z))
-        y, z = (tuple(yc * ca + zc * sa for yc, zc in zip(y, z)),
-                tuple(zc * ca - yc * sa for yc, zc in zip(y, z)))
+        ca, sa = float(np.cos(row.alpha)), float(np.sin(row.alpha))
+        t = tuple(_sum(tc, _mul(xc, row.a), _mul(zc, row.d)) for tc, xc, zc in zip(t, x, z))
+        y, z = (tuple(_sum(_mul(yc, ca), _mul(zc, sa)) for yc, zc in zip(y, z)),
+                tuple(_sub(_mul(zc, ca), _mul(yc, sa)) for yc, zc in zip(y, z)))

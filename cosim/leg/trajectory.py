@@ -13,12 +13,11 @@ functions that build one from the foot's initial position ``p0``:
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 
 import numpy as np
 
-from cosim.errors import ConfigError, UnreachableError
+from cosim.errors import ConfigError, UnreachableError, read_toml
 from cosim.leg import kinematics
 from cosim.leg.description import STUDY_LEG
 
@@ -39,7 +38,7 @@ class Line:
     def position(self, t):
         """Points at times ``t`` (s, shape (n,)): shape (n, 3), m."""
         u = (t - self.t0) / (self.t1 - self.t0)
-        return self.p0 + np.outer(u, self.p1 - self.p0)
+        return self.p0 + u[:, None] * (self.p1 - self.p0)[None, :]  # np.outer's products, without its overhead
 
     def velocity(self, t):
         """Velocities at times ``t`` (s, shape (n,)): shape (n, 3), m/s."""
@@ -71,8 +70,11 @@ class SwingArc:
 
     def position(self, t):
         """Points at times ``t`` (s, shape (n,)): shape (n, 3), m."""
-        u, _ = self._u(t)
-        return self.p0 + np.outer(u, self.p1 - self.p0) + np.outer(self.lift * np.sin(np.pi * u), EZ)
+        tau = (t - self.t0) / (self.t1 - self.t0)
+        u = 0.5 * (1.0 - np.cos(np.pi * tau))  # as _u, without the speed it also computes
+        out = self.p0 + u[:, None] * (self.p1 - self.p0)[None, :]
+        out[:, 2] += self.lift * np.sin(np.pi * u)  # np.outer(..., EZ): the lift on z, 0 added to x and y
+        return out
 
     def velocity(self, t):
         """Velocities at times ``t`` (s, shape (n,)): shape (n, 3), m/s."""
@@ -130,6 +132,14 @@ class Trajectory:
         t = np.atleast_1d(np.asarray(t, dtype=float))
         out = np.empty((t.size, 3))
         index = np.searchsorted(self._t1, t, side="right")
+        if np.all(index[1:] >= index[:-1]):
+            # Ascending times (a run's grid): each segment's samples are one run of rows, written as a slice.
+            bounds = np.searchsorted(index, np.arange(len(self.segments) + 1), side="left").tolist()
+            for i, (a, b) in enumerate(zip(bounds[:-1], bounds[1:])):
+                if b > a:
+                    out[a:b] = getattr(self.segments[i], what)(t[a:b])
+            out[bounds[-1]:] = self.end if what == "position" else 0.0
+            return out
         after = index >= len(self.segments)
         if np.any(after):
             out[after] = self.end if what == "position" else 0.0
@@ -178,7 +188,7 @@ class Trajectory:
                 f"foot at {_mm(p)} mm (L1, L2, L3 = {_mm(leg.lengths)} mm); shorten or move the path"
             )
 
-    def check_limits(self, leg, spacing=5e-4):
+    def check_limits(self, leg, spacing=5e-4, kernels=None):
         """Raise UnreachableError at the first waypoint or path point the joint limits of ``leg`` forbid.
 
         Every waypoint, in order, must have an inverse-kinematics solution
@@ -195,7 +205,12 @@ class Trajectory:
             be inside the limits).
         spacing : float
             Largest distance between path samples, in m.
+        kernels : PathKernels, optional
+            The inverse kinematics and the branch path to use (the compiled
+            library's: :data:`cosim.engine.compiled.PATH_KERNELS`); default
+            numpy's, :data:`NUMPY_KERNELS`.
         """
+        kernels = NUMPY_KERNELS if kernels is None else kernels
         limits = np.asarray(leg.qlim, dtype=float)
         q = np.asarray(leg.q0, dtype=float)
         outside = (q < limits[:, 0]) | (q > limits[:, 1])
@@ -205,7 +220,11 @@ class Trajectory:
                 f"the initial {_JOINTS[i]} angle {np.rad2deg(q[i]):.2f} deg is outside its limits "
                 f"{_deg(limits[i])} deg; start the leg inside its joint limits")
         W = np.array([p for _, p in self.waypoints], dtype=float).reshape(-1, 3)
-        reach, QW = kinematics.reachable_all(W, leg), kinematics.inverse_kinematics_all(W, leg)
+        pieces = self.samples(spacing)
+        # The waypoints' branches and the path's in one call (row by row the same values).
+        QW = kernels.inverse_kinematics_all(np.concatenate([W] + [P for _, _, P in pieces]), leg)
+        QW, Q = QW[:len(W)], QW[len(W):]
+        reach = kinematics.reachable_all(W, leg)
         for (label, p), ok, sols in zip(self.waypoints, reach, QW):
             if not ok:
                 continue  # check_reach names it
@@ -216,10 +235,8 @@ class Trajectory:
                     f"{label} at {_mm(p)} mm is out of the leg's joint limits: the nearest solution needs "
                     f"{_JOINTS[best[0]]} = {np.rad2deg(best[1]):.1f} deg, limits {_deg(limits[best[0]])} deg; "
                     "move the waypoint or widen the limits")
-        pieces = self.samples(spacing)
         # One path over every segment in order: the branch followed carries over from one to the next.
-        Q = kinematics.inverse_kinematics_all(np.concatenate([P for _, _, P in pieces]), leg)
-        path = nearest_branch_path_all(q, Q)
+        path = kernels.nearest_branch_path(q, Q)
         bad = (path < limits[:, 0] - 1e-9) | (path > limits[:, 1] + 1e-9)
         bad &= np.isfinite(Q[:, :, 0]).any(axis=1)[:, None]  # a point out of reach: check_reach names it
         rows = np.flatnonzero(bad.any(axis=1))
@@ -325,6 +342,26 @@ def nearest_branch_path_all(q0, Q):
     return out
 
 
+@dataclass(frozen=True)
+class PathKernels:
+    """The two functions :meth:`Trajectory.check_limits` runs on every path sample, as one set.
+
+    Attributes
+    ----------
+    inverse_kinematics_all : callable (P, leg) -> 3D array, shape (n, 4, 3)
+        As :func:`cosim.leg.kinematics.inverse_kinematics_all`.
+    nearest_branch_path : callable (q0, Q) -> 2D array, shape (n, 3)
+        As :func:`nearest_branch_path` (the per-sample reference).
+    """
+
+    inverse_kinematics_all: object
+    nearest_branch_path: object
+
+
+#: numpy's: the default.
+NUMPY_KERNELS = PathKernels(kinematics.inverse_kinematics_all, nearest_branch_path_all)
+
+
 def _branch_cost(U, q):
     """Largest joint difference of each branch ``U`` (shape (4, 3)) from ``q``; inf for an absent branch."""
     cost = np.max(np.abs(U - q), axis=1)
@@ -416,17 +453,7 @@ def from_toml(path, p0):
     The foot moves from ``p0`` to the first point (skipped if it is within
     1 um of ``p0``), then through the points in order.
     """
-    try:
-        with open(path, "rb") as f:
-            doc = tomllib.load(f)
-    except FileNotFoundError:
-        raise ConfigError(f"trajectory file not found: {path}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"malformed TOML in {path}: {exc}") from exc
-    except UnicodeDecodeError:
-        raise ConfigError(f"malformed TOML in {path}: not UTF-8 text; save it as a UTF-8 text file") from None
-    except OSError as exc:
-        raise ConfigError(f"cannot read trajectory file {path}: {exc.strerror}") from exc
+    doc = read_toml(path, "trajectory")
 
     known = {"units", "speed", "times", "points", "name"}
     unknown = sorted(set(doc) - known)

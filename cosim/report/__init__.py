@@ -3,9 +3,10 @@
 :func:`build` writes ``report.html`` (one self-contained file: figures as
 data: URIs, formulas as MathML) and ``report.pdf`` (the same page printed by
 headless Chromium), both atomically, with the study's eight sections and
-three beyond it: the ideal against the dynamic leg (issue 4), the
-closed-loop controller with its gain design (issue 5), and the hexapod
-walking and carrying its weight (issues 11 and 12, section 11).
+four beyond it: the ideal against the dynamic leg (issue 4), the
+closed-loop controller with its gain design (issue 5), the hexapod
+walking and carrying its weight (issues 11 and 12, section 11), and the
+dynamic robot against that quasi-static model (issue 19, section 12).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from cosim.report import (
     html,
     pdf,
     sections_controller,
+    sections_dynamic_robot,
     sections_dynamics,
     sections_hexapod,
     sections_kinematics,
@@ -42,6 +44,8 @@ SECTIONS = (
     "The closed-loop controller and its gain design",
     # The whole robot (issues 11 and 12): six legs walking, and the weight on them.
     "The hexapod: gaits, stability and loads",
+    # The robot by its own physics (issue 19): free body, foot contact, against section 11's quasi-static loads.
+    "Dynamic vs quasi-static",
 )
 
 #: The dynamic leg FMU (issue 4, ``make fmu``) of sections 9 and 10.
@@ -69,7 +73,7 @@ def simulate_runs(fmu, leg, step=1e-3):
     return [runs.simulate_run(spec.replace(scenario=name)) for name in ("stroke", "step")]
 
 
-def render(fmu, leg=None, step=1e-3, dynamic_fmu=DYNAMIC_FMU, quiet=False):
+def render(fmu, leg=None, step=1e-3, dynamic_fmu=DYNAMIC_FMU, quiet=False, spec=None):
     """The report's HTML text.
 
     Parameters
@@ -85,8 +89,13 @@ def render(fmu, leg=None, step=1e-3, dynamic_fmu=DYNAMIC_FMU, quiet=False):
         The dynamic leg FMU (``make fmu``) of sections 9 and 10.
     quiet : bool
         No progress bar (there is one over the sections on a terminal, :mod:`cosim.jobs.progress`).
+    spec : ReportSpec, optional
+        What section 12 runs (``robot_fmu``, ``searches``, ``payload_gaits``, ``slopes``,
+        ``slope_directions``); default :class:`cosim.jobs.specs.ReportSpec`'s defaults, with ``dynamic_fmu``.
     """
-    from cosim.jobs import progress
+    from cosim.jobs import progress, specs
+
+    spec = specs.ReportSpec(dynamic_fmu=dynamic_fmu) if spec is None else spec
 
     leg = leg_fmu.leg_from_fmu(fmu) if leg is None else leg
     lengths = leg.lengths
@@ -110,6 +119,7 @@ def render(fmu, leg=None, step=1e-3, dynamic_fmu=DYNAMIC_FMU, quiet=False):
                 sections_dynamics.comparison_runs(fmu, dynamic_fmu, leg, step), figure_number="9"),
             lambda: sections_controller.controller_section(fmu, dynamic_fmu, step, leg=leg, figure_number="10"),
             lambda: hexapod_section(fmu, dynamic_fmu, step, leg),
+            lambda: dynamic_robot_section(spec.replace(dynamic_fmu=dynamic_fmu), step, leg),
         ]
         bodies = []
         for k, (title, make) in enumerate(zip(SECTIONS, makers)):
@@ -150,11 +160,29 @@ def hexapod_section(fmu, dynamic_fmu, step=1e-3, leg=None):
                                             sections_hexapod.inertial_share(robot, step=step), figure_number="11")
 
 
+def dynamic_robot_section(spec, step=1e-3, leg=None):
+    """Section 12: the dynamic robot against the quasi-static model, everything run now (``spec``'s sets).
+
+    With a ``leg`` whose lengths are other than the robot file's, all six legs get them, in the walks and
+    in the searches.
+    """
+    import numpy as np
+
+    from cosim.hexapod.robot import load_robot
+
+    robot, lengths = load_robot(), None
+    if leg is not None and not np.allclose(leg.lengths, robot.legs[0].leg.lengths, rtol=0, atol=1e-12):
+        lengths = tuple(leg.lengths)
+        robot = robot.with_leg_lengths(lengths)
+    return sections_dynamic_robot.section(sections_dynamic_robot.robot_runs(spec, robot, step, lengths),
+                                          figure_number="12")
+
+
 def build(out_dir="reports", fmu="fmus/HexapodLeg.fmu", leg=None, step=1e-3, make_pdf=True,
-          dynamic_fmu=DYNAMIC_FMU, quiet=False):
+          dynamic_fmu=DYNAMIC_FMU, quiet=False, spec=None):
     """Write ``out_dir``/report.html and report.pdf; nothing is left half-written on failure.
 
-    ``leg`` and ``quiet`` as :func:`render`.
+    ``leg``, ``quiet`` and ``spec`` as :func:`render`.
 
     Returns
     -------
@@ -164,7 +192,7 @@ def build(out_dir="reports", fmu="fmus/HexapodLeg.fmu", leg=None, step=1e-3, mak
         Wall time of the whole build.
     """
     t0 = time.perf_counter()
-    text = render(fmu, leg, step, dynamic_fmu, quiet=quiet)
+    text = render(fmu, leg, step, dynamic_fmu, quiet=quiet, spec=spec)
     names = ["report.html"] + (["report.pdf"] if make_pdf else [])
     with atomic_outputs(out_dir) as target:
         html_path = target("report.html")

@@ -158,7 +158,10 @@ def connect(scheduler, workers, timeout):
         # One task at a time on each worker (worker-saturation 1.0, not 1.1: the scheduler rounds up to two):
         # a worker that dies then takes only the task it was running with it, so its allowed failures
         # count against the point that crashed, never against one waiting behind it.
-        with dask.config.set({"distributed.scheduler.worker-saturation": 1.0}):
+        # No statistical profiler in the workers (a stack sample every 10 ms, for a dashboard there is not):
+        # on a machine with as many cores as workers its time is taken from the points.
+        with dask.config.set({"distributed.scheduler.worker-saturation": 1.0,
+                              "distributed.worker.profile.enabled": False}):
             cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
                                    dashboard_address=None, silence_logs=logging.CRITICAL,
                                    scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})

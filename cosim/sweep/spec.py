@@ -41,10 +41,9 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 from dataclasses import dataclass
 
-from cosim.errors import ConfigError
+from cosim.errors import ConfigError, read_toml
 from cosim.jobs import specs
 from cosim.sweep.kinds import KINDS, OUTPUT_OPTIONS
 
@@ -176,18 +175,7 @@ def load(path):
     ConfigError
         On the first problem found, naming it and the fix.
     """
-    try:
-        with open(path, "rb") as f:
-            data = tomllib.load(f)
-    except FileNotFoundError:
-        raise ConfigError(f"sweep file not found: {path}") from None
-    except OSError as exc:
-        raise ConfigError(f"cannot read the sweep file {path}: {exc.strerror}") from None
-    except UnicodeDecodeError:
-        raise ConfigError(f"the sweep file {path} is not UTF-8 text") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"the sweep file {path} is not valid TOML: {exc}") from None
-    return from_dict(data, path)
+    return from_dict(read_toml(path, "sweep"), path)
 
 
 def from_dict(data, path="<sweep>"):

@@ -91,4 +91,21 @@ int cosim_open_command(const double q[3], const double xdot_d[3], const double *
 int64_t cosim_run(int64_t k_begin, int64_t k_end, int64_t n, double h, cosim_instance *inst, int64_t n_inst,
                   cosim_status *status);
 
+/* kinematics.c: per-sample kinematics around a run (the numpy versions in cosim/leg/ are the reference). */
+
+/* Inverse kinematics branches (kinematics._branches) of n foot positions (rows of P, p_stride doubles apart):
+ * branch 0..3 alone (out n x 3) or, for branch < 0, all four (out n x 4 x 3); NaN where a branch misses. */
+void cosim_ik_branches(const double *P, int64_t n, int64_t p_stride, const double lengths[3], int64_t branch,
+                       double *out);
+
+/* The branch a velocity controller follows through the n x 4 x 3 branches Q from q0
+ * (trajectory.nearest_branch_path): path n x 3; reached[k] = 1 where some branch reaches sample k, else 0. */
+void cosim_branch_path(const double *Q, int64_t n, const double q0[3], double *path, double *reached);
+
+/* sum_i m_i c_i of a leg's links at n configurations (rows of Q, q_stride doubles apart), DH rows
+ * dh = (a, alpha, d, theta_offset) x 3, link centres rc (3 x 3, joint frames) and masses, carried into
+ * the body by the mount (3 x 4: rotation, origin) and added to acc (n x 3, kg m) (walk.robot_com). */
+void cosim_leg_mass_moment(const double *Q, int64_t n, int64_t q_stride, const double dh[12], const double rc[9],
+                           const double masses[3], const double mount[12], double *acc);
+
 #endif
