@@ -186,6 +186,17 @@ def both(name):
     return built(f.path), built(f.path2)
 
 
+def free_run(path, names, n):
+    """The outputs ``names`` of the FMU at ``path`` over ``n`` steps of H with no inputs set, shape (n + 1, len(names))."""
+    with CoSimulationFMU(path) as fmu:
+        read, step = fmu.reader(names), fmu.stepper()
+        rows = [read()]
+        for k in range(n):
+            step(k * H, H)
+            rows.append(read())
+    return np.array(rows)
+
+
 @pytest.mark.parametrize("scenario", ["stroke", "step"])
 def test_the_kinematic_leg_gives_the_same_run_in_both_versions(scenario):
     make = {"stroke": lambda p0: trajectory.stroke(p0),
@@ -233,15 +244,7 @@ def test_the_controller_fmus_give_the_same_commands_in_both_versions(name):
 def test_the_stroke_trajectory_is_the_same_in_both_versions_and_ends_on_the_stroke():
     paths = both("HexapodLegStrokeTrajectory")
     names = [f"foot_{a}_des" for a in "xyz"] + [f"foot_v{a}_des" for a in "xyz"]
-    Y = []
-    for p in paths:
-        with CoSimulationFMU(p) as fmu:
-            read, step = fmu.reader(names), fmu.stepper()
-            rows = [read()]
-            for k in range(2000):
-                step(k * H, H)
-                rows.append(read())
-            Y.append(np.array(rows))
+    Y = [free_run(p, names, 2000) for p in paths]
     np.testing.assert_allclose(Y[1], Y[0], rtol=0, atol=1e-12)
     t = np.arange(2001) * H
     # The independent computation: 40 mm along +x at 20 mm/s, holding the end from t = 2 s.
@@ -290,15 +293,7 @@ def test_the_gait_is_the_same_in_both_versions_over_the_default_walk():
     paths = both("HexapodLegGait")
     md = read_model_description(paths[0])
     names = [v.name for v in md.modelVariables if v.causality == "output"]
-    Y = []
-    for p in paths:
-        with CoSimulationFMU(p) as fmu:
-            read, step = fmu.reader(names), fmu.stepper()
-            rows = [read()]
-            for k in range(8000):
-                step(k * H, H)
-                rows.append(read())
-            Y.append(np.array(rows))
+    Y = [free_run(p, names, 8000) for p in paths]
     assert np.ptp(Y[0], axis=0).max() > 0.03  # the feet move their stride
     np.testing.assert_allclose(Y[1], Y[0], rtol=0, atol=1e-12)
 

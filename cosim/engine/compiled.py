@@ -770,6 +770,31 @@ def note_once(reason):
         print(f"note: {reason}; running the Python loop", file=sys.stderr)
 
 
+def not_fmi3_instance(fmu):
+    """Why the open ``fmu`` cannot be stepped from C (one line), or None: a running FMI 3.0 instance can."""
+    slave = getattr(fmu, "slave", None)
+    if getattr(fmu, "fmi", 3) != 3 or slave is None or not hasattr(getattr(slave, "dll", None), "fmi3DoStep"):
+        return f"the FMU {getattr(fmu, 'path', '?')} is not a running FMI 3.0 instance for the compiled engine"
+    return None
+
+
+def status_error(status, fmu, outputs, y, t, function=None, fmi_status=None, value=None):
+    """The exception of a step the C loop stopped at ``status``, with the Python loop's message (cosim.fmi.fmu).
+
+    ``outputs``/``y`` the names and values read when the outputs were not finite; ``t`` the FMU's time, s;
+    ``value`` the last successful time of a terminate. None for a status of the loop's own (the caller's).
+    """
+    from cosim.fmi.fmu import call_error, non_finite_error, terminate_error
+
+    if status == "non_finite":
+        return non_finite_error(fmu, outputs, y, t)
+    if status == "terminate":
+        return terminate_error(fmu.path, fmu.instance_name, value)
+    if status == "fmi_error":
+        return call_error(fmu.path, fmu.instance_name, function, fmi_status, t)
+    return None
+
+
 def unsupported(channels):
     """Why the compiled loop cannot run these :class:`cosim.engine.master.Channel` s (one line), or None."""
     ok, reason = available()
@@ -780,9 +805,9 @@ def unsupported(channels):
             controller_spec(ch.controller)
         except NativeError as exc:
             return str(exc)
-        slave = getattr(ch.fmu, "slave", None)
-        if slave is None or not hasattr(getattr(slave, "dll", None), "fmi3DoStep"):
-            return f"the FMU {getattr(ch.fmu, 'path', '?')} is not a running FMI 3.0 instance for the compiled engine"
+        reason = not_fmi3_instance(ch.fmu)
+        if reason:
+            return reason
     return None
 
 
@@ -854,8 +879,6 @@ def run_channels(time, step, channels, progress=None, note=note_once):
 
 def _channel_error(outcome, time, channels, instances):
     """The exception of a failed compiled run, with the Python loop's message where it has one."""
-    from cosim.fmi.fmu import call_error, non_finite_error, terminate_error
-
     ch, inst = channels[outcome.instance], instances[outcome.instance]
     name = ch.fmu.instance_name
     k = outcome.k
@@ -863,11 +886,8 @@ def _channel_error(outcome, time, channels, instances):
         from cosim.control.open_loop import singular_error
 
         return singular_error(float(time[k]), inst.Y[k, 0:3], outcome.value, ch.controller.singular_tol)
-    # The Python loop's messages, from the same functions (cosim.fmi.fmu).
-    if outcome.status == "non_finite":
-        return non_finite_error(ch.fmu, ch.outputs, inst.Y[k], float(time[k]))
-    if outcome.status == "terminate":
-        return terminate_error(ch.fmu.path, name, outcome.value)
-    if outcome.status == "fmi_error":
-        return call_error(ch.fmu.path, name, outcome.function, outcome.fmi_status, float(time[k]))
+    error = status_error(outcome.status, ch.fmu, ch.outputs, inst.Y[k], float(time[k]), outcome.function,
+                         outcome.fmi_status, outcome.value)
+    if error is not None:
+        return error
     return NativeError(f"the compiled loop rejected the plan of instance {name!r} ({outcome.status})")

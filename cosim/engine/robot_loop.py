@@ -129,10 +129,7 @@ def unsupported(fmu):
     ok, reason = compiled.available()
     if not ok:
         return reason
-    slave = getattr(fmu, "slave", None)
-    if getattr(fmu, "fmi", 3) != 3 or slave is None or not hasattr(getattr(slave, "dll", None), "fmi3DoStep"):
-        return f"the FMU {getattr(fmu, 'path', '?')} is not a running FMI 3.0 instance for the compiled engine"
-    return None
+    return compiled.not_fmi3_instance(fmu)
 
 
 @functools.cache
@@ -226,17 +223,10 @@ def run(walk: RobotWalk, update: Callable[[int], None] | None = None, chunk=1000
 
 def _error(status, fmu, walk, scratch, t):
     """The exception of a failed step, with the Python loop's message (cosim.fmi.fmu)."""
-    from cosim.fmi.fmu import call_error, non_finite_error, terminate_error
-
-    code, j = int(status.code), int(status.k)
+    code, k = int(status.code), int(status.k) - walk.n_settle
     name = compiled.STATUS_NAMES[code] if 0 <= code < len(compiled.STATUS_NAMES) else str(code)
-    if name == "non_finite":
-        k = j - walk.n_settle
-        return non_finite_error(fmu, walk.out_names, walk.Y[k] if k >= 0 else scratch, t)
-    if name == "terminate":
-        return terminate_error(fmu.path, fmu.instance_name, float(status.value))
-    if name == "fmi_error":
-        f = int(status.function)
-        function = compiled.FUNCTIONS[f] if 0 <= f < len(compiled.FUNCTIONS) else str(f)
-        return call_error(fmu.path, fmu.instance_name, function, int(status.fmi_status), t)
-    return compiled.NativeError(f"the compiled robot loop rejected the walk ({name})")
+    f = int(status.function)
+    function = compiled.FUNCTIONS[f] if 0 <= f < len(compiled.FUNCTIONS) else str(f)
+    error = compiled.status_error(name, fmu, walk.out_names, walk.Y[k] if k >= 0 else scratch, t, function,
+                                  int(status.fmi_status), float(status.value))
+    return error if error is not None else compiled.NativeError(f"the compiled robot loop rejected the walk ({name})")
