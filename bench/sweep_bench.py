@@ -8,7 +8,9 @@ imported the workbench and run one point) before the clock starts; the time
 counted is from the first submission to the last row written to disk, as in
 ``python -m cosim sweep``. Goal (issue 13): 2 workers >= 1.8 x 1 worker. The
 machine has 2 cores and the client (scheduler, table writer) shares them:
-this prints, it never fails on a figure.
+this prints, it never fails on a figure. Beside it, the same points in 1 and
+2 plain processes (no Dask, no table): how much two processes of this work
+gain on this machine at all, the ceiling of the sweep's ratio.
 
 Before the clusters, in this process: a sweep point's time in the worker
 (:func:`cosim.sweep.worker.run_point`: the run, its results and summary)
@@ -167,6 +169,47 @@ def throughput(sweep, workers):
             "client_cpu_s": client_cpu, "points_per_s": n / seconds}
 
 
+def _warm(command, point, names, data):
+    from cosim.sweep.worker import run_point
+
+    run_point(command, point[0], point[1], names, *data)
+
+
+def _run_share(command, points, names, data):
+    from cosim.sweep.worker import run_points
+
+    return run_points(command, points, names, *data)
+
+
+def process_ceiling(sweep, processes):
+    """Points per second of ``sweep`` in ``processes`` plain processes, each running its share in one call.
+
+    No scheduler, no client, no table: what the machine gives two processes of this work, the ceiling of the
+    Dask sweep's 2 / 1 ratio. Each process is warmed up (imports, one point) before the clock starts.
+
+    Returns
+    -------
+    dict
+        ``processes``, ``points``, ``seconds`` (wall, s), ``points_per_s``.
+    """
+    import multiprocessing
+
+    p = sweep.points[0]
+    names = {dest: (sweep.file_sha256[path], os.path.basename(path)) for dest, path in p.files.items()}
+    data = [open(path, "rb").read() for path in p.files.values()]
+    pairs = [(q.spec, q.start_values) for q in sweep.points]
+    shares = [pairs[k::processes] for k in range(processes)]
+    ctx = multiprocessing.get_context("spawn")
+    with ctx.Pool(processes, initializer=_warm, initargs=(sweep.command, pairs[0], names, data)) as pool:
+        pool.starmap(_warm, [(sweep.command, pairs[0], names, data)] * processes)  # every process up
+        t0 = time.perf_counter()
+        rows = [r for share in pool.starmap(_run_share, [(sweep.command, s, names, data) for s in shares])
+                for r in share]
+        seconds = time.perf_counter() - t0
+    return {"processes": processes, "points": len(rows), "failed": sum(r["status"] != "ok" for r in rows),
+            "seconds": seconds, "points_per_s": len(rows) / seconds}
+
+
 def median_run(runs):
     """The run of median points per second among ``runs`` (one worker count), with every repeat's figure."""
     ranked = sorted(runs, key=lambda r: r["points_per_s"])
@@ -191,6 +234,8 @@ def main(argv=None):
         repeats = 1 if args.quick else args.repeats
         all_runs = [throughput(sweep, w) for _ in range(repeats) for w in (1, 2)]
         runs = [median_run([r for r in all_runs if r["workers"] == w]) for w in (1, 2)]
+        all_plain = [process_ceiling(sweep, n) for _ in range(repeats) for n in (1, 2)]
+        plain = [median_run([r for r in all_plain if r["processes"] == n]) for n in (1, 2)]
     except CosimError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -210,11 +255,19 @@ def main(argv=None):
               f"({r['seconds']:.2f} s; client and scheduler CPU {r['client_cpu_s']:.2f} s{failed})")
     print(f"  2 workers / 1 worker = {ratio:.2f} (goal >= 1.8; load average {os.getloadavg()[0]:.1f} "
           f"on {os.cpu_count()} cores)")
+    ceiling = plain[1]["points_per_s"] / plain[0]["points_per_s"]
+    print("the same points in plain processes (no Dask: each process runs its share in one call), the "
+          "machine's ceiling for the ratio above:")
+    for r in plain:
+        print(f"  {r['processes']} process{'es' if r['processes'] > 1 else '  '}: {r['points_per_s']:7.2f} "
+              f"points/s ({r['seconds']:.2f} s)")
+    print(f"  2 processes / 1 process = {ceiling:.2f}; the Dask sweep reaches {ratio / ceiling:.0%} of it")
     if args.json:
         with open(args.json + ".partial", "w") as f:
             json.dump({"sweep_points_per_s_1": runs[0]["points_per_s"],
                        "sweep_points_per_s_2": runs[1]["points_per_s"],
                        "sweep_ratio_2_1": ratio, "runs": runs, "all_runs": all_runs,
+                       "plain_ratio_2_1": ceiling, "plain_runs": plain, "all_plain_runs": all_plain,
                        **{f"{p['command']}_point_over_loop": p["ratio"] for p in per_point},
                        "point_over_loop_goal": POINT_GOAL, "points": per_point}, f, indent=2)
         os.replace(args.json + ".partial", args.json)

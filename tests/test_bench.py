@@ -68,8 +68,12 @@ def test_bench_json_has_every_entry(bench):
     # Nothing half-written: the loops' table and figures, and the sweep throughput.
     assert sorted(p.name for p in out.iterdir()) == ["bench.json", "bench.txt", "sweep_bench.json"]
     sweep = json.loads((out / "sweep_bench.json").read_text())
-    for key in ("sweep_points_per_s_1", "sweep_points_per_s_2", "sweep_ratio_2_1"):
+    for key in ("sweep_points_per_s_1", "sweep_points_per_s_2", "sweep_ratio_2_1", "plain_ratio_2_1"):
         assert _positive(sweep[key]), (key, sweep)
+    # The plain processes ran every point, each point once.
+    assert [r["points"] for r in sweep["plain_runs"]] == [sweep["runs"][0]["points"]] * 2
+    assert sweep["plain_ratio_2_1"] == pytest.approx(sweep["plain_runs"][1]["points_per_s"]
+                                                     / sweep["plain_runs"][0]["points_per_s"])
 
 
 def test_bench_medians_come_from_the_repeats(bench):

@@ -557,6 +557,8 @@ def test_walk_and_payload_defaults():
     assert_shown(stride, 1e3 * command.stride, "default stride")
     (cycles,) = shown("hexapod.md", r"`--cycles` \(default {N}\)")
     assert_shown(cycles, command.cycles, "default cycles")
+    (lift,) = shown("hexapod.md", r"`--lift-fraction` f, {N} by default")
+    assert_shown(lift, command.lift_fraction, "default lift fraction")
     speed, stride, cycles = shown("hexapod.md", r"at the default commands \({N} mm/s, stride {N} mm, (one) cycle\)")
     assert_shown(speed, 1e3 * COMMAND.speed, "speed of the inertial-force table")
     assert_shown(stride, 1e3 * COMMAND.stride, "stride of the inertial-force table")

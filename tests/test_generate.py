@@ -126,7 +126,7 @@ def test_gait_mo_is_twelve_copies_of_one_block_from_its_template():
     assert len(template.splitlines()) < len(text.splitlines()) / 4
     for i in range(1, 7):
         for n in (0, 1):
-            assert f"  leg{i}_{n}_mj = leg{i}_{n}_u * leg{i}_{n}_u * leg{i}_{n}_u" in text
+            assert f"  leg{i}_{n}_mj = leg{i}_{n}_uh * leg{i}_{n}_uh * leg{i}_{n}_uh" in text
 
 
 # -- the gain changed in the table: C, Modelica and the SSP follow -------------------------------------

@@ -129,7 +129,7 @@ def gait_samples(params, times=(0.9, 1.7, 3.3, 5.2, 7.95)):
 def test_every_gait_parameter_changes_the_targets():
     md = fmpy.read_model_description(built(GAIT))
     params = {v.name: float(v.start) for v in md.modelVariables if v.causality == "parameter"}
-    assert len(params) == 1 + 6 + 14 + 6 * 6  # duty, offsets, walk and body, per-leg mount and neutral
+    assert len(params) == 1 + 6 + 15 + 6 * 6  # duty, offsets, walk and body, per-leg mount and neutral
     base = gait_samples({})
     unchanged = []
     for name, value in params.items():

@@ -387,6 +387,28 @@ def test_dynamic_tripod_walk_follows_its_plan(robot_fmu, tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("mu, holds", [(0.3, False), (0.5, True)])
+def test_up_a_slope_steeper_than_the_friction_cone_the_robot_slides_back(robot_fmu, mu, holds):
+    """20 deg up: tan 20 deg = 0.364. With mu 0.5 the feet hold and the robot climbs about as planned; with mu 0.3
+    gravity along the slope beats friction on every foot and the robot slides back down, its advance along the
+    plan's way negative, its stance feet far off their footholds."""
+    from cosim.hexapod import dynamic_walk, gait
+
+    ground = dynamic_walk.Ground(mu=mu, slope=(0.0, -np.radians(20.0)))
+    res = dynamic_walk.walk_dynamic(ROBOT, gait.GAITS["tripod"], gait.WalkCommand(cycles=2), robot_fmu,
+                                    ground=ground)
+    d = res.summary()["dynamic"]
+    if holds:
+        assert d["advance_vs_plan_percent"] == pytest.approx(100.0, abs=10.0)
+        assert d["max_stance_slip_m"] < 5e-3
+    else:
+        # Sliding from rest at g (sin a - mu cos a) over the steady cycles at least (a cycle is 2.67 s).
+        a = tables.GRAVITY * (np.sin(np.radians(20.0)) - mu * np.cos(np.radians(20.0)))
+        assert d["advance_per_cycle_m"] < -0.5 * a * (res.meta["cycle_time_s"]) ** 2 / 2
+        assert d["max_stance_slip_m"] > 1.0
+
+
+@pytest.mark.slow
 def test_on_stiff_grippy_ground_the_dynamic_walk_approaches_the_quasi_static_one(robot_fmu, dyn_fmu):
     """Ten times the contact stiffness, mu 1.5: the body follows the plan within 1 mm and 0.1 deg, and away
     from the load swaps the servo torques are the quasi-static walk's (the kinematic walk with the dynamic leg

@@ -68,15 +68,14 @@ def test_tripod_advance_per_cycle_agrees_within_three_percent(tripod_walks):
 
 @pytest.mark.slow
 def test_tripod_peak_torques_agree(tripod_walks):
-    """Peak servo torques per joint over a three-cycle tripod walk, ours against MuJoCo's.
+    """Peak servo torques per joint over a three-cycle tripod walk, ours against MuJoCo's: every joint within 10 %.
 
-    Ankles and the middle and rear knees within 10 %. The front knees and the hips carry the horizontal foot
-    forces, which three stuck stance feet share in a statically indeterminate way: ours keep the stretch a
-    foot touched down with (a spring that creeps back in about a second), MuJoCo's soft friction constraint
-    keeps no history; there the bound is 25 % (measured: front knees about -20 %, hips -18 % to -4 %).
+    The plan sets the swing feet straight down (its lift fraction): a foot that lands early, as the body sags,
+    lands without sliding. A foot that lands while it still moves forward is stuck with a stretch the two
+    friction laws keep differently (ours a spring that creeps back in about a second, MuJoCo's constraint
+    without history); without the lift fraction the front knees differ by about 20 %.
     """
     ours, theirs = tripod_walks
     for a, b in zip(ours["joints"], theirs["joints"]):
         assert (a["leg"], a["joint"]) == (b["leg"], b["joint"])
-        loose = a["joint"] == "hip" or (a["joint"] == "knee" and a["leg"].endswith("front"))
-        assert a["peak_torque_Nm"] == pytest.approx(b["peak_torque_Nm"], rel=0.25 if loose else 0.10), a
+        assert a["peak_torque_Nm"] == pytest.approx(b["peak_torque_Nm"], rel=0.10), a

@@ -12,6 +12,7 @@ import pickle
 import pytest
 
 from cosim.app import cli
+from cosim.app import options as app_options
 from cosim.jobs import specs
 from cosim.jobs.specs import PayloadSpec, SimulateSpec, SpecError, WalkSpec
 
@@ -103,6 +104,8 @@ def test_the_walk_and_payload_defaults_of_cycles_and_stride():
     assert WalkSpec().walk_command().stride == pytest.approx(0.040, rel=1e-15)
     assert WalkSpec().walk_command().cycles == 3.0 and PayloadSpec().walk_command().cycles == 1.0
     assert WalkSpec(cycle_time=2.0).walk_command().stride is None
+    from cosim.hexapod.gait import WalkCommand  # the plan's own default of the lift fraction, as the option's
+    assert WalkSpec().walk_command().lift_fraction == WalkCommand().lift_fraction
     c = PayloadSpec(distance=0.2).walk_command()
     assert c.cycles is None and c.distance == 0.2
 
@@ -258,3 +261,35 @@ def test_a_gait_added_at_run_time_is_in_the_report(crawl, tmp_path):
     # The crawl is the wave under another name: the same planned walk, the same accelerations.
     assert shares["crawl"] == shares["wave"]
     assert "crawl" in sections_hexapod.read_payloads(__file__, directory=str(tmp_path))
+
+
+def test_the_issues_flag_names_set_the_same_fields():
+    # --slope-deg is --slope; --no-posture is --posture off (issue 19's names beside the field's own).
+    parser = cli.build_parser()
+
+    def spec(*argv):
+        ns = parser.parse_args(["walk", "--body", "dynamic", *argv])
+        return specs.from_user(WalkSpec, app_options.given(WalkSpec, ns))
+
+    assert spec("--slope-deg", "3", "-10") == spec("--slope", "3", "-10")
+    assert spec("--slope-deg", "3", "-10").slope == pytest.approx((3 * math.pi / 180, -10 * math.pi / 180),
+                                                                   rel=1e-15)
+    assert spec("--no-posture").posture == "off" and spec().posture == "on"
+    assert spec("--no-posture") == spec("--posture", "off")
+
+
+@pytest.mark.fmu
+def test_a_sweep_names_one_value_of_options_that_share_its_name(leg_fmu):
+    # Walk's shift, slope and payload_at all have an X: a sweep writes slope.Y (a TOML dotted key).
+    import tomllib
+
+    from conftest import FMU_PATHS, built
+    from cosim.sweep import spec as sweep_spec
+
+    grid = tomllib.loads("slope.Y = [0.0, -10.0]\npayload_at.X = [20.0]")
+    options = {"body": "dynamic", "fmu": leg_fmu, "robot_fmu": built(FMU_PATHS["HexapodRobotDynamic"])}
+    sweep = sweep_spec.from_dict({"command": "walk", "options": options, "grid": grid})
+    assert [p.spec.slope for p in sweep.points] == [(0.0, 0.0), (0.0, pytest.approx(-10 * math.pi / 180, rel=1e-15))]
+    assert all(p.spec.payload_at == (pytest.approx(0.020, rel=1e-15), 0.0, 0.0) and p.spec.shift == (0.0, 0.0, 0.0)
+               for p in sweep.points)
+    assert cli.parse(sweep.points[1].argv)[0] == sweep.points[1].spec

@@ -252,7 +252,9 @@ def _plan_reference(robot, g, command, step, plan):
             for lift, touch, p, q in swings:
                 if lift - eps <= t < touch - eps:
                     u = (t - lift) / (touch - lift)
-                    m = u ** 3 * (10 - 15 * u + 6 * u ** 2)
+                    f = command.lift_fraction  # straight up and down over f of the swing at each end
+                    w = min(max((u - f) / (1 - 2 * f), 0.0), 1.0)
+                    m = w ** 3 * (10 - 15 * w + 6 * w ** 2)
                     foot[i, n] = [p[0] + m * (q[0] - p[0]), p[1] + m * (q[1] - p[1]),
                                   command.step_height * 64 * u ** 3 * (1 - u) ** 3]
                     stance[n, i] = False

@@ -100,6 +100,8 @@ BAD = {
     "empty list": ('command = "simulate"\n[grid]\nspeed = []\n', "empty list"),
     "whole multi-value option": ('command = "simulate"\n[grid]\nlengths = [[0.05, 0.1, 0.1]]\n',
                                  "sweep them one by one (L1, L2, L3)"),
+    "a value name options share": ('command = "walk"\n[grid]\nX = [1.0]\n',
+                                   "write one of shift.X, slope.X, payload_at.X"),
     "value the command rejects": ('command = "simulate"\n[grid]\ncontroller = ["fast"]\n',
                                   "invalid choice: 'fast'"),
     "per-point output option": ('command = "simulate"\n[options]\nout = "x"\n[grid]\nspeed = [1.0]\n',

@@ -147,10 +147,38 @@ def test_walk_command_writes_its_files(tmp_path):
     assert "min stability margin" in r.stdout
 
 
+@pytest.mark.parametrize("f", [0.0, 0.1, 0.3])
+def test_swing_feet_lift_straight_off_and_set_straight_down(f):
+    # Below the height the vertical profile H 64 u^3 (1 - u)^3 has at u = f, a swing foot stands over the
+    # foothold it left (rising) or the one it lands on (falling); above it, it moves on between them.
+    c = WalkCommand(lift_fraction=f)
+    plan = plan_walk(ROBOT, GAITS["tripod"], c, 1e-3)
+    z_f = c.step_height * 64 * f ** 3 * (1 - f) ** 3
+    swings = 0
+    for i in range(6):
+        s = plan.stance[:, i]
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], (~s).astype(int), [0]])))
+        for a, b in zip(edges[0::2], edges[1::2]):  # swing samples a..b-1, stance before and after
+            seg, start, end = plan.foot_world[i, a:b], plan.foot_world[i, max(a - 1, 0)], plan.foot_world[i, b]
+            half = np.arange(b - a) < (b - a) / 2
+            low = seg[:, 2] < z_f * (1 - 1e-9)
+            np.testing.assert_allclose(seg[low & half, :2], np.broadcast_to(start[:2], seg[low & half, :2].shape),
+                                       rtol=0, atol=1e-12)
+            np.testing.assert_allclose(seg[low & ~half, :2], np.broadcast_to(end[:2], seg[low & ~half, :2].shape),
+                                       rtol=0, atol=1e-12)
+            high = seg[:, 2] > z_f * (1 + 1e-6)
+            moving = np.linalg.norm(np.diff(seg[high, :2], axis=0), axis=1) > 0
+            assert moving.all()
+            assert seg[:, 2].max() == pytest.approx(c.step_height, rel=1e-5)
+            swings += 1
+    assert swings >= 6
+
+
 @pytest.mark.parametrize("args, message", [
     (["--gait", "trot"], "unknown gait 'trot'"),
     (["--stride", "400"], "cannot reach its foot target"),
     (["--step-height", "200"], "would cross its"),
+    (["--lift-fraction", "0.5"], "--lift-fraction must be in [0, 0.5), got 0.5"),
     (["--robot", "ROBOT_NO_MOUNT"], "has no mount"),
     (["--robot", "ROBOT_BAD_TOML"], "is not valid TOML"),
     (["--robot", "ROBOT_BAD_DUTY", "--gait", "slow"], "duty factor must be in (0, 1)"),

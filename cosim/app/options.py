@@ -58,7 +58,10 @@ def add_options(parser, spec_class, only=None):
             continue
         if f.default is dataclasses.MISSING:
             kwargs["required"] = True
-        parser.add_argument(specs.flag(f.name), dest=f.name, default=argparse.SUPPRESS, **kwargs)
+        parser.add_argument(specs.flag(f.name), *o.aliases, dest=f.name, default=argparse.SUPPRESS, **kwargs)
+        for switch, value in o.switches:
+            parser.add_argument(switch, dest=f.name, action="store_const", const=value, default=argparse.SUPPRESS,
+                                help=f"{specs.flag(f.name)} {specs.format_value(value)}")
 
 
 def given(spec_class, namespace):

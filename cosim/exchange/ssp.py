@@ -440,7 +440,8 @@ def gait_parameters(robot, plan, step):
     # With cycles given, the FMU's walk time cycles T is the plan's to the bit.
     cycles = float(c.cycles) if c.distance is None else plan.walk_time / plan.cycle_time
     p = {"duty": g.duty, "cycle_time": plan.cycle_time, "cycles": cycles, "speed": c.speed, "heading": c.heading,
-         "yaw_rate": c.yaw_rate, "step_height": c.step_height, "body_height": plan.info["body_height_m"],
+         "yaw_rate": c.yaw_rate, "step_height": c.step_height,
+         "lift_fraction": c.lift_fraction, "body_height": plan.info["body_height_m"],
          "shift_x": c.shift[0], "shift_y": c.shift[1], "shift_z": c.shift[2],
          "roll": c.roll, "pitch": c.pitch, "yaw": c.yaw, "h": step}
     for i, (off, rl) in enumerate(zip(g.offsets, robot.legs), 1):

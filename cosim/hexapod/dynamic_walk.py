@@ -185,8 +185,11 @@ class DynamicWalkResults(WalkResults):
         rows = self.steady_rows()
         a, b = rows[0], rows[-1]
         cycles = (self.time[b] - self.time[a]) / T
-        planned = float(np.linalg.norm(self.body[b, :2] - self.body[a, :2]))
-        actual = float(np.linalg.norm(self.body_actual[b, :2] - self.body_actual[a, :2]))
+        plan_d = self.body[b, :2] - self.body[a, :2]
+        actual_d = self.body_actual[b, :2] - self.body_actual[a, :2]
+        planned = float(np.linalg.norm(plan_d))
+        # Along the plan's way: a robot that slides back down a slope advances less than nothing.
+        actual = float(actual_d @ plan_d) / planned if planned > 0 else float(np.linalg.norm(actual_d))
         sag = self.body[:, 2] - self.body_actual[:, 2]
         in_contact = self.contact.sum(axis=1)
         joints = []

@@ -22,9 +22,13 @@ The plan (:func:`plan_walk`) is kinematic and made before the run:
 * a swing foot leaves from where it stood and lands on its next foothold:
   the neutral position, carried by G to the middle of the coming stance
   (so it is half a stride ahead of neutral at touch-down, and turned with
-  the body when turning). Horizontally it follows a minimum-jerk profile,
-  vertically ``H 64 u^3 (1 - u)^3`` for u in [0, 1] over the swing: it lifts
-  and sets down with zero velocity and acceleration;
+  the body when turning). Horizontally it follows a minimum-jerk profile
+  over the middle of the swing, from ``f`` to ``1 - f`` of it (``f`` the
+  command's ``lift_fraction``: the foot lifts straight off and sets straight
+  down, so a foot that lands early, as on the dynamic robot's compliant
+  ground, does not drag), vertically ``H 64 u^3 (1 - u)^3`` for u in [0, 1]
+  over the whole swing: it lifts and sets down with zero velocity and
+  acceleration;
 * the walk starts and ends standing: every foot starts at its neutral
   position; after the commanded walk no foot lifts off again, and the run
   lasts until the swings under way have landed.
@@ -129,6 +133,9 @@ class WalkCommand:
         Turning rate, rad/s.
     step_height : float
         Swing foot lift, m.
+    lift_fraction : float
+        Fraction of the swing, at each end, in which the foot moves only
+        vertically (lifts straight off, sets straight down), in [0, 0.5).
     stride : float or None
         Foot travel relative to the body during a stance, m; the cycle time
         follows: ``T = stride / (speed * duty)``.
@@ -150,6 +157,7 @@ class WalkCommand:
     heading: float = 0.0
     yaw_rate: float = 0.0
     step_height: float = 0.03
+    lift_fraction: float = 0.1
     stride: float = 0.04
     cycle_time: float = None
     body_height: float = None
@@ -331,7 +339,8 @@ def plan_walk(robot, g, command, step, native=False):
 
     check_step(step)
     for name, v in (("speed", command.speed), ("heading", command.heading), ("yaw rate", command.yaw_rate),
-                    ("step height", command.step_height), ("roll", command.roll), ("pitch", command.pitch),
+                    ("step height", command.step_height), ("lift fraction", command.lift_fraction),
+                    ("roll", command.roll), ("pitch", command.pitch),
                     ("yaw", command.yaw)):
         if not (isinstance(v, (int, float)) and math.isfinite(v)):
             raise ConfigError(f"{name} must be a finite number, got {v!r}")
@@ -339,6 +348,8 @@ def plan_walk(robot, g, command, step, native=False):
         raise ConfigError(f"--speed must be >= 0 mm/s (use --heading 180 to walk backwards), got {1e3 * command.speed:g}")
     if command.step_height <= 0:
         raise ConfigError(f"--step-height must be > 0 mm, got {1e3 * command.step_height:g}")
+    if not 0 <= command.lift_fraction < 0.5:
+        raise ConfigError(f"--lift-fraction must be in [0, 0.5) (of the swing at each end), got {command.lift_fraction:g}")
     height = robot.stance_height if command.body_height is None else float(command.body_height)
     if not (math.isfinite(height) and height > 0):
         raise ConfigError(f"--body-height must be a positive number of mm, got {1e3 * height:g}")
@@ -430,7 +441,8 @@ def plan_walk(robot, g, command, step, native=False):
             t_lift, t_touch = legs[j]
             p, target = holds[i][j], holds[i][j + 1]
             u = (time[a:b] - t_lift) / (t_touch - t_lift)
-            m = _min_jerk(u)
+            f = command.lift_fraction
+            m = _min_jerk(np.clip((u - f) / (1.0 - 2.0 * f), 0.0, 1.0))
             foot_world[i, a:b, 0:2] = p[0:2] + np.outer(m, target[0:2] - p[0:2])
             foot_world[i, a:b, 2] = command.step_height * 64.0 * u ** 3 * (1.0 - u) ** 3
             stance[a:b, i] = False

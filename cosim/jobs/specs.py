@@ -109,6 +109,10 @@ class Option:
         On the command line, an argument without a flag.
     metavar : str, optional
         The value's name in ``--help`` (for a single value).
+    aliases : tuple of str
+        More command-line flags for the field, beside ``--field-name`` (:func:`flag`).
+    switches : tuple of (str, typed value)
+        Command-line flags that take no value and set the field to the value given.
     """
 
     help: Any
@@ -123,6 +127,8 @@ class Option:
     file: bool = False
     positional: bool = False
     metavar: str | None = None
+    aliases: tuple = ()
+    switches: tuple = ()
 
     @property
     def typed_unit(self):
@@ -198,6 +204,11 @@ def positive(v, o):
 def at_least_zero(v, o):
     """0 or more."""
     return None if v >= 0 else f"{{name}} must be >= 0 {o.typed_unit}, got {v:g}"
+
+
+def below_half(v, o):
+    """In [0, 0.5): a fraction of something at each of its two ends."""
+    return None if 0 <= v < 0.5 else f"{{name}} must be in [0, 0.5), got {v:g}"
 
 
 def at_least_one(v, o):
@@ -482,6 +493,9 @@ class _WalkOptions(Spec):
     yaw_rate: float = option(0.0, "turning rate, deg/s", unit="rad/s", user_unit="deg/s", scale=DEG)
     step_height: float = option(30 * MM, "swing foot lift, mm", unit="m", user_unit="mm", scale=MM,
                                 check=at_least_zero)
+    lift_fraction: float = option(0.1, "fraction of each swing, at either end, in which the foot moves only "
+                                       "vertically: lifts straight off, sets straight down (0 to 0.5)",
+                                  check=below_half)
     stride: float | None = option(None, f"foot travel relative to the body per stance, mm (default "
                                         f"{DEFAULT_STRIDE / MM:g}; sets the cycle time)", unit="m", user_unit="mm",
                                   scale=MM, check=positive)
@@ -507,7 +521,8 @@ class _WalkOptions(Spec):
     mu: float = option(_CONTACT.mu, "foot-ground friction coefficient, with --body dynamic", check=at_least_zero)
     slope: tuple = option((0.0, 0.0), "ground inclination about the world x and y axes, deg (normal Rot_y(Y) Rot_x(X) "
                                       "e_z; walking forward up a hill of A deg: 0 -A), with --body dynamic",
-                          unit="rad", user_unit="deg", scale=DEG, names=("X", "Y"), check=within_slope)
+                          unit="rad", user_unit="deg", scale=DEG, names=("X", "Y"), check=within_slope,
+                          aliases=("--slope-deg",))
     contact_stiffness: float = option(_CONTACT.stiffness, "normal contact stiffness per foot, N/m, with --body dynamic",
                                       unit="N/m", check=positive)
     payload_kg: float = option(0.0, "a payload on the body, kg, with --body dynamic", unit="kg", check=at_least_zero)
@@ -515,7 +530,8 @@ class _WalkOptions(Spec):
                                                 "within the body's box), with --body dynamic", unit="m",
                                user_unit="mm", scale=MM, names=("X", "Y", "Z"))
     posture: str = option("on", "the body-posture loop that holds the planned height, roll and pitch (on or off), "
-                                "with --body dynamic", type=str, choices=("on", "off"))
+                                "with --body dynamic", type=str, choices=("on", "off"),
+                          switches=(("--no-posture", "off"),))
 
     def check(self):
         """One of stride and cycle time, one of cycles and distance; a gait the robot has; dynamic options with --body dynamic."""
@@ -559,7 +575,8 @@ class _WalkOptions(Spec):
         stride = self.DEFAULT_STRIDE if self.stride is None and self.cycle_time is None else self.stride
         cycles = self.DEFAULT_CYCLES if self.cycles is None and self.distance is None else self.cycles
         return WalkCommand(speed=self.speed, heading=self.heading, yaw_rate=self.yaw_rate,
-                           step_height=self.step_height, stride=stride, cycle_time=self.cycle_time,
+                           step_height=self.step_height, lift_fraction=self.lift_fraction, stride=stride,
+                           cycle_time=self.cycle_time,
                            body_height=self.body_height, roll=self.roll, pitch=self.pitch, yaw=self.yaw,
                            shift=self.shift, cycles=cycles, distance=self.distance)
 

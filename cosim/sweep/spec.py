@@ -15,7 +15,8 @@ The file, in full (every table but ``[options]`` and one of ``[grid]`` /
     tau_stall_1 = 0.6
 
     [grid]                             # lists: the sweep is their product (the last varies fastest)
-    L2 = [0.06, 0.10, 0.14]            # one value of a multi-value option, by its name in --help (L1 L2 L3)
+    L2 = [0.06, 0.10, 0.14]            # one value of a multi-value option, by its name in --help (L1 L2 L3),
+                                       # or as option.NAME where options share names (walk: slope.Y = [0, -10])
     scenario = ["stroke", "step"]      # or a whole option
     "start.Kp_2" = [2.0, 4.0]          # or an FMU variable
 
@@ -198,9 +199,9 @@ def from_dict(data, path="<sweep>"):
     for name, value in _table(data, "start_values", where).items():
         base_start[name] = _number(value, f"{where}, [start_values] {name}")
 
-    grid = _flatten_start(_table(data, "grid", where))
+    grid = _flatten(_table(data, "grid", where))
     samples = _table(data, "samples", where)
-    ranges = _flatten_start(_table(samples, "ranges", f"{where}, [samples]")) if samples else {}
+    ranges = _flatten(_table(samples, "ranges", f"{where}, [samples]")) if samples else {}
     extra = sorted(set(samples) - {"n", "seed", "ranges"})
     if extra:
         raise ConfigError(f"unknown key {extra[0]!r} in [samples] {where}; it has n, seed and ranges")
@@ -317,8 +318,24 @@ def _option(fields, name, where, table):
 
 
 def _elements(fields):
-    """Names of single values of multi-value options (L1, L2, ...) -> (field name, index)."""
-    return {m: (dest, i) for dest, (_, o) in fields.items() for i, m in enumerate(o.names)}
+    """Names of single values of multi-value options -> (field name, index), or a list of the fields that share it.
+
+    Each value is ``field.NAME`` (``slope.Y``); a NAME that only one field has (``L2``) is also itself.
+    """
+    out, owners = {}, {}
+    for dest, (_, o) in fields.items():
+        for i, m in enumerate(o.names):
+            out[f"{dest}.{m}"] = (dest, i)
+            owners.setdefault(m, []).append((dest, i))
+    for m, dests in owners.items():
+        out[m] = dests[0] if len(dests) == 1 else [f"{d}.{m}" for d, _ in dests]
+    return out
+
+
+def _element_names(elements):
+    """The names to offer for :func:`_elements`: NAME where one option has it, option.NAME where several do."""
+    return [k for k, v in elements.items()
+            if not isinstance(v, list) and ("." not in k or isinstance(elements.get(k.split(".", 1)[1]), list))]
 
 
 def _parameter(name, fields, elements, where):
@@ -328,13 +345,17 @@ def _parameter(name, fields, elements, where):
             raise ConfigError(f"{where}: {name!r} names no FMU variable; write start.NAME")
         return Parameter(name=name, start=var)
     if name in elements:
+        if isinstance(elements[name], list):
+            raise ConfigError(f"{where}: {name!r} is a value of several options; write one of "
+                              f"{', '.join(elements[name])}")
         dest, i = elements[name]
         return Parameter(name=name, dest=dest, index=i, integer=fields[dest][1].type is int)
     try:
         dest = _option(fields, name, where, "parameter")
     except ConfigError:
         raise ConfigError(f"{where}: unknown parameter {name!r}; sweep an option ({_names(fields)}), one value of a "
-                          f"multi-value option ({', '.join(elements)}) or an FMU variable as start.NAME") from None
+                          f"multi-value option ({', '.join(_element_names(elements))}) or an FMU variable as "
+                          "start.NAME") from None
     o = fields[dest][1]
     if o.names:
         raise ConfigError(f"{where}: {name!r} takes several values; sweep them one by one ({', '.join(o.names)})")
@@ -383,13 +404,13 @@ def _range(param, fields, r, where):
     return low, high
 
 
-def _flatten_start(table):
-    # A dotted key (start.Kp_2 = ...) arrives as a nested table; "start.Kp_2" quoted arrives flat.
+def _flatten(table):
+    # A dotted key (start.Kp_2 = ..., slope.Y = ...) arrives as a nested table; "start.Kp_2" quoted arrives flat.
     out = {}
     for k, v in table.items():
-        if k == "start" and isinstance(v, dict):
+        if isinstance(v, dict):
             for kk, vv in v.items():
-                out[START + kk] = vv
+                out[f"{k}.{kk}"] = vv
         else:
             out[k] = v
     return out

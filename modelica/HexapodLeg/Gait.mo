@@ -13,6 +13,7 @@ block Gait "Walk plan of the hexapod: every leg's desired foot position and velo
   parameter Types.Angle heading = 0 "Direction of travel in the body frame (0 forward, pi/2 to the left)";
   parameter Types.AngularVelocity yaw_rate = 0 "Turning rate of the body about the vertical (at full speed)";
   parameter Types.Length step_height = 0.03 "Swing foot lift: peak height of the swing above the ground";
+  parameter Types.Ratio lift_fraction(min = 0, max = 0.5) = 0.1 "Fraction of each swing, at either end, in which the foot moves only vertically: it lifts straight off and sets straight down";
   parameter Types.Length body_height = 0.1 "Height of the body frame above the ground";
   parameter Types.Position shift_x = 0 "Body shift held during the walk, x, walking frame (x forward, y left, z up)";
   parameter Types.Position shift_y = 0 "Body shift held during the walk, y, walking frame (x forward, y left, z up)";
@@ -131,7 +132,8 @@ protected
   Types.Position leg1_0_bx "Leg 1: next foothold (swing end), x, world, for tau_0";
   Types.Position leg1_0_by "Leg 1: next foothold (swing end), y, world, for tau_0";
   Types.Ratio leg1_0_u "Leg 1: normalised swing time (lift 0, touch 1) at tau_0";
-  Types.Ratio leg1_0_mj "Leg 1: minimum-jerk profile 10 u^3 - 15 u^4 + 6 u^5 at tau_0";
+  Types.Ratio leg1_0_uh "Leg 1: horizontal progress of the swing, (u - lift_fraction) / (1 - 2 lift_fraction) within [0, 1], at tau_0";
+  Types.Ratio leg1_0_mj "Leg 1: minimum-jerk profile 10 uh^3 - 15 uh^4 + 6 uh^5 at tau_0";
   Types.Position leg1_0_px "Leg 1: desired foot, x, world, at tau_0";
   Types.Position leg1_0_py "Leg 1: desired foot, y, world, at tau_0";
   Types.Position leg1_0_pz "Leg 1: desired foot, z, world, at tau_0";
@@ -165,7 +167,8 @@ protected
   Types.Position leg1_1_bx "Leg 1: next foothold (swing end), x, world, for tau_1";
   Types.Position leg1_1_by "Leg 1: next foothold (swing end), y, world, for tau_1";
   Types.Ratio leg1_1_u "Leg 1: normalised swing time (lift 0, touch 1) at tau_1";
-  Types.Ratio leg1_1_mj "Leg 1: minimum-jerk profile 10 u^3 - 15 u^4 + 6 u^5 at tau_1";
+  Types.Ratio leg1_1_uh "Leg 1: horizontal progress of the swing, (u - lift_fraction) / (1 - 2 lift_fraction) within [0, 1], at tau_1";
+  Types.Ratio leg1_1_mj "Leg 1: minimum-jerk profile 10 uh^3 - 15 uh^4 + 6 uh^5 at tau_1";
   Types.Position leg1_1_px "Leg 1: desired foot, x, world, at tau_1";
   Types.Position leg1_1_py "Leg 1: desired foot, y, world, at tau_1";
   Types.Position leg1_1_pz "Leg 1: desired foot, z, world, at tau_1";
@@ -204,7 +207,8 @@ protected
   Types.Position leg2_0_bx "Leg 2: next foothold (swing end), x, world, for tau_0";
   Types.Position leg2_0_by "Leg 2: next foothold (swing end), y, world, for tau_0";
   Types.Ratio leg2_0_u "Leg 2: normalised swing time (lift 0, touch 1) at tau_0";
-  Types.Ratio leg2_0_mj "Leg 2: minimum-jerk profile 10 u^3 - 15 u^4 + 6 u^5 at tau_0";
+  Types.Ratio leg2_0_uh "Leg 2: horizontal progress of the swing, (u - lift_fraction) / (1 - 2 lift_fraction) within [0, 1], at tau_0";
+  Types.Ratio leg2_0_mj "Leg 2: minimum-jerk profile 10 uh^3 - 15 uh^4 + 6 uh^5 at tau_0";
   Types.Position leg2_0_px "Leg 2: desired foot, x, world, at tau_0";
   Types.Position leg2_0_py "Leg 2: desired foot, y, world, at tau_0";
   Types.Position leg2_0_pz "Leg 2: desired foot, z, world, at tau_0";
@@ -238,7 +242,8 @@ protected
   Types.Position leg2_1_bx "Leg 2: next foothold (swing end), x, world, for tau_1";
   Types.Position leg2_1_by "Leg 2: next foothold (swing end), y, world, for tau_1";
   Types.Ratio leg2_1_u "Leg 2: normalised swing time (lift 0, touch 1) at tau_1";
-  Types.Ratio leg2_1_mj "Leg 2: minimum-jerk profile 10 u^3 - 15 u^4 + 6 u^5 at tau_1";
+  Types.Ratio leg2_1_uh "Leg 2: horizontal progress of the swing, (u - lift_fraction) / (1 - 2 lift_fraction) within [0, 1], at tau_1";
+  Types.Ratio leg2_1_mj "Leg 2: minimum-jerk profile 10 uh^3 - 15 uh^4 + 6 uh^5 at tau_1";
   Types.Position leg2_1_px "Leg 2: desired foot, x, world, at tau_1";
   Types.Position leg2_1_py "Leg 2: desired foot, y, world, at tau_1";
   Types.Position leg2_1_pz "Leg 2: desired foot, z, world, at tau_1";
@@ -277,7 +282,8 @@ protected
   Types.Position leg3_0_bx "Leg 3: next foothold (swing end), x, world, for tau_0";
   Types.Position leg3_0_by "Leg 3: next foothold (swing end), y, world, for tau_0";
   Types.Ratio leg3_0_u "Leg 3: normalised swing time (lift 0, touch 1) at tau_0";
-  Types.Ratio leg3_0_mj "Leg 3: minimum-jerk profile 10 u^3 - 15 u^4 + 6 u^5 at tau_0";
+  Types.Ratio leg3_0_uh "Leg 3: horizontal progress of the swing, (u - lift_fraction) / (1 - 2 lift_fraction) within [0, 1], at tau_0";
+  Types.Ratio leg3_0_mj "Leg 3: minimum-jerk profile 10 uh^3 - 15 uh^4 + 6 uh^5 at tau_0";
   Types.Position leg3_0_px "Leg 3: desired foot, x, world, at tau_0";
   Types.Position leg3_0_py "Leg 3: desired foot, y, world, at tau_0";
   Types.Position leg3_0_pz "Leg 3: desired foot, z, world, at tau_0";
@@ -311,7 +317,8 @@ protected
   Types.Position leg3_1_bx "Leg 3: next foothold (swing end), x, world, for tau_1";
   Types.Position leg3_1_by "Leg 3: next foothold (swing end), y, world, for tau_1";
   Types.Ratio leg3_1_u "Leg 3: normalised swing time (lift 0, touch 1) at tau_1";
-  Types.Ratio leg3_1_mj "Leg 3: minimum-jerk profile 10 u^3 - 15 u^4 + 6 u^5 at tau_1";
+  Types.Ratio leg3_1_uh "Leg 3: horizontal progress of the swing, (u - lift_fraction) / (1 - 2 lift_fraction) within [0, 1], at tau_1";
+  Types.Ratio leg3_1_mj "Leg 3: minimum-jerk profile 10 uh^3 - 15 uh^4 + 6 uh^5 at tau_1";
   Types.Position leg3_1_px "Leg 3: desired foot, x, world, at tau_1";
   Types.Position leg3_1_py "Leg 3: desired foot, y, world, at tau_1";
   Types.Position leg3_1_pz "Leg 3: desired foot, z, world, at tau_1";
@@ -350,7 +357,8 @@ protected
   Types.Position leg4_0_bx "Leg 4: next foothold (swing end), x, world, for tau_0";
   Types.Position leg4_0_by "Leg 4: next foothold (swing end), y, world, for tau_0";
   Types.Ratio leg4_0_u "Leg 4: normalised swing time (lift 0, touch 1) at tau_0";
-  Types.Ratio leg4_0_mj "Leg 4: minimum-jerk profile 10 u^3 - 15 u^4 + 6 u^5 at tau_0";
+  Types.Ratio leg4_0_uh "Leg 4: horizontal progress of the swing, (u - lift_fraction) / (1 - 2 lift_fraction) within [0, 1], at tau_0";
+  Types.Ratio leg4_0_mj "Leg 4: minimum-jerk profile 10 uh^3 - 15 uh^4 + 6 uh^5 at tau_0";
   Types.Position leg4_0_px "Leg 4: desired foot, x, world, at tau_0";
   Types.Position leg4_0_py "Leg 4: desired foot, y, world, at tau_0";
   Types.Position leg4_0_pz "Leg 4: desired foot, z, world, at tau_0";
@@ -384,7 +392,8 @@ protected
   Types.Position leg4_1_bx "Leg 4: next foothold (swing end), x, world, for tau_1";
   Types.Position leg4_1_by "Leg 4: next foothold (swing end), y, world, for tau_1";
   Types.Ratio leg4_1_u "Leg 4: normalised swing time (lift 0, touch 1) at tau_1";
-  Types.Ratio leg4_1_mj "Leg 4: minimum-jerk profile 10 u^3 - 15 u^4 + 6 u^5 at tau_1";
+  Types.Ratio leg4_1_uh "Leg 4: horizontal progress of the swing, (u - lift_fraction) / (1 - 2 lift_fraction) within [0, 1], at tau_1";
+  Types.Ratio leg4_1_mj "Leg 4: minimum-jerk profile 10 uh^3 - 15 uh^4 + 6 uh^5 at tau_1";
   Types.Position leg4_1_px "Leg 4: desired foot, x, world, at tau_1";
   Types.Position leg4_1_py "Leg 4: desired foot, y, world, at tau_1";
   Types.Position leg4_1_pz "Leg 4: desired foot, z, world, at tau_1";
@@ -423,7 +432,8 @@ protected
   Types.Position leg5_0_bx "Leg 5: next foothold (swing end), x, world, for tau_0";
   Types.Position leg5_0_by "Leg 5: next foothold (swing end), y, world, for tau_0";
   Types.Ratio leg5_0_u "Leg 5: normalised swing time (lift 0, touch 1) at tau_0";
-  Types.Ratio leg5_0_mj "Leg 5: minimum-jerk profile 10 u^3 - 15 u^4 + 6 u^5 at tau_0";
+  Types.Ratio leg5_0_uh "Leg 5: horizontal progress of the swing, (u - lift_fraction) / (1 - 2 lift_fraction) within [0, 1], at tau_0";
+  Types.Ratio leg5_0_mj "Leg 5: minimum-jerk profile 10 uh^3 - 15 uh^4 + 6 uh^5 at tau_0";
   Types.Position leg5_0_px "Leg 5: desired foot, x, world, at tau_0";
   Types.Position leg5_0_py "Leg 5: desired foot, y, world, at tau_0";
   Types.Position leg5_0_pz "Leg 5: desired foot, z, world, at tau_0";
@@ -457,7 +467,8 @@ protected
   Types.Position leg5_1_bx "Leg 5: next foothold (swing end), x, world, for tau_1";
   Types.Position leg5_1_by "Leg 5: next foothold (swing end), y, world, for tau_1";
   Types.Ratio leg5_1_u "Leg 5: normalised swing time (lift 0, touch 1) at tau_1";
-  Types.Ratio leg5_1_mj "Leg 5: minimum-jerk profile 10 u^3 - 15 u^4 + 6 u^5 at tau_1";
+  Types.Ratio leg5_1_uh "Leg 5: horizontal progress of the swing, (u - lift_fraction) / (1 - 2 lift_fraction) within [0, 1], at tau_1";
+  Types.Ratio leg5_1_mj "Leg 5: minimum-jerk profile 10 uh^3 - 15 uh^4 + 6 uh^5 at tau_1";
   Types.Position leg5_1_px "Leg 5: desired foot, x, world, at tau_1";
   Types.Position leg5_1_py "Leg 5: desired foot, y, world, at tau_1";
   Types.Position leg5_1_pz "Leg 5: desired foot, z, world, at tau_1";
@@ -496,7 +507,8 @@ protected
   Types.Position leg6_0_bx "Leg 6: next foothold (swing end), x, world, for tau_0";
   Types.Position leg6_0_by "Leg 6: next foothold (swing end), y, world, for tau_0";
   Types.Ratio leg6_0_u "Leg 6: normalised swing time (lift 0, touch 1) at tau_0";
-  Types.Ratio leg6_0_mj "Leg 6: minimum-jerk profile 10 u^3 - 15 u^4 + 6 u^5 at tau_0";
+  Types.Ratio leg6_0_uh "Leg 6: horizontal progress of the swing, (u - lift_fraction) / (1 - 2 lift_fraction) within [0, 1], at tau_0";
+  Types.Ratio leg6_0_mj "Leg 6: minimum-jerk profile 10 uh^3 - 15 uh^4 + 6 uh^5 at tau_0";
   Types.Position leg6_0_px "Leg 6: desired foot, x, world, at tau_0";
   Types.Position leg6_0_py "Leg 6: desired foot, y, world, at tau_0";
   Types.Position leg6_0_pz "Leg 6: desired foot, z, world, at tau_0";
@@ -530,7 +542,8 @@ protected
   Types.Position leg6_1_bx "Leg 6: next foothold (swing end), x, world, for tau_1";
   Types.Position leg6_1_by "Leg 6: next foothold (swing end), y, world, for tau_1";
   Types.Ratio leg6_1_u "Leg 6: normalised swing time (lift 0, touch 1) at tau_1";
-  Types.Ratio leg6_1_mj "Leg 6: minimum-jerk profile 10 u^3 - 15 u^4 + 6 u^5 at tau_1";
+  Types.Ratio leg6_1_uh "Leg 6: horizontal progress of the swing, (u - lift_fraction) / (1 - 2 lift_fraction) within [0, 1], at tau_1";
+  Types.Ratio leg6_1_mj "Leg 6: minimum-jerk profile 10 uh^3 - 15 uh^4 + 6 uh^5 at tau_1";
   Types.Position leg6_1_px "Leg 6: desired foot, x, world, at tau_1";
   Types.Position leg6_1_py "Leg 6: desired foot, y, world, at tau_1";
   Types.Position leg6_1_pz "Leg 6: desired foot, z, world, at tau_1";
@@ -607,7 +620,8 @@ equation
   leg1_0_bx = leg1_0_to_gx + cos(leg1_0_to_psi) * leg1_neutral_x - sin(leg1_0_to_psi) * leg1_neutral_y;
   leg1_0_by = leg1_0_to_gy + sin(leg1_0_to_psi) * leg1_neutral_x + cos(leg1_0_to_psi) * leg1_neutral_y;
   leg1_0_u = (tau_0 - leg1_0_lift) / (leg1_0_touch - leg1_0_lift);
-  leg1_0_mj = leg1_0_u * leg1_0_u * leg1_0_u * (10 + leg1_0_u * (-15 + 6 * leg1_0_u));
+  leg1_0_uh = noEvent(min(max((leg1_0_u - lift_fraction) / (1 - 2 * lift_fraction), 0), 1));
+  leg1_0_mj = leg1_0_uh * leg1_0_uh * leg1_0_uh * (10 + leg1_0_uh * (-15 + 6 * leg1_0_uh));
   leg1_0_px = noEvent(if leg1_0_swinging > 0.5 then leg1_0_ax + leg1_0_mj * (leg1_0_bx - leg1_0_ax) else leg1_0_ax);
   leg1_0_py = noEvent(if leg1_0_swinging > 0.5 then leg1_0_ay + leg1_0_mj * (leg1_0_by - leg1_0_ay) else leg1_0_ay);
   leg1_0_pz = noEvent(if leg1_0_swinging > 0.5 then step_height * 64 * leg1_0_u * leg1_0_u * leg1_0_u * (1 - leg1_0_u) * (1 - leg1_0_u) * (1 - leg1_0_u) else 0);
@@ -641,7 +655,8 @@ equation
   leg1_1_bx = leg1_1_to_gx + cos(leg1_1_to_psi) * leg1_neutral_x - sin(leg1_1_to_psi) * leg1_neutral_y;
   leg1_1_by = leg1_1_to_gy + sin(leg1_1_to_psi) * leg1_neutral_x + cos(leg1_1_to_psi) * leg1_neutral_y;
   leg1_1_u = (tau_1 - leg1_1_lift) / (leg1_1_touch - leg1_1_lift);
-  leg1_1_mj = leg1_1_u * leg1_1_u * leg1_1_u * (10 + leg1_1_u * (-15 + 6 * leg1_1_u));
+  leg1_1_uh = noEvent(min(max((leg1_1_u - lift_fraction) / (1 - 2 * lift_fraction), 0), 1));
+  leg1_1_mj = leg1_1_uh * leg1_1_uh * leg1_1_uh * (10 + leg1_1_uh * (-15 + 6 * leg1_1_uh));
   leg1_1_px = noEvent(if leg1_1_swinging > 0.5 then leg1_1_ax + leg1_1_mj * (leg1_1_bx - leg1_1_ax) else leg1_1_ax);
   leg1_1_py = noEvent(if leg1_1_swinging > 0.5 then leg1_1_ay + leg1_1_mj * (leg1_1_by - leg1_1_ay) else leg1_1_ay);
   leg1_1_pz = noEvent(if leg1_1_swinging > 0.5 then step_height * 64 * leg1_1_u * leg1_1_u * leg1_1_u * (1 - leg1_1_u) * (1 - leg1_1_u) * (1 - leg1_1_u) else 0);
@@ -686,7 +701,8 @@ equation
   leg2_0_bx = leg2_0_to_gx + cos(leg2_0_to_psi) * leg2_neutral_x - sin(leg2_0_to_psi) * leg2_neutral_y;
   leg2_0_by = leg2_0_to_gy + sin(leg2_0_to_psi) * leg2_neutral_x + cos(leg2_0_to_psi) * leg2_neutral_y;
   leg2_0_u = (tau_0 - leg2_0_lift) / (leg2_0_touch - leg2_0_lift);
-  leg2_0_mj = leg2_0_u * leg2_0_u * leg2_0_u * (10 + leg2_0_u * (-15 + 6 * leg2_0_u));
+  leg2_0_uh = noEvent(min(max((leg2_0_u - lift_fraction) / (1 - 2 * lift_fraction), 0), 1));
+  leg2_0_mj = leg2_0_uh * leg2_0_uh * leg2_0_uh * (10 + leg2_0_uh * (-15 + 6 * leg2_0_uh));
   leg2_0_px = noEvent(if leg2_0_swinging > 0.5 then leg2_0_ax + leg2_0_mj * (leg2_0_bx - leg2_0_ax) else leg2_0_ax);
   leg2_0_py = noEvent(if leg2_0_swinging > 0.5 then leg2_0_ay + leg2_0_mj * (leg2_0_by - leg2_0_ay) else leg2_0_ay);
   leg2_0_pz = noEvent(if leg2_0_swinging > 0.5 then step_height * 64 * leg2_0_u * leg2_0_u * leg2_0_u * (1 - leg2_0_u) * (1 - leg2_0_u) * (1 - leg2_0_u) else 0);
@@ -720,7 +736,8 @@ equation
   leg2_1_bx = leg2_1_to_gx + cos(leg2_1_to_psi) * leg2_neutral_x - sin(leg2_1_to_psi) * leg2_neutral_y;
   leg2_1_by = leg2_1_to_gy + sin(leg2_1_to_psi) * leg2_neutral_x + cos(leg2_1_to_psi) * leg2_neutral_y;
   leg2_1_u = (tau_1 - leg2_1_lift) / (leg2_1_touch - leg2_1_lift);
-  leg2_1_mj = leg2_1_u * leg2_1_u * leg2_1_u * (10 + leg2_1_u * (-15 + 6 * leg2_1_u));
+  leg2_1_uh = noEvent(min(max((leg2_1_u - lift_fraction) / (1 - 2 * lift_fraction), 0), 1));
+  leg2_1_mj = leg2_1_uh * leg2_1_uh * leg2_1_uh * (10 + leg2_1_uh * (-15 + 6 * leg2_1_uh));
   leg2_1_px = noEvent(if leg2_1_swinging > 0.5 then leg2_1_ax + leg2_1_mj * (leg2_1_bx - leg2_1_ax) else leg2_1_ax);
   leg2_1_py = noEvent(if leg2_1_swinging > 0.5 then leg2_1_ay + leg2_1_mj * (leg2_1_by - leg2_1_ay) else leg2_1_ay);
   leg2_1_pz = noEvent(if leg2_1_swinging > 0.5 then step_height * 64 * leg2_1_u * leg2_1_u * leg2_1_u * (1 - leg2_1_u) * (1 - leg2_1_u) * (1 - leg2_1_u) else 0);
@@ -765,7 +782,8 @@ equation
   leg3_0_bx = leg3_0_to_gx + cos(leg3_0_to_psi) * leg3_neutral_x - sin(leg3_0_to_psi) * leg3_neutral_y;
   leg3_0_by = leg3_0_to_gy + sin(leg3_0_to_psi) * leg3_neutral_x + cos(leg3_0_to_psi) * leg3_neutral_y;
   leg3_0_u = (tau_0 - leg3_0_lift) / (leg3_0_touch - leg3_0_lift);
-  leg3_0_mj = leg3_0_u * leg3_0_u * leg3_0_u * (10 + leg3_0_u * (-15 + 6 * leg3_0_u));
+  leg3_0_uh = noEvent(min(max((leg3_0_u - lift_fraction) / (1 - 2 * lift_fraction), 0), 1));
+  leg3_0_mj = leg3_0_uh * leg3_0_uh * leg3_0_uh * (10 + leg3_0_uh * (-15 + 6 * leg3_0_uh));
   leg3_0_px = noEvent(if leg3_0_swinging > 0.5 then leg3_0_ax + leg3_0_mj * (leg3_0_bx - leg3_0_ax) else leg3_0_ax);
   leg3_0_py = noEvent(if leg3_0_swinging > 0.5 then leg3_0_ay + leg3_0_mj * (leg3_0_by - leg3_0_ay) else leg3_0_ay);
   leg3_0_pz = noEvent(if leg3_0_swinging > 0.5 then step_height * 64 * leg3_0_u * leg3_0_u * leg3_0_u * (1 - leg3_0_u) * (1 - leg3_0_u) * (1 - leg3_0_u) else 0);
@@ -799,7 +817,8 @@ equation
   leg3_1_bx = leg3_1_to_gx + cos(leg3_1_to_psi) * leg3_neutral_x - sin(leg3_1_to_psi) * leg3_neutral_y;
   leg3_1_by = leg3_1_to_gy + sin(leg3_1_to_psi) * leg3_neutral_x + cos(leg3_1_to_psi) * leg3_neutral_y;
   leg3_1_u = (tau_1 - leg3_1_lift) / (leg3_1_touch - leg3_1_lift);
-  leg3_1_mj = leg3_1_u * leg3_1_u * leg3_1_u * (10 + leg3_1_u * (-15 + 6 * leg3_1_u));
+  leg3_1_uh = noEvent(min(max((leg3_1_u - lift_fraction) / (1 - 2 * lift_fraction), 0), 1));
+  leg3_1_mj = leg3_1_uh * leg3_1_uh * leg3_1_uh * (10 + leg3_1_uh * (-15 + 6 * leg3_1_uh));
   leg3_1_px = noEvent(if leg3_1_swinging > 0.5 then leg3_1_ax + leg3_1_mj * (leg3_1_bx - leg3_1_ax) else leg3_1_ax);
   leg3_1_py = noEvent(if leg3_1_swinging > 0.5 then leg3_1_ay + leg3_1_mj * (leg3_1_by - leg3_1_ay) else leg3_1_ay);
   leg3_1_pz = noEvent(if leg3_1_swinging > 0.5 then step_height * 64 * leg3_1_u * leg3_1_u * leg3_1_u * (1 - leg3_1_u) * (1 - leg3_1_u) * (1 - leg3_1_u) else 0);
@@ -844,7 +863,8 @@ equation
   leg4_0_bx = leg4_0_to_gx + cos(leg4_0_to_psi) * leg4_neutral_x - sin(leg4_0_to_psi) * leg4_neutral_y;
   leg4_0_by = leg4_0_to_gy + sin(leg4_0_to_psi) * leg4_neutral_x + cos(leg4_0_to_psi) * leg4_neutral_y;
   leg4_0_u = (tau_0 - leg4_0_lift) / (leg4_0_touch - leg4_0_lift);
-  leg4_0_mj = leg4_0_u * leg4_0_u * leg4_0_u * (10 + leg4_0_u * (-15 + 6 * leg4_0_u));
+  leg4_0_uh = noEvent(min(max((leg4_0_u - lift_fraction) / (1 - 2 * lift_fraction), 0), 1));
+  leg4_0_mj = leg4_0_uh * leg4_0_uh * leg4_0_uh * (10 + leg4_0_uh * (-15 + 6 * leg4_0_uh));
   leg4_0_px = noEvent(if leg4_0_swinging > 0.5 then leg4_0_ax + leg4_0_mj * (leg4_0_bx - leg4_0_ax) else leg4_0_ax);
   leg4_0_py = noEvent(if leg4_0_swinging > 0.5 then leg4_0_ay + leg4_0_mj * (leg4_0_by - leg4_0_ay) else leg4_0_ay);
   leg4_0_pz = noEvent(if leg4_0_swinging > 0.5 then step_height * 64 * leg4_0_u * leg4_0_u * leg4_0_u * (1 - leg4_0_u) * (1 - leg4_0_u) * (1 - leg4_0_u) else 0);
@@ -878,7 +898,8 @@ equation
   leg4_1_bx = leg4_1_to_gx + cos(leg4_1_to_psi) * leg4_neutral_x - sin(leg4_1_to_psi) * leg4_neutral_y;
   leg4_1_by = leg4_1_to_gy + sin(leg4_1_to_psi) * leg4_neutral_x + cos(leg4_1_to_psi) * leg4_neutral_y;
   leg4_1_u = (tau_1 - leg4_1_lift) / (leg4_1_touch - leg4_1_lift);
-  leg4_1_mj = leg4_1_u * leg4_1_u * leg4_1_u * (10 + leg4_1_u * (-15 + 6 * leg4_1_u));
+  leg4_1_uh = noEvent(min(max((leg4_1_u - lift_fraction) / (1 - 2 * lift_fraction), 0), 1));
+  leg4_1_mj = leg4_1_uh * leg4_1_uh * leg4_1_uh * (10 + leg4_1_uh * (-15 + 6 * leg4_1_uh));
   leg4_1_px = noEvent(if leg4_1_swinging > 0.5 then leg4_1_ax + leg4_1_mj * (leg4_1_bx - leg4_1_ax) else leg4_1_ax);
   leg4_1_py = noEvent(if leg4_1_swinging > 0.5 then leg4_1_ay + leg4_1_mj * (leg4_1_by - leg4_1_ay) else leg4_1_ay);
   leg4_1_pz = noEvent(if leg4_1_swinging > 0.5 then step_height * 64 * leg4_1_u * leg4_1_u * leg4_1_u * (1 - leg4_1_u) * (1 - leg4_1_u) * (1 - leg4_1_u) else 0);
@@ -923,7 +944,8 @@ equation
   leg5_0_bx = leg5_0_to_gx + cos(leg5_0_to_psi) * leg5_neutral_x - sin(leg5_0_to_psi) * leg5_neutral_y;
   leg5_0_by = leg5_0_to_gy + sin(leg5_0_to_psi) * leg5_neutral_x + cos(leg5_0_to_psi) * leg5_neutral_y;
   leg5_0_u = (tau_0 - leg5_0_lift) / (leg5_0_touch - leg5_0_lift);
-  leg5_0_mj = leg5_0_u * leg5_0_u * leg5_0_u * (10 + leg5_0_u * (-15 + 6 * leg5_0_u));
+  leg5_0_uh = noEvent(min(max((leg5_0_u - lift_fraction) / (1 - 2 * lift_fraction), 0), 1));
+  leg5_0_mj = leg5_0_uh * leg5_0_uh * leg5_0_uh * (10 + leg5_0_uh * (-15 + 6 * leg5_0_uh));
   leg5_0_px = noEvent(if leg5_0_swinging > 0.5 then leg5_0_ax + leg5_0_mj * (leg5_0_bx - leg5_0_ax) else leg5_0_ax);
   leg5_0_py = noEvent(if leg5_0_swinging > 0.5 then leg5_0_ay + leg5_0_mj * (leg5_0_by - leg5_0_ay) else leg5_0_ay);
   leg5_0_pz = noEvent(if leg5_0_swinging > 0.5 then step_height * 64 * leg5_0_u * leg5_0_u * leg5_0_u * (1 - leg5_0_u) * (1 - leg5_0_u) * (1 - leg5_0_u) else 0);
@@ -957,7 +979,8 @@ equation
   leg5_1_bx = leg5_1_to_gx + cos(leg5_1_to_psi) * leg5_neutral_x - sin(leg5_1_to_psi) * leg5_neutral_y;
   leg5_1_by = leg5_1_to_gy + sin(leg5_1_to_psi) * leg5_neutral_x + cos(leg5_1_to_psi) * leg5_neutral_y;
   leg5_1_u = (tau_1 - leg5_1_lift) / (leg5_1_touch - leg5_1_lift);
-  leg5_1_mj = leg5_1_u * leg5_1_u * leg5_1_u * (10 + leg5_1_u * (-15 + 6 * leg5_1_u));
+  leg5_1_uh = noEvent(min(max((leg5_1_u - lift_fraction) / (1 - 2 * lift_fraction), 0), 1));
+  leg5_1_mj = leg5_1_uh * leg5_1_uh * leg5_1_uh * (10 + leg5_1_uh * (-15 + 6 * leg5_1_uh));
   leg5_1_px = noEvent(if leg5_1_swinging > 0.5 then leg5_1_ax + leg5_1_mj * (leg5_1_bx - leg5_1_ax) else leg5_1_ax);
   leg5_1_py = noEvent(if leg5_1_swinging > 0.5 then leg5_1_ay + leg5_1_mj * (leg5_1_by - leg5_1_ay) else leg5_1_ay);
   leg5_1_pz = noEvent(if leg5_1_swinging > 0.5 then step_height * 64 * leg5_1_u * leg5_1_u * leg5_1_u * (1 - leg5_1_u) * (1 - leg5_1_u) * (1 - leg5_1_u) else 0);
@@ -1002,7 +1025,8 @@ equation
   leg6_0_bx = leg6_0_to_gx + cos(leg6_0_to_psi) * leg6_neutral_x - sin(leg6_0_to_psi) * leg6_neutral_y;
   leg6_0_by = leg6_0_to_gy + sin(leg6_0_to_psi) * leg6_neutral_x + cos(leg6_0_to_psi) * leg6_neutral_y;
   leg6_0_u = (tau_0 - leg6_0_lift) / (leg6_0_touch - leg6_0_lift);
-  leg6_0_mj = leg6_0_u * leg6_0_u * leg6_0_u * (10 + leg6_0_u * (-15 + 6 * leg6_0_u));
+  leg6_0_uh = noEvent(min(max((leg6_0_u - lift_fraction) / (1 - 2 * lift_fraction), 0), 1));
+  leg6_0_mj = leg6_0_uh * leg6_0_uh * leg6_0_uh * (10 + leg6_0_uh * (-15 + 6 * leg6_0_uh));
   leg6_0_px = noEvent(if leg6_0_swinging > 0.5 then leg6_0_ax + leg6_0_mj * (leg6_0_bx - leg6_0_ax) else leg6_0_ax);
   leg6_0_py = noEvent(if leg6_0_swinging > 0.5 then leg6_0_ay + leg6_0_mj * (leg6_0_by - leg6_0_ay) else leg6_0_ay);
   leg6_0_pz = noEvent(if leg6_0_swinging > 0.5 then step_height * 64 * leg6_0_u * leg6_0_u * leg6_0_u * (1 - leg6_0_u) * (1 - leg6_0_u) * (1 - leg6_0_u) else 0);
@@ -1036,7 +1060,8 @@ equation
   leg6_1_bx = leg6_1_to_gx + cos(leg6_1_to_psi) * leg6_neutral_x - sin(leg6_1_to_psi) * leg6_neutral_y;
   leg6_1_by = leg6_1_to_gy + sin(leg6_1_to_psi) * leg6_neutral_x + cos(leg6_1_to_psi) * leg6_neutral_y;
   leg6_1_u = (tau_1 - leg6_1_lift) / (leg6_1_touch - leg6_1_lift);
-  leg6_1_mj = leg6_1_u * leg6_1_u * leg6_1_u * (10 + leg6_1_u * (-15 + 6 * leg6_1_u));
+  leg6_1_uh = noEvent(min(max((leg6_1_u - lift_fraction) / (1 - 2 * lift_fraction), 0), 1));
+  leg6_1_mj = leg6_1_uh * leg6_1_uh * leg6_1_uh * (10 + leg6_1_uh * (-15 + 6 * leg6_1_uh));
   leg6_1_px = noEvent(if leg6_1_swinging > 0.5 then leg6_1_ax + leg6_1_mj * (leg6_1_bx - leg6_1_ax) else leg6_1_ax);
   leg6_1_py = noEvent(if leg6_1_swinging > 0.5 then leg6_1_ay + leg6_1_mj * (leg6_1_by - leg6_1_ay) else leg6_1_ay);
   leg6_1_pz = noEvent(if leg6_1_swinging > 0.5 then step_height * 64 * leg6_1_u * leg6_1_u * leg6_1_u * (1 - leg6_1_u) * (1 - leg6_1_u) * (1 - leg6_1_u) else 0);
@@ -1089,7 +1114,9 @@ otherwise; no foot lifts off at or after the walk time <code>cycles T</code>,
 swings under way land;</li>
 <li>a stance foot stands on its foothold, the neutral point carried by the
 walking frame to <code>min(touch-down + duty T / 2, cycles T)</code>; a swing
-foot moves to its next foothold with a minimum-jerk profile horizontally and
+foot moves to its next foothold with a minimum-jerk profile horizontally
+between <code>lift_fraction</code> and <code>1 - lift_fraction</code> of the
+swing (it lifts straight off and sets straight down) and
 <code>step_height 64 u^3 (1 - u)^3</code> vertically.</li>
 </ul>
 <p>The swing indices come from <code>floor</code> and are then corrected with
