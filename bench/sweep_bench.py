@@ -221,7 +221,7 @@ def main(argv=None):
     ap.add_argument("--fmu", default=os.path.join(ROOT, "fmus", "HexapodLeg.fmu"))
     ap.add_argument("--dynamic-fmu", default=os.path.join(ROOT, "fmus", "HexapodLegDynamic.fmu"),
                     help="the dynamic leg, for the payload search's figure")
-    ap.add_argument("--points", type=int, default=100, help="points in the sweep (a square grid; default 100)")
+    ap.add_argument("--points", type=int, default=400, help="points in the sweep (a square grid; default 400)")
     ap.add_argument("--repeats", type=int, default=3, help="throughput runs per worker count, alternating "
                     "(default 3; the median counts)")
     ap.add_argument("--quick", action="store_true", help="9 points, one repeat (tests)")

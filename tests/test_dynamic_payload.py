@@ -93,3 +93,27 @@ def test_payload_slopes_writes_a_search_per_slope(tmp_path):
         assert any(s["carries"] and s["body_mass_kg"] == r["payload_kg"] for s in r["steps"])
     assert (out / "slopes.png").stat().st_size > 10_000
     assert "payload against slope" in proc.stdout and proc.stdout.count(" up ") + proc.stdout.count(" across ") >= 4
+
+
+def test_the_dynamic_searchs_limiting_joint_is_the_one_judged_on_the_steady_cycles():
+    # The dynamic rule judges the steady cycles only; the joint it names, its peak and the peak's time are the
+    # largest share of stall over those rows of the walk at the mass found, recomputed here from its outputs.
+    fmu = FMU_PATHS["HexapodRobotDynamic"]
+    criterion = dynamic_walk.PayloadCriterion()
+    command = gait.WalkCommand(cycles=3)
+    walk_at = lambda m: dynamic_walk.walk_dynamic(ROBOT.with_body_mass(m), gait.GAITS["tripod"], command,  # noqa: E731
+                                                  str(fmu))
+    e = payload.evaluate(walk_at, 2.0, judge=criterion)
+    res = walk_at(2.0)
+    rows = res.steady_rows()
+    T = res.meta["cycle_time_s"]
+    assert T - 1e-9 <= e.worst["peak_time_s"] <= 3 * T + 1e-9
+    stall = res.meta["stall_torque_Nm"]
+    shares = {(name, joint): np.abs(res.outputs[i][f"tau_{j + 1}"][rows]).max() / stall[j]
+              for i, name in enumerate(res.meta["leg_names"]) for j, joint in enumerate(("hip", "knee", "ankle"))}
+    leg, joint = max(shares, key=shares.get)
+    assert (e.worst["leg"], e.worst["joint"]) == (leg, joint)
+    assert e.worst["peak_share_of_stall"] == pytest.approx(shares[leg, joint], rel=1e-12)
+    # Over the whole walk the start-up's peaks count too: never less than over the steady cycles.
+    whole = payload.evaluate(walk_at, 2.0)
+    assert whole.worst["peak_share_of_stall"] >= e.worst["peak_share_of_stall"]

@@ -301,9 +301,13 @@ class PayloadCriterion:
     max_tilt_rad: float = math.radians(10.0)
     max_slip_m: float = 0.005
 
+    def rows(self, res):
+        """The rows judged: the steady cycles."""
+        return res.steady_rows()
+
     def __call__(self, res):
         """(carries, the (leg, joint) pairs saturated too long) of a :class:`DynamicWalkResults`."""
-        rows = res.steady_rows()
+        rows = self.rows(res)
         h = res.meta["step"]
         saturated = []
         for i, name in enumerate(res.meta["leg_names"]):

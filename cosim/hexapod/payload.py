@@ -124,6 +124,7 @@ def evaluate(walk_at, mass, judge=None):
     mass : float
     judge : callable (results) -> (carries bool, saturated list of (leg, joint)), optional
         Another rule than the module's (the dynamic robot's, :class:`cosim.hexapod.dynamic_walk.PayloadCriterion`).
+        If it has a method ``rows(results)``, the rows it judges, the peaks and the limiting joint are of those.
 
     Returns
     -------
@@ -137,7 +138,7 @@ def evaluate(walk_at, mass, judge=None):
     t0 = time.perf_counter()
     res = walk_at(mass)
     seconds = time.perf_counter() - t0
-    loads = res.servo_loads()
+    loads = res.servo_loads(rows=judge.rows(res) if hasattr(judge, "rows") else None)
     if loads is None:
         raise ConfigError(f"the payload search needs the dynamic leg's torques (tau_1..3, sat_1..3, tau_stall_1..3), "
                           f"which {res.meta['fmu']} lacks: pass --fmu fmus/HexapodLegDynamic.fmu")

@@ -177,8 +177,11 @@ class WalkResults:
             out["saturated"] = any(j["saturated_fraction"] > 0 for j in loads["joints"])
         return out
 
-    def servo_loads(self):
-        """Per leg and joint: peak torque, its share of the stall torque, time saturated; None without torques."""
+    def servo_loads(self, rows=None):
+        """Per leg and joint: peak torque, its share of the stall torque, time saturated; None without torques.
+
+        ``rows`` (indices, ascending) limits it to those rows, as a rule that judges only part of the walk does.
+        """
         stall = self.meta.get("stall_torque_Nm")
         if stall is None or not all(f"tau_{j}" in self.outputs[0] for j in (1, 2, 3)):
             return None
@@ -188,10 +191,14 @@ class WalkResults:
             for j, joint in enumerate(("hip", "knee", "ankle")):
                 tau = self.outputs[i][f"tau_{j + 1}"]
                 sat = self.outputs[i].get(f"sat_{j + 1}", np.zeros_like(tau))
+                time = self.time
+                if rows is not None:
+                    # Every judged row's flag counts (the appended one is the [:-1] below drops).
+                    tau, time, sat = tau[rows], time[rows], np.append(sat[rows], 0.0)
                 k = int(np.argmax(np.abs(tau)))
                 joints.append({
                     "leg": name, "joint": joint, "peak_torque_Nm": float(abs(tau[k])),
-                    "peak_time_s": float(self.time[k]), "stall_torque_Nm": float(stall[j]),
+                    "peak_time_s": float(time[k]), "stall_torque_Nm": float(stall[j]),
                     "peak_share_of_stall": float(abs(tau[k]) / stall[j]),
                     "saturated_fraction": float(np.mean(sat[:-1] > 0.5)),
                     "saturated_s": float(np.sum(sat[:-1] > 0.5) * h),
