@@ -148,8 +148,7 @@ def throughput(sweep, workers):
     try:
         # Warm-up: one point on every worker (imports, the FMU unpacked and loaded once).
         p = sweep.points[0]
-        names = {dest: (sweep.file_sha256[path], os.path.basename(path)) for dest, path in p.files.items()}
-        data = [open(path, "rb").read() for path in p.files.values()]
+        names, data = point_files(sweep)
         warm = [client.submit(run_point, sweep.command, p.spec, p.start_values, names, *data, pure=False,
                               workers=[w]) for w in client.scheduler_info()["workers"]]
         client.gather(warm)
@@ -167,6 +166,14 @@ def throughput(sweep, workers):
     n = len(sweep.points)
     return {"workers": workers, "points": n, "failed": failed, "seconds": seconds,
             "client_cpu_s": client_cpu, "points_per_s": n / seconds}
+
+
+def point_files(sweep):
+    """What a worker gets of the sweep's input files: (names as :func:`cosim.sweep.worker.run_point` takes them,
+    their bytes), for the first point's files (every point of this bench has the same)."""
+    p = sweep.points[0]
+    names = {dest: (sweep.file_sha256[path], os.path.basename(path)) for dest, path in p.files.items()}
+    return names, [open(path, "rb").read() for path in p.files.values()]
 
 
 def _warm(command, point, names, data):
@@ -194,9 +201,7 @@ def process_ceiling(sweep, processes):
     """
     import multiprocessing
 
-    p = sweep.points[0]
-    names = {dest: (sweep.file_sha256[path], os.path.basename(path)) for dest, path in p.files.items()}
-    data = [open(path, "rb").read() for path in p.files.values()]
+    names, data = point_files(sweep)
     pairs = [(q.spec, q.start_values) for q in sweep.points]
     shares = [pairs[k::processes] for k in range(processes)]
     ctx = multiprocessing.get_context("spawn")

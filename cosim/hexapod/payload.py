@@ -123,8 +123,8 @@ def evaluate(walk_at, mass, judge=None):
         One walk with the dynamic leg at that body mass.
     mass : float
     judge : callable (results) -> (carries bool, saturated list of (leg, joint)), optional
-        Another rule than the module's (the dynamic robot's, :class:`cosim.hexapod.dynamic_walk.PayloadCriterion`).
-        If it has a method ``rows(results)``, the rows it judges, the peaks and the limiting joint are of those.
+        Another rule than the module's (the dynamic robot's, :class:`cosim.hexapod.dynamic_walk.PayloadCriterion`),
+        with a method ``rows(results)``: the rows it judges, of which the peaks and the limiting joint are.
 
     Returns
     -------
@@ -138,7 +138,7 @@ def evaluate(walk_at, mass, judge=None):
     t0 = time.perf_counter()
     res = walk_at(mass)
     seconds = time.perf_counter() - t0
-    loads = res.servo_loads(rows=judge.rows(res) if hasattr(judge, "rows") else None)
+    loads = res.servo_loads(rows=None if judge is None else judge.rows(res))
     if loads is None:
         raise ConfigError(f"the payload search needs the dynamic leg's torques (tau_1..3, sat_1..3, tau_stall_1..3), "
                           f"which {res.meta['fmu']} lacks: pass --fmu fmus/HexapodLegDynamic.fmu")

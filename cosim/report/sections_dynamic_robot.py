@@ -119,13 +119,8 @@ def peak_torques(quasi, dynamic):
     """
     from cosim.hexapod.dynamic_walk import steady_rows
 
-    rq, rd = steady_rows(quasi), steady_rows(dynamic)
-    out = []
-    for i, name in enumerate(quasi.meta["leg_names"]):
-        for j, joint in enumerate(JOINTS):
-            out.append((name, joint, float(np.abs(quasi.outputs[i][f"tau_{j + 1}"][rq]).max()),
-                        float(np.abs(dynamic.outputs[i][f"tau_{j + 1}"][rd]).max())))
-    return out
+    q, d = (res.servo_loads(rows=steady_rows(res))["joints"] for res in (quasi, dynamic))
+    return [(a["leg"], a["joint"], a["peak_torque_Nm"], b["peak_torque_Nm"]) for a, b in zip(q, d)]
 
 
 @dataclass(frozen=True)

@@ -318,24 +318,25 @@ def _option(fields, name, where, table):
 
 
 def _elements(fields):
-    """Names of single values of multi-value options -> (field name, index), or a list of the fields that share it.
+    """Single values of multi-value options: (names, shared).
 
-    Each value is ``field.NAME`` (``slope.Y``); a NAME that only one field has (``L2``) is also itself.
+    ``names`` maps ``field.NAME`` (``slope.Y``), and NAME itself where only one field has it (``L2``), to
+    (field name, index); ``shared`` maps a NAME several fields have to their ``field.NAME`` spellings.
     """
-    out, owners = {}, {}
+    names, owners = {}, {}
     for dest, (_, o) in fields.items():
         for i, m in enumerate(o.names):
-            out[f"{dest}.{m}"] = (dest, i)
-            owners.setdefault(m, []).append((dest, i))
-    for m, dests in owners.items():
-        out[m] = dests[0] if len(dests) == 1 else [f"{d}.{m}" for d, _ in dests]
-    return out
+            names[f"{dest}.{m}"] = (dest, i)
+            owners.setdefault(m, []).append(f"{dest}.{m}")
+    shared = {m: full for m, full in owners.items() if len(full) > 1}
+    names.update({m: names[full[0]] for m, full in owners.items() if len(full) == 1})
+    return names, shared
 
 
 def _element_names(elements):
-    """The names to offer for :func:`_elements`: NAME where one option has it, option.NAME where several do."""
-    return [k for k, v in elements.items()
-            if not isinstance(v, list) and ("." not in k or isinstance(elements.get(k.split(".", 1)[1]), list))]
+    """The names to offer: NAME where one option has it, option.NAME where several do."""
+    names, shared = elements
+    return [k for k in names if "." not in k or k.split(".", 1)[1] in shared]
 
 
 def _parameter(name, fields, elements, where):
@@ -344,11 +345,11 @@ def _parameter(name, fields, elements, where):
         if not var:
             raise ConfigError(f"{where}: {name!r} names no FMU variable; write start.NAME")
         return Parameter(name=name, start=var)
-    if name in elements:
-        if isinstance(elements[name], list):
-            raise ConfigError(f"{where}: {name!r} is a value of several options; write one of "
-                              f"{', '.join(elements[name])}")
-        dest, i = elements[name]
+    names, shared = elements
+    if name in shared:
+        raise ConfigError(f"{where}: {name!r} is a value of several options; write one of {', '.join(shared[name])}")
+    if name in names:
+        dest, i = names[name]
         return Parameter(name=name, dest=dest, index=i, integer=fields[dest][1].type is int)
     try:
         dest = _option(fields, name, where, "parameter")
