@@ -10,7 +10,9 @@ counted is from the first submission to the last row written to disk, as in
 machine has 2 cores and the client (scheduler, table writer) shares them:
 this prints, it never fails on a figure. Beside it, the same points in 1 and
 2 plain processes (no Dask, no table): how much two processes of this work
-gain on this machine at all, the ceiling of the sweep's ratio.
+gain on this machine at all, the ceiling of the sweep's ratio. The four run
+back to back in each repeat, and the ratios are the medians of the
+repeats' own quotients (see :func:`repeated_runs`).
 
 Before the clusters, in this process: a sweep point's time in the worker
 (:func:`cosim.sweep.worker.run_point`: the run, its results and summary)
@@ -27,6 +29,7 @@ import contextlib
 import json
 import math
 import os
+import statistics
 import sys
 import tempfile
 import time
@@ -216,9 +219,40 @@ def process_ceiling(sweep, processes):
 
 
 def median_run(runs):
-    """The run of median points per second among ``runs`` (one worker count), with every repeat's figure."""
+    """The run of median points per second among ``runs`` (one configuration), with every repeat's figure."""
     ranked = sorted(runs, key=lambda r: r["points_per_s"])
     return {**ranked[(len(ranked) - 1) // 2], "repeats_points_per_s": [r["points_per_s"] for r in runs]}
+
+
+#: The four configurations of a repeat: (JSON key, what runs it, its process count).
+CONFIGURATIONS = (("dask_1", throughput, 1), ("dask_2", throughput, 2),
+                  ("plain_1", process_ceiling, 1), ("plain_2", process_ceiling, 2))
+
+
+def repeated_runs(sweep, repeats):
+    """Every configuration of :data:`CONFIGURATIONS` once per repeat, back to back, ``repeats`` times.
+
+    The machine's speed drifts (by up to 2x within a minute here: other guests on its host), so each
+    repeat's quotients (2 workers over 1, 2 plain processes over 1) are taken between runs a few seconds
+    apart, and the figures are the medians of those quotients; every other repeat runs the four in reverse
+    order, so a steady drift does not favour one side.
+
+    Returns
+    -------
+    list of dict
+        Per repeat: each configuration's run (see :func:`throughput`, :func:`process_ceiling`) under its key,
+        ``sweep_ratio`` and ``plain_ratio`` (points per second, 2 over 1) and ``share_of_ceiling``
+        (sweep_ratio / plain_ratio).
+    """
+    out = []
+    for k in range(repeats):
+        order = CONFIGURATIONS if k % 2 == 0 else CONFIGURATIONS[::-1]
+        rep = {key: run(sweep, n) for key, run, n in order}
+        rep["sweep_ratio"] = rep["dask_2"]["points_per_s"] / rep["dask_1"]["points_per_s"]
+        rep["plain_ratio"] = rep["plain_2"]["points_per_s"] / rep["plain_1"]["points_per_s"]
+        rep["share_of_ceiling"] = rep["sweep_ratio"] / rep["plain_ratio"]
+        out.append(rep)
+    return out
 
 
 def main(argv=None):
@@ -227,23 +261,28 @@ def main(argv=None):
     ap.add_argument("--dynamic-fmu", default=os.path.join(ROOT, "fmus", "HexapodLegDynamic.fmu"),
                     help="the dynamic leg, for the payload search's figure")
     ap.add_argument("--points", type=int, default=400, help="points in the sweep (a square grid; default 400)")
-    ap.add_argument("--repeats", type=int, default=3, help="throughput runs per worker count, alternating "
-                    "(default 3; the median counts)")
+    ap.add_argument("--repeats", type=int, default=5, help="repeats of the four throughput runs (1 and 2 "
+                    "workers, 1 and 2 plain processes), back to back (default 5; the medians count)")
     ap.add_argument("--quick", action="store_true", help="9 points, one repeat (tests)")
     ap.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     args = ap.parse_args(argv)
     try:
         per_point = point_figures(args.fmu, args.dynamic_fmu, args.quick)
         sweep = bench_sweep(args.fmu, 9 if args.quick else args.points)
-        # Alternately, repeat by repeat, so that other work on the machine loads both alike; the medians count.
-        repeats = 1 if args.quick else args.repeats
-        all_runs = [throughput(sweep, w) for _ in range(repeats) for w in (1, 2)]
-        runs = [median_run([r for r in all_runs if r["workers"] == w]) for w in (1, 2)]
-        all_plain = [process_ceiling(sweep, n) for _ in range(repeats) for n in (1, 2)]
-        plain = [median_run([r for r in all_plain if r["processes"] == n]) for n in (1, 2)]
+        reps = repeated_runs(sweep, 1 if args.quick else args.repeats)
     except CosimError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    runs = [median_run([r[f"dask_{n}"] for r in reps]) for n in (1, 2)]
+    plain = [median_run([r[f"plain_{n}"] for r in reps]) for n in (1, 2)]
+    ratios = [r["sweep_ratio"] for r in reps]
+    ceilings = [r["plain_ratio"] for r in reps]
+    shares = [r["share_of_ceiling"] for r in reps]
+    ratio, ceiling, share = statistics.median(ratios), statistics.median(ceilings), statistics.median(shares)
+
+    def spread(values, fmt="{:.2f}"):
+        return ", ".join(fmt.format(v) for v in values)
+
     print(f"a sweep point's time in the worker over its loop's time (compiled engine; goal <= {POINT_GOAL:g} "
           "for simulate and walk):")
     what = {"simulate": "simulate, step scenario", "walk": "walk, tripod", "payload": "payload search, tripod"}
@@ -251,28 +290,27 @@ def main(argv=None):
         print(f"  {what[p['command']]:24s} {1e3 * p['point_s'] / p['points']:9.1f} ms per point, its "
               f"{p['loops'] // p['points']} loop{'s' if p['loops'] > p['points'] else ''} "
               f"{1e3 * p['loop_s'] / p['points']:9.1f} ms: ratio {p['ratio']:.2f}")
-    ratio = runs[1]["points_per_s"] / runs[0]["points_per_s"]
-    print(f"sweep throughput ({runs[0]['points']} points, step scenario, L2 x L3 grid; median of "
-          f"{len(runs[0]['repeats_points_per_s'])} alternating runs):")
+    print(f"sweep throughput ({runs[0]['points']} points, step scenario, L2 x L3 grid; medians of {len(reps)} "
+          "repeats, each running the four configurations below back to back):")
     for r in runs:
         failed = f", {r['failed']} points failed" if r["failed"] else ""
         print(f"  {r['workers']} worker{'s' if r['workers'] > 1 else ' '}: {r['points_per_s']:7.2f} points/s "
               f"({r['seconds']:.2f} s; client and scheduler CPU {r['client_cpu_s']:.2f} s{failed})")
-    print(f"  2 workers / 1 worker = {ratio:.2f} (goal >= 1.8; load average {os.getloadavg()[0]:.1f} "
-          f"on {os.cpu_count()} cores)")
-    ceiling = plain[1]["points_per_s"] / plain[0]["points_per_s"]
+    print(f"  2 workers / 1 worker = {ratio:.2f} (goal >= 1.8; the median of the repeats' {spread(ratios)}; "
+          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores)")
     print("the same points in plain processes (no Dask: each process runs its share in one call), the "
           "machine's ceiling for the ratio above:")
     for r in plain:
         print(f"  {r['processes']} process{'es' if r['processes'] > 1 else '  '}: {r['points_per_s']:7.2f} "
               f"points/s ({r['seconds']:.2f} s)")
-    print(f"  2 processes / 1 process = {ceiling:.2f}; the Dask sweep reaches {ratio / ceiling:.0%} of it")
+    print(f"  2 processes / 1 process = {ceiling:.2f}, the median of the repeats' {spread(ceilings)}; "
+          f"in the same repeats the Dask sweep reached {share:.0%} of it ({spread(shares, '{:.0%}')})")
     if args.json:
         with open(args.json + ".partial", "w") as f:
             json.dump({"sweep_points_per_s_1": runs[0]["points_per_s"],
                        "sweep_points_per_s_2": runs[1]["points_per_s"],
-                       "sweep_ratio_2_1": ratio, "runs": runs, "all_runs": all_runs,
-                       "plain_ratio_2_1": ceiling, "plain_runs": plain, "all_plain_runs": all_plain,
+                       "sweep_ratio_2_1": ratio, "runs": runs, "plain_ratio_2_1": ceiling, "plain_runs": plain,
+                       "share_of_ceiling": share, "repeats": reps,
                        **{f"{p['command']}_point_over_loop": p["ratio"] for p in per_point},
                        "point_over_loop_goal": POINT_GOAL, "points": per_point}, f, indent=2)
         os.replace(args.json + ".partial", args.json)

@@ -72,8 +72,13 @@ def test_bench_json_has_every_entry(bench):
         assert _positive(sweep[key]), (key, sweep)
     # The plain processes ran every point, each point once.
     assert [r["points"] for r in sweep["plain_runs"]] == [sweep["runs"][0]["points"]] * 2
-    assert sweep["plain_ratio_2_1"] == pytest.approx(sweep["plain_runs"][1]["points_per_s"]
-                                                     / sweep["plain_runs"][0]["points_per_s"])
+    # Each repeat's quotients are of its own runs; the figures are the medians over the repeats.
+    for rep in sweep["repeats"]:
+        assert rep["sweep_ratio"] == pytest.approx(rep["dask_2"]["points_per_s"] / rep["dask_1"]["points_per_s"])
+        assert rep["plain_ratio"] == pytest.approx(rep["plain_2"]["points_per_s"] / rep["plain_1"]["points_per_s"])
+    for key, per_repeat in (("sweep_ratio_2_1", "sweep_ratio"), ("plain_ratio_2_1", "plain_ratio"),
+                            ("share_of_ceiling", "share_of_ceiling")):
+        assert sweep[key] == pytest.approx(float(np.median([r[per_repeat] for r in sweep["repeats"]]))), key
 
 
 def test_bench_medians_come_from_the_repeats(bench):

@@ -677,6 +677,15 @@ def test_the_point_timeout_default():
     assert_shown(tries, dask.config.get("distributed.scheduler.allowed-failures"), "allowed-failures")
 
 
+@checks("sweeps.md")
+def test_the_task_sizes():
+    from cosim.sweep.cli import GUIDED_SHARE, MAX_BATCH
+
+    share, most = shown("sweeps.md", r"each takes\s+1/\({N} × workers\) of the points not yet given out, at most {N}")
+    assert_shown(share, GUIDED_SHARE, "docs/sweeps.md: the guided share")
+    assert_shown(most, MAX_BATCH, "docs/sweeps.md: the largest task")
+
+
 # -- make bench (docs/performance.md) -----------------------------------------------------------------
 
 @checks("performance.md")

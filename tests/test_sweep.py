@@ -21,10 +21,10 @@ import pytest
 
 from conftest import ROOT, run_cli
 from cosim.sweep import spec
-from cosim.sweep.cli import best_rows, main
+from cosim.sweep.cli import MAX_BATCH, _batches, best_rows, main
 from cosim.sweep.points import grid_product, latin_hypercube
 from cosim.sweep.store import read_table
-from cosim.sweep.worker import flatten, run_point
+from cosim.sweep.worker import flatten, run_point, run_points
 
 ENV = dict(os.environ, PYTHONPATH=str(ROOT))
 #: The sweep command, as a user runs it.
@@ -115,6 +115,34 @@ def _one_line_error(capsys, rc):
     err = capsys.readouterr().err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and err[0].startswith("error: "), (rc, err)
     return err[0]
+
+
+class _Point:
+    def __init__(self, index, files):
+        self.index, self.files = index, files
+
+
+@pytest.mark.parametrize("n_points, n_workers", [(1, 2), (7, 2), (400, 2), (1089, 2), (400, 1), (50, 16)])
+def test_tasks_shrink_to_single_points_and_keep_every_point_once(n_points, n_workers):
+    # Two input-file groups (a swept FMU): a task never mixes them.
+    points = [_Point(i, {"fmu": "a.fmu" if i % 3 else "b.fmu"}) for i in range(n_points)]
+    tasks = _batches(points, n_workers)
+    assert sorted(p.index for t in tasks for p in t) == list(range(n_points))
+    assert all(len({p.files["fmu"] for p in t}) == 1 for t in tasks)
+    sizes = [len(t) for t in tasks]
+    assert all(1 <= n <= MAX_BATCH for n in sizes)
+    assert sizes == sorted(sizes, reverse=True)  # the largest first
+    # The last task of each worker is a single point (the workers finish together), and a task takes at
+    # most half the points per worker that were left when it was made (guided self-scheduling).
+    assert sizes[-n_workers:] == [1] * min(n_workers, len(sizes))
+    left = n_points
+    for n in sizes:
+        assert n <= max(1, left / (2 * n_workers))
+        left -= n
+    if n_points >= 400:
+        # Large sweeps: much fewer tasks than points (each task costs the client and the worker some ms).
+        assert len(tasks) < n_points / 10
+
 
 
 @pytest.mark.parametrize("case", sorted(BAD))
@@ -220,8 +248,9 @@ def local_run(sweep_file, tmp_path_factory):
 
 
 def slow_text(fmu):
-    """The same points with 0.1 ms steps (~0.2 s each): long enough to interrupt a sweep mid-way."""
-    return sweep_text(fmu).replace("speed = 50.0", "speed = 50.0\nstep = 0.0001")
+    """The same points with 0.05 ms steps (~0.4 s each): long enough to interrupt a sweep mid-way, also when
+    the first rows reach the disk with a task of several points."""
+    return sweep_text(fmu).replace("speed = 50.0", "speed = 50.0\nstep = 0.00005")
 
 
 @pytest.fixture(scope="module")
@@ -285,6 +314,20 @@ def test_local_sweep_rows_and_files(local_run):
             row = rows[int(rec["point"])]
             for col in ("L2", "L3", "max_error_m", "min_abs_det_Jv_m3"):
                 assert (float(rec[col]) if rec[col] else math.nan) == row[col] or math.isnan(row[col])
+
+
+@pytest.mark.fmu
+def test_points_under_a_time_limit_give_the_rows_of_points_without_one(sweep_file):
+    # With a limit the points run in a thread of their own, handing rows over one by one.
+    sweep = spec.load(str(sweep_file))
+    points = [(p.spec, p.start_values) for p in sweep.points if p.values["L3"] > 0.05][:3]  # in reach
+    limited = run_points(sweep.command, points, {}, timeout_s=600.0)
+    free = run_points(sweep.command, points, {})
+    assert len(limited) == len(free) == 3
+    for a, b in zip(limited, free):
+        assert a["status"] == b["status"] == "ok", (a["error"], b["error"])
+        assert a["metrics"] == b["metrics"] and len(a["metrics"]) >= 5
+        assert a["wall_s"] > 0 and "timed_out" not in a
 
 
 @pytest.mark.fmu

@@ -2,8 +2,10 @@
 
 Runs every point of a sweep file on Dask's distributed scheduler: a local
 cluster of worker processes by default, or an existing cluster with
-``--scheduler``. Rows reach the disk as points finish (see
-:mod:`cosim.sweep.store`); figures and the best designs follow at the end.
+``--scheduler``. The points go out in tasks of several points each, the
+largest first and single points at the end (:func:`batch_size`); rows reach
+the disk as tasks finish (see :mod:`cosim.sweep.store`); figures and the
+best designs follow at the end.
 """
 
 from __future__ import annotations
@@ -21,8 +23,12 @@ from cosim.fmi.fmu import first_line
 DEFAULT_OUT = "reports/sweep"
 #: Times a point is submitted again after its input files were lost with the workers holding them.
 MAX_RESUBMIT = 3
-#: Most points in one task.
-MAX_BATCH = 8
+#: Most points in one task: about 0.3 s of the cheapest points (the step scenario, 8-10 ms each), over
+#: which a task's own cost (about 6 ms of the client's and scheduler's CPU, 5 ms of its worker waiting for
+#: it) is a few per cent.
+MAX_BATCH = 32
+#: A task takes at most 1 / (GUIDED_SHARE x workers) of the points not yet given to a task.
+GUIDED_SHARE = 2
 
 
 def add_parser(subparsers):
@@ -171,23 +177,38 @@ def connect(scheduler, workers, timeout):
     return Client(cluster), cluster
 
 
-def batch_size(n_points, n_workers):
-    """Points per task: several, so the client's cost per task (a few ms) is shared.
+def batch_size(remaining, n_workers):
+    """Points in the next task when ``remaining`` points are not yet in one (guided self-scheduling).
 
-    Yet at least four tasks per worker, so the work stays balanced and rows keep streaming.
+    A share of the remaining points, 1 / (GUIDED_SHARE x ``n_workers``), at
+    most MAX_BATCH and at least one: the first tasks spread their cost over
+    many points, and the sizes fall towards the end, to single points, so
+    that the workers finish together rather than one waiting for another's
+    last large task.
     """
-    return max(1, min(MAX_BATCH, n_points // (4 * max(1, n_workers))))
+    return max(1, min(MAX_BATCH, remaining // (GUIDED_SHARE * max(1, n_workers))))
 
 
-def _batches(points, size):
-    """``points`` in lists of at most ``size``; the points of one list use the same input files."""
+def _batches(points, n_workers):
+    """``points`` in lists sized by :func:`batch_size`, largest first; the points of one list use the same
+    input files.
+    """
     groups = {}
     for p in points:
         groups.setdefault(tuple(sorted(p.files.items())), []).append(p)
-    return [g[i:i + size] for g in groups.values() for i in range(0, len(g), size)]
+    remaining = len(points)
+    out = []
+    for group in groups.values():
+        start = 0
+        while start < len(group):
+            out.append(group[start:start + batch_size(remaining, n_workers)])
+            start += len(out[-1])
+            remaining -= len(out[-1])
+    # A group's last task may be small while the next group's first is large: the largest go first.
+    return sorted(out, key=len, reverse=True)
 
 
-def _run_points(client, sweep, todo, files, store, total, quiet, batch=None):
+def _run_points(client, sweep, todo, files, store, total, quiet):
     """Run ``todo`` (spec Points) on ``client``'s cluster; hand each row to ``store`` as it arrives."""
     from distributed import KilledWorker, as_completed
 
@@ -214,8 +235,9 @@ def _run_points(client, sweep, todo, files, store, total, quiet, batch=None):
         return fut
 
     send_files()
-    size = batch or batch_size(len(todo), len(client.scheduler_info()["workers"]))
-    for points in _batches(todo, size):
+    # All at once, in order: the scheduler queues them (one task at a time per worker) and hands out the
+    # largest first.
+    for points in _batches(todo, len(client.scheduler_info()["workers"])):
         submit(points)
     resubmitted = {}
     # On a terminal only (cosim.jobs.progress), with the failures so far beside the count; it stays at the end.

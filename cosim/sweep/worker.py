@@ -84,52 +84,77 @@ def run_points(command, points, file_names, *file_data, timeout_s=None):
     is the last one run: its run goes on in a thread this process cannot
     stop, so the rows end there and the client replaces this worker and
     sends the points after it elsewhere. Fewer rows than ``points`` mean that.
+
+    With a limit the points run in one thread per call, handing each row
+    over as it is done, while this thread waits for each row at most
+    ``timeout_s``. A thread rather than a child process keeps a crash in the
+    FMU a crash of the worker (Dask's allowed-failures then turns a point
+    that kills every worker into an error row) and keeps the instances reused
+    across points; the C call of a hung FMU releases the GIL, so the waiting
+    thread wakes on time. One thread for all the points, not one each: a
+    thread's start and join cost about 0.5 ms in a busy worker, some 5 % of
+    the cheapest points.
     """
+    if timeout_s is None:
+        return [run_point(command, spec, start_values, file_names, *file_data) for spec, start_values in points]
     rows = []
-    for spec, start_values in points:
-        row = within(timeout_s, run_point, command, spec, start_values, file_names, *file_data)
-        rows.append(row)
-        if row.get("timed_out"):
+    while len(rows) < len(points):
+        more, timed_out = _run_in_thread(timeout_s, command, points[len(rows):], file_names, file_data)
+        rows += more
+        if timed_out:
             break
     return rows
 
 
-def within(timeout_s, run, *args):
-    """``run(*args)`` (a row function, see :func:`run_point`) in a thread given ``timeout_s`` s; None: no limit.
+def _run_in_thread(timeout_s, command, points, file_names, file_data):
+    """The rows of ``points`` run in order in a new daemon thread, each waited for at most ``timeout_s`` s.
 
-    Past the limit the row is an error "timed out after S s" with
-    ``timed_out`` true, and this process's FMU pool is dropped (the thread
-    still holds an instance). The thread is a daemon: it does not keep the
-    process from exiting, and the client restarts the worker through its
-    nanny. A thread rather than a child process per point keeps a crash in
-    the FMU a crash of the worker (Dask's allowed-failures then turns a point
-    that kills every worker into an error row) and keeps the instances reused
-    across points; the C call of a hung FMU releases the GIL, so the waiting
-    thread wakes on time.
+    Returns
+    -------
+    (list of dict, bool)
+        The rows, and whether the last is a timeout (see :func:`run_points`).
+        A run ended by a BaseException that :func:`run_point` does not catch
+        (SystemExit) gives its point an error row and ends the list there.
     """
     global _pool
-
-    if timeout_s is None:
-        return run(*args)
     import contextvars
+    import queue
     import threading
 
-    out = []
+    done = queue.SimpleQueue()
+    end = object()
+    stop = threading.Event()  # set at a timeout: should the hung point ever return, run no more
+
+    def run_all():
+        try:
+            for spec, start_values in points:
+                if stop.is_set():
+                    return
+                done.put(run_point(command, spec, start_values, file_names, *file_data))
+        finally:
+            done.put(end)
+
     context = contextvars.copy_context()  # the worker (get_worker) stays visible in the thread
-    thread = threading.Thread(target=lambda: out.append(context.run(run, *args)), daemon=True,
-                              name="cosim-point")
-    t0 = time.perf_counter()
-    thread.start()
-    thread.join(timeout_s)
-    if out:
-        return out[0]
-    if not thread.is_alive():  # ended by a BaseException run_point does not catch (SystemExit)
-        return {"status": "error", "error": "the point's run ended without a result", "wall_s": math.nan,
-                "worker": worker_name(), "metrics": {}}
-    _pool = None
-    _take_no_more_work()
-    return {"status": "error", "error": f"timed out after {timeout_s:g} s", "wall_s": time.perf_counter() - t0,
-            "worker": worker_name(), "metrics": {}, "timed_out": True}
+    threading.Thread(target=context.run, args=(run_all,), daemon=True, name="cosim-points").start()
+    rows = []
+    for _ in points:
+        t0 = time.perf_counter()
+        try:
+            row = done.get(timeout=timeout_s)
+        except queue.Empty:
+            stop.set()
+            _pool = None  # the thread still holds an instance
+            _take_no_more_work()
+            rows.append({"status": "error", "error": f"timed out after {timeout_s:g} s",
+                         "wall_s": time.perf_counter() - t0, "worker": worker_name(), "metrics": {},
+                         "timed_out": True})
+            return rows, True
+        if row is end:
+            rows.append({"status": "error", "error": "the point's run ended without a result", "wall_s": math.nan,
+                         "worker": worker_name(), "metrics": {}})
+            break
+        rows.append(row)
+    return rows, False
 
 
 def _take_no_more_work():
