@@ -209,6 +209,8 @@ def test_zero_or_negative_link_length_in_simulate(leg_fmu, tmp_path, lengths):
     (["--step", "1e-9"], "too long"),  # was numpy's MemoryError traceback (89 GiB)
     (["--duration", "1e9"], "too long"),
     (["--step", "0.1", "--duration", "2"], "unstable (K h = 2.5 >= 2)"),  # ran, silently 22 mm off the path
+    (["--q0", "1e300", "0", "0"], "--q0: an angle of 1e+300 deg is beyond a whole turn"),  # printed 300 digits
+    (["--q0", "90", "-400", "90"], "--q0: an angle of -400 deg is beyond a whole turn"),
 ])
 def test_bad_numbers_named_in_the_users_units(leg_fmu, tmp_path, args, fragment):
     out = tmp_path / "out"

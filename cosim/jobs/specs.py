@@ -227,6 +227,14 @@ def link_lengths(v, o):
     return None
 
 
+def within_a_turn(v, o):
+    """Each angle within +-360 deg (typed in deg): no joint turns further, and a value beyond is a slip."""
+    for x in v:
+        if not abs(x) <= 360.0:
+            return f"{{name}}: an angle of {x:g} deg is beyond a whole turn; give joint angles in deg within +-360"
+    return None
+
+
 def within_slope(v, o):
     """Each inclination within +-:data:`MAX_SLOPE_DEG` (typed in deg)."""
     for x in v:
@@ -468,7 +476,7 @@ class SimulateSpec(Spec):
     swing_time: float = option(1.0, "swing duration for 'step', s", unit="s", check=positive)
     cycles: int = option(1, "number of step cycles for 'step'", type=int, check=at_least_one)
     q0: tuple | None = option(None, "initial joint angles in degrees (default: the FMU's, 90 50 90)", unit="rad",
-                              user_unit="deg", scale=DEG, names=("Q1", "Q2", "Q3"))
+                              user_unit="deg", scale=DEG, names=("Q1", "Q2", "Q3"), check=within_a_turn)
     lengths: tuple | None = _lengths()
     controller: str = option("closed", lambda: _described(_controllers, "closed"), type=str, choices=_controllers)
     engine: str = _engine()
