@@ -84,6 +84,9 @@ def loop_clock():
 def point_over_loop(command, make_spec, points):
     """A sweep point's time in the worker over its loop's time, for ``points`` points of ``command``.
 
+    Each point's quotient is of its own times (the loop and the work around it run within a second of each
+    other, so the machine's drift cancels); the figure is their median.
+
     Parameters
     ----------
     command : str
@@ -96,7 +99,7 @@ def point_over_loop(command, make_spec, points):
     -------
     dict
         ``command``, ``points``, ``point_s`` and ``loop_s`` (sums over the points, s), ``loops`` (loop
-        calls), ``ratio`` (point/loop).
+        calls), ``ratios`` (each point's time over its loops' time) and ``ratio`` (their median).
     """
     from cosim.sweep.worker import run_point
 
@@ -107,10 +110,15 @@ def point_over_loop(command, make_spec, points):
         return row["wall_s"]
 
     run(0)  # warm-up: imports, the FMU loaded into this process's pool, the compiled library
-    with loop_clock() as loops:
-        point_s = sum(run(i) for i in range(points))
-    return {"command": command, "points": points, "point_s": point_s, "loop_s": sum(loops), "loops": len(loops),
-            "ratio": point_s / sum(loops)}
+    point_s, loop_s, ratios, loops = [], [], [], 0
+    for i in range(points):
+        with loop_clock() as times:
+            point_s.append(run(i))
+        loop_s.append(sum(times))
+        ratios.append(point_s[-1] / loop_s[-1])
+        loops += len(times)
+    return {"command": command, "points": points, "point_s": sum(point_s), "loop_s": sum(loop_s), "loops": loops,
+            "ratios": ratios, "ratio": statistics.median(ratios)}
 
 
 def point_figures(fmu, dynamic_fmu, quick):
@@ -131,7 +139,7 @@ def point_figures(fmu, dynamic_fmu, quick):
         return specs.PayloadSpec(fmu=dynamic_fmu, gait="tripod", tolerance_kg=0.2 if quick else 0.01,
                                  lengths=(0.05, 0.10 + 0.001 * i, 0.10), engine="compiled")
 
-    return [point_over_loop("simulate", simulate, n), point_over_loop("walk", walk, max(2, n // 4)),
+    return [point_over_loop("simulate", simulate, n), point_over_loop("walk", walk, max(2, n // 2)),
             point_over_loop("payload", payload, 1)]
 
 
@@ -284,12 +292,13 @@ def main(argv=None):
         return ", ".join(fmt.format(v) for v in values)
 
     print(f"a sweep point's time in the worker over its loop's time (compiled engine; goal <= {POINT_GOAL:g} "
-          "for simulate and walk):")
+          "for simulate and walk; the median of the points' own quotients, their range in brackets):")
     what = {"simulate": "simulate, step scenario", "walk": "walk, tripod", "payload": "payload search, tripod"}
     for p in per_point:
         print(f"  {what[p['command']]:24s} {1e3 * p['point_s'] / p['points']:9.1f} ms per point, its "
               f"{p['loops'] // p['points']} loop{'s' if p['loops'] > p['points'] else ''} "
-              f"{1e3 * p['loop_s'] / p['points']:9.1f} ms: ratio {p['ratio']:.2f}")
+              f"{1e3 * p['loop_s'] / p['points']:9.1f} ms: ratio {p['ratio']:.2f} "
+              f"({min(p['ratios']):.2f}-{max(p['ratios']):.2f})")
     print(f"sweep throughput ({runs[0]['points']} points, step scenario, L2 x L3 grid; medians of {len(reps)} "
           "repeats, each running the four configurations below back to back):")
     for r in runs:

@@ -76,6 +76,10 @@ def test_bench_json_has_every_entry(bench):
     for rep in sweep["repeats"]:
         assert rep["sweep_ratio"] == pytest.approx(rep["dask_2"]["points_per_s"] / rep["dask_1"]["points_per_s"])
         assert rep["plain_ratio"] == pytest.approx(rep["plain_2"]["points_per_s"] / rep["plain_1"]["points_per_s"])
+    # A point's time over its loop's: the median of the points' own quotients, one per point.
+    for p in sweep["points"]:
+        assert len(p["ratios"]) == p["points"] and all(_positive(r) for r in p["ratios"]), p
+        assert sweep[f"{p['command']}_point_over_loop"] == pytest.approx(float(np.median(p["ratios"])))
     for key, per_repeat in (("sweep_ratio_2_1", "sweep_ratio"), ("plain_ratio_2_1", "plain_ratio"),
                             ("share_of_ceiling", "share_of_ceiling")):
         assert sweep[key] == pytest.approx(float(np.median([r[per_repeat] for r in sweep["repeats"]]))), key
