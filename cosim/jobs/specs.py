@@ -227,20 +227,23 @@ def link_lengths(v, o):
     return None
 
 
-def within_a_turn(v, o):
-    """Each angle within +-360 deg (typed in deg): no joint turns further, and a value beyond is a slip."""
-    for x in v:
-        if not abs(x) <= 360.0:
-            return f"{{name}}: an angle of {x:g} deg is beyond a whole turn; give joint angles in deg within +-360"
-    return None
+def angles_within(limit_deg, what, bound, fix):
+    """A check that each angle (typed in deg) is within +-``limit_deg``.
+
+    Its message: "{name}: ``what`` of X deg is beyond ``bound``; ``fix``".
+    """
+    def check(v, o):
+        for x in v:
+            if not abs(x) <= limit_deg:
+                return f"{{name}}: {what} of {x:g} deg is beyond {bound}; {fix}"
+        return None
+    return check
 
 
-def within_slope(v, o):
-    """Each inclination within +-:data:`MAX_SLOPE_DEG` (typed in deg)."""
-    for x in v:
-        if not abs(x) <= MAX_SLOPE_DEG:
-            return f"{{name}}: a slope of {x:g} deg is beyond {MAX_SLOPE_DEG:g} deg; give each inclination within that"
-    return None
+#: Joint angles within a whole turn: no joint turns further, and a value beyond is a slip.
+within_a_turn = angles_within(360.0, "an angle", "a whole turn", "give joint angles in deg within +-360")
+#: Each inclination within +-:data:`MAX_SLOPE_DEG`.
+within_slope = angles_within(MAX_SLOPE_DEG, "a slope", f"{MAX_SLOPE_DEG:g} deg", "give each inclination within that")
 
 
 def below_half_turn(v, o):

@@ -289,6 +289,8 @@ def _results(fut, n):
     import dask
     from distributed import KilledWorker
 
+    from cosim.sweep.worker import error_row
+
     try:
         return fut.result()
     except KilledWorker:
@@ -299,7 +301,7 @@ def _results(fut, n):
                    "segmentation fault?); run the point alone with python -m cosim to see why")
     except Exception as exc:
         message = f"unexpected {type(exc).__name__}: {first_line(exc)}"
-    return [{"status": "error", "error": message, "wall_s": math.nan, "worker": "", "metrics": {}}] * n
+    return [error_row(message, worker="")] * n
 
 
 def _restart(client, workers):

@@ -95,44 +95,26 @@ def run_points(command, points, file_names, *file_data, timeout_s=None):
     thread's start and join cost about 0.5 ms in a busy worker, some 5 % of
     the cheapest points.
     """
+    global _pool
+
     if timeout_s is None:
         return [run_point(command, spec, start_values, file_names, *file_data) for spec, start_values in points]
-    rows = []
-    while len(rows) < len(points):
-        more, timed_out = _run_in_thread(timeout_s, command, points[len(rows):], file_names, file_data)
-        rows += more
-        if timed_out:
-            break
-    return rows
-
-
-def _run_in_thread(timeout_s, command, points, file_names, file_data):
-    """The rows of ``points`` run in order in a new daemon thread, each waited for at most ``timeout_s`` s.
-
-    Returns
-    -------
-    (list of dict, bool)
-        The rows, and whether the last is a timeout (see :func:`run_points`).
-        A run ended by a BaseException that :func:`run_point` does not catch
-        (SystemExit) gives its point an error row and ends the list there.
-    """
-    global _pool
     import contextvars
     import queue
     import threading
 
     done = queue.SimpleQueue()
-    end = object()
     stop = threading.Event()  # set at a timeout: should the hung point ever return, run no more
 
     def run_all():
-        try:
-            for spec, start_values in points:
-                if stop.is_set():
-                    return
-                done.put(run_point(command, spec, start_values, file_names, *file_data))
-        finally:
-            done.put(end)
+        for spec, start_values in points:
+            if stop.is_set():
+                return
+            try:
+                row = run_point(command, spec, start_values, file_names, *file_data)
+            except BaseException:  # SystemExit, which run_point lets through: a row, and on to the next point
+                row = error_row("the point's run ended without a result")
+            done.put(row)
 
     context = contextvars.copy_context()  # the worker (get_worker) stays visible in the thread
     threading.Thread(target=context.run, args=(run_all,), daemon=True, name="cosim-points").start()
@@ -140,21 +122,23 @@ def _run_in_thread(timeout_s, command, points, file_names, file_data):
     for _ in points:
         t0 = time.perf_counter()
         try:
-            row = done.get(timeout=timeout_s)
+            rows.append(done.get(timeout=timeout_s))
         except queue.Empty:
             stop.set()
             _pool = None  # the thread still holds an instance
             _take_no_more_work()
-            rows.append({"status": "error", "error": f"timed out after {timeout_s:g} s",
-                         "wall_s": time.perf_counter() - t0, "worker": worker_name(), "metrics": {},
-                         "timed_out": True})
-            return rows, True
-        if row is end:
-            rows.append({"status": "error", "error": "the point's run ended without a result", "wall_s": math.nan,
-                         "worker": worker_name(), "metrics": {}})
+            rows.append(error_row(f"timed out after {timeout_s:g} s", time.perf_counter() - t0, timed_out=True))
             break
-        rows.append(row)
-    return rows, False
+    return rows
+
+
+def error_row(error, wall_s=math.nan, worker=None, **extra):
+    """The row of a point without a run's numbers: status "error", ``error`` (one line), no metrics.
+
+    ``worker`` defaults to this process's (:func:`worker_name`); ``extra`` adds keys (``timed_out``).
+    """
+    return {"status": "error", "error": error, "wall_s": wall_s,
+            "worker": worker_name() if worker is None else worker, "metrics": {}, **extra}
 
 
 def _take_no_more_work():
