@@ -34,7 +34,8 @@ def test_simulate_writes_results_and_prints_summary(leg_fmu, tmp_path):
     proc = run_cli("simulate", "--fmu", leg_fmu, "--out", out, "--quiet")
     assert proc.returncode == 0, proc.stderr
     assert "max tracking error" in proc.stdout and "smallest |det J_v|" in proc.stdout
-    assert sorted(p.name for p in out.iterdir()) == ["foot_path.png", "foot_path.svg", "results.csv", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == [".cosim-outputs.json", "foot_path.png", "foot_path.svg",
+                                                     "results.csv", "summary.json"]
     header = (out / "results.csv").read_text().splitlines()[0]
     assert header.startswith("time,q_1,q_2,q_3,qdot_cmd_1,qdot_cmd_2,qdot_cmd_3,"
                              "foot_x_des,foot_y_des,foot_z_des,foot_x,foot_y,foot_z")
@@ -206,8 +207,8 @@ def test_zero_or_negative_link_length_in_simulate(leg_fmu, tmp_path, lengths):
 @pytest.mark.parametrize("args,fragment", [
     (["--speed", "-3"], "--speed must be a positive number of mm/s, got -3"),  # was "got -0.003" (m/s)
     (["--stroke", "-10"], "--stroke must be a positive number of mm, got -10"),  # was "length ... got -0.01"
-    (["--step", "1e-9"], "too long"),  # was numpy's MemoryError traceback (89 GiB)
-    (["--duration", "1e9"], "too long"),
+    (["--step", "1e-9"], "more than --max-steps"),  # was numpy's MemoryError traceback (89 GiB)
+    (["--duration", "1e9"], "more than --max-steps"),
     (["--step", "0.1", "--duration", "2"], "unstable (K h = 2.5 >= 2)"),  # ran, silently 22 mm off the path
     (["--q0", "1e300", "0", "0"], "--q0: an angle of 1e+300 deg is beyond a whole turn"),  # printed 300 digits
     (["--q0", "90", "-400", "90"], "--q0: an angle of -400 deg is beyond a whole turn"),
@@ -246,7 +247,7 @@ def test_trajectory_too_slow_for_memory(leg_fmu, tmp_path):
     f = tmp_path / "slow.toml"
     f.write_text(f'units = "mm"\nspeed = 1e-9\npoints = [[{P0_MM[0] + 1}, {P0_MM[1]}, {P0_MM[2]}]]\n')
     proc = run_cli("simulate", "--fmu", leg_fmu, "--trajectory", f, "--out", tmp_path / "out")
-    assert_one_line_error(proc, "too long", "--step")
+    assert_one_line_error(proc, "more than --max-steps", "the trajectory file's speed or times")
 
 
 def test_summary_counts_the_steps_of_the_run_not_its_points(tmp_path):
@@ -290,7 +291,7 @@ def test_ctrl_c_during_a_long_run_writes_nothing(leg_fmu, tmp_path):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     # 1.2 million steps (about 20 s); interrupted after 4 s, in the loop or, on a slow machine, still starting.
     proc = subprocess.Popen([sys.executable, "-m", "cosim", "simulate", "--fmu", leg_fmu, "--duration", "1200",
-                             "--out", str(out), "--quiet"], cwd=ROOT, env=env, text=True,
+                             "--max-steps", "2000000", "--out", str(out), "--quiet"], cwd=ROOT, env=env, text=True,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     time.sleep(4.0)
     assert proc.poll() is None
@@ -325,7 +326,7 @@ def test_build_fmu_out_that_is_a_directory_or_under_a_file(tmp_path):
 @pytest.mark.parametrize("stop,fragment", [
     ("-1", "the stop time must be after the start time 0 s"),  # was "... is not a whole number of steps"
     ("0", "the stop time must be after the start time 0 s"),
-    ("1e9", "too long"),  # was a MemoryError traceback (87 TiB)
+    ("1e9", "more than --max-steps"),  # was a MemoryError traceback (87 TiB)
 ])
 def test_ssp_stop_time_out_of_range(tmp_path, stop, fragment):
     out = tmp_path / "out"

@@ -175,7 +175,8 @@ def test_design_command_writes_figures_and_json(dyn_fmu, tmp_path):
     proc = run_cli("design", "--fmu", dyn_fmu, "--out", out)
     assert proc.returncode == 0, proc.stderr
     assert "K = " in proc.stdout and "rise time" in proc.stdout
-    assert sorted(p.name for p in out.iterdir()) == ["bode.png", "bode.svg", "design.json", "step.png", "step.svg"]
+    assert sorted(p.name for p in out.iterdir()) == [".cosim-outputs.json", "bode.png", "bode.svg", "design.json",
+                                                     "step.png", "step.svg"]
     doc = json.loads((out / "design.json").read_text())
     assert doc["design"]["gain_1_s"] == pytest.approx(DEFAULT_GAIN, rel=0.01)
     assert abs(doc["step"]["rise_time_ratio"] - 1) <= 0.2
@@ -186,7 +187,7 @@ def test_design_command_writes_figures_and_json(dyn_fmu, tmp_path):
     (["--fmu", "nope.fmu"], "FMU not found"),
     (["--phase-margin", "95"], "no crossover up to"),
     (["--gain-margin", "100"], "does not reach 90 %"),  # was an IndexError traceback from step_info
-    (["--step", "1e-9"], "too long"),  # was a MemoryError traceback (33 GiB)
+    (["--step", "1e-9"], "more than --max-steps"),  # was a MemoryError traceback (33 GiB)
     (["--gain-margin", "-1"], "--gain-margin must be >= 0 dB"),
     (["--phase-margin", "180"], "--phase-margin must be between 0 and 180 deg"),
 ])

@@ -30,7 +30,7 @@ from cosim.control import (
     ResolvedRateController,
 )
 from cosim.design import gain as design
-from cosim.engine import master
+from cosim.engine import limits, master
 from cosim.leg import DEFAULT_JOINT_LIMITS, STUDY_LEG, trajectory
 from cosim.leg import kinematics as kin
 
@@ -108,6 +108,27 @@ def anchors(path):
     return {re.sub(r"[^\w\- ]", "", h.strip().lower()).replace(" ", "-") for h in headings}
 
 
+#: A path that climbs out of the directory it is read from (``../shared/...``), written anywhere on a page.
+CLIMBING = re.compile(r"(?<![\w.])(\.\./[\w./-]+)")
+
+
+@pytest.mark.parametrize("path", markdown_files() + sorted((ROOT / "modelica").rglob("*.mo")),
+                         ids=lambda p: str(p.relative_to(ROOT)))
+def test_no_page_names_a_path_outside_the_repository(path):
+    """A clone has only the repository: no page (nor the Modelica package's documentation) may send a reader
+    to a file beside it, as a link or as text."""
+    text = path.read_text(encoding="utf-8")
+    outside = [t for t in CLIMBING.findall(text) if not (path.parent / t).resolve().is_relative_to(ROOT)]
+    assert not outside, f"{path.relative_to(ROOT)} names paths outside the repository: {outside}"
+    assert "shared/notes" not in text and ".library" not in text, path
+
+
+def test_the_outside_check_can_fail():
+    assert CLIMBING.findall("see `../shared/notes/rumoca-0.9.20.md` and ../docs") == ["../shared/notes/rumoca-0.9.20.md",
+                                                                                       "../docs"]
+    assert not (DOCS / "../../shared/notes").resolve().is_relative_to(ROOT)
+
+
 def test_links_are_checked_for_real():
     # The link test above could pass on a page whose links the regex never saw.
     assert "docs/usage.md" in re.findall(r"\]\(([^)\s]+)\)", (ROOT / "README.md").read_text(encoding="utf-8"))
@@ -159,8 +180,11 @@ def test_controller_parameters():
     assert_shown(h_ms, 1e3 * 2 / DEFAULT_GAIN, "unstable step")
     (tol,) = shown("usage.md", r"\(L1\+L2\+L3\)\) < (\d+e-\d+), or det J_v changing sign")
     assert float(tol) == InverseJacobianController().singular_tol
-    (steps,) = shown("usage.md", r"a run is at most {N} million steps")
-    assert_shown(steps, master.MAX_STEPS / 1e6, "steps per run")
+    (steps,) = shown("usage.md", r"by default a run is at most {N} million steps")
+    assert_shown(steps, limits.DEFAULT_MAX_STEPS / 1e6, "steps per run")
+    size, per_value = shown("usage.md", r"writes at most {N} MB \(`--max-output MB`; about {N} bytes per value")
+    assert_shown(size, limits.DEFAULT_MAX_OUTPUT_BYTES / 1e6, "output size")
+    assert_shown(per_value, limits.BYTES_PER_VALUE, "bytes per value")
 
 
 # -- open against closed on the kinematic FMU (docs/controllers.md) ----------------------------

@@ -8,6 +8,7 @@ each fault does and the test here that shows it.
 """
 
 import csv
+import json
 import os
 import signal
 import subprocess
@@ -216,7 +217,10 @@ def test_poison_and_hung_points_become_error_rows_and_the_workers_come_back(faul
             # The sweep is the only client while it runs, as with a cluster of its own.
             status, stdout, err = run(["sweep", path, "--out", out, "--scheduler", cluster.scheduler_address,
                                        "--no-plot", "--quiet"], capsys)
-            assert status == 0, err
+            # Points that failed by an error: the sweep's answer is incomplete, and it says so.
+            assert status == 1, err
+            assert err.strip().splitlines() == [err.strip()] and err.startswith(
+                f"error: 3 of {len(faults)} points failed by an error"), err
             with Client(cluster) as client:
                 # The nannies have put back every worker that died or was replaced.
                 client.wait_for_workers(2, timeout=60)
@@ -239,7 +243,8 @@ def test_poison_and_hung_points_become_error_rows_and_the_workers_come_back(faul
         else:
             assert row["status"] == "error"
             assert "died on each of its 2 tries" in row["error"] and "\n" not in row["error"]
-    assert f"{len(faults)} points (3 ok, 3 error)" in stdout
+    assert f"{len(faults)} points (3 ok, 0 infeasible, 3 failed)" in stdout
+    assert json.loads((out / "sweep.json").read_text())["counts"] == {"ok": 3, "infeasible": 0, "error": 3}
 
 
 def _sweep_file(path, fmu):

@@ -10,6 +10,7 @@ same controllers with Ecos's one-step delay (for the system).
 
 import dataclasses
 import functools
+import json
 import pathlib
 import zipfile
 
@@ -401,3 +402,27 @@ def test_build_ssp_tripod_with_bad_input_gets_one_line_and_writes_nothing(tmp_pa
     lines = proc.stderr.strip().splitlines()
     assert proc.returncode == 2 and len(lines) == 1 and "error: " in lines[0] and fragment in lines[0], proc.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.ecos
+def test_the_ssp_summary_gives_the_walks_advance_from_the_file_and_from_the_feet(tmp_path):
+    """summary.json of the tripod system: the advance planned from the gait component's parameters alone is the
+    plan's body travel; the advance the stance feet give is the same within 0.5 mm; every foot is the run's."""
+    from cosim.exchange.summary import ssp_summary
+
+    run = ecos_walk(1e-3)
+    s = ssp_summary(ssp.read_ssp(tripod_ssp()), run, tripod_ssp(), "Ecos")
+    plan = gait.plan_walk(load_robot(), gait.GAITS["tripod"], gait.WalkCommand(), 1e-3)
+    travel = plan.body[-1, :2] - plan.body[0, :2]
+    np.testing.assert_allclose(s["walk"]["planned_advance_m"], travel, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(s["walk"]["stance_advance_m"], travel, rtol=0, atol=5e-4)
+    assert s["walk"]["planned_distance_m"] == pytest.approx(0.2, abs=1e-3)  # 3 cycles of 40 mm strides, less the ramps
+    assert sorted(s["feet"]) == [f"leg{i}" for i in range(1, 7)]
+    for name, foot in s["feet"].items():
+        assert foot["end_m"] == [float(run[f"{name}::foot_{a}"][-1]) for a in "xyz"]
+        assert foot["max_tracking_error_m"] < 5e-3
+    proc = run_cli("ssp", tripod_ssp(), "--out", tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads((tmp_path / "summary.json").read_text())["walk"] == s["walk"]
+    assert (tmp_path / "feet.png").stat().st_size > 10_000
+    assert "advance planned 200.0 mm, from the stance feet 200.0 mm" in proc.stdout

@@ -93,8 +93,9 @@ def test_lines_go_to_stdout_above_the_bar(monkeypatch, capsys):
     assert capsys.readouterr().out == "  [ 1] body 1.0000 kg\n"
 
 
-#: The Python loop over six cycles: slow enough (a few seconds) that the bar, shown after one second, appears.
-WALK = [sys.executable, "-m", "cosim", "walk", "--cycles", "6", "--no-plot", "--engine", "python"]
+#: The Python loop over fifteen cycles: slow enough (several seconds, on a fast machine too) that the bar,
+#: shown after one second, appears.
+WALK = [sys.executable, "-m", "cosim", "walk", "--cycles", "15", "--no-plot", "--engine", "python"]
 
 
 def _walk(stderr, *args):
@@ -108,7 +109,7 @@ def _walk(stderr, *args):
 def test_a_walk_shows_its_steps_on_a_terminal_only(tmp_path):
     proc, _, on_tty = _on_terminal(WALK + ["--out", str(tmp_path / "tty")], timeout=60)
     assert proc.returncode == 0, on_tty
-    assert "/16000 " in on_tty and "step" in on_tty, on_tty[-2000:]  # 6 cycles of 8/3 s at 1 ms
+    assert "/40000 " in on_tty and "step" in on_tty, on_tty[-2000:]  # 15 cycles of 8/3 s at 1 ms
     piped = _walk(subprocess.PIPE, "--out", tmp_path / "pipe")
     out, err = piped.communicate(timeout=300)
     assert piped.returncode == 0 and err == b"", err.decode()[-2000:]

@@ -72,7 +72,7 @@ def images(html):
 
 def test_both_files_with_every_section_in_order(reports):
     for name, (d, html, _pdf) in reports.items():
-        assert sorted(p.name for p in d.iterdir()) == ["report.html", "report.pdf"]
+        assert sorted(p.name for p in d.iterdir()) == [".cosim-outputs.json", "report.html", "report.pdf"]
         heads = re.findall(r"<h2>(\d+)\. ([^<]+)</h2>", html)
         assert [int(n) for n, _ in heads] == list(range(1, 13)) and len(SECTIONS) == 12
         assert [h for _, h in heads] == list(SECTIONS)

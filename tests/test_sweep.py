@@ -286,7 +286,10 @@ def _same_numbers(rows, reference):
 def test_local_sweep_rows_and_files(local_run):
     out, rows = local_run
     assert len(rows) == 16
-    bad = [r for r in rows.values() if r["status"] == "error"]
+    # Designs the leg cannot run, not failures: the sweep exits 0 (local_run) and counts them apart.
+    assert {r["status"] for r in rows.values()} == {"ok", "infeasible"}
+    assert json.loads((out / "sweep.json").read_text())["counts"] == {"ok": 12, "infeasible": 4, "error": 0}
+    bad = [r for r in rows.values() if r["status"] == "infeasible"]
     assert sorted(r["L2"] for r in bad) == L2 and {r["L3"] for r in bad} == {0.02}, bad
     from cosim.leg.description import Leg
     from cosim.leg.kinematics import forward_kinematics

@@ -73,10 +73,11 @@ def build_parser():
         _flag("--deg", "--q is in degrees"), _flag("--json", "print one JSON object (SI units)")],
         help="transforms, Jacobian, determinant and rank at a configuration",
         description="Print the leg's kinematics at joint angles --q (lengths in m).")
-    _command(sub, specs.SspSpec, _ssp, [_out("reports/ssp")],
+    _command(sub, specs.SspSpec, _ssp, [_out("reports/ssp"), _flag("--no-plot", "write the CSV and summary only")],
              help="run an SSP file (the closed loop as FMUs) in the Ecos co-simulation engine",
              description="Run an .ssp in Ecos from the file alone (step size, stop time and parameters "
-                         "from its SystemStructure.ssd); write every output connector to --out/ssp_results.csv.")
+                         "from its SystemStructure.ssd); write every output connector to --out/ssp_results.csv, "
+                         "summary.json (each foot's path and tracking error, a walk's advance) and feet.png.")
 
     i = sub.add_parser("interfaces", help="markdown interface tables generated from FMUs' modelDescription.xml",
                        description="Write one table per FMU (variable, causality, unit, start, description).")
@@ -124,7 +125,10 @@ def parse(argv=None):
         return None, args
     values = given(args.spec_class, args)
     if getattr(args, "deg", False):
-        # kinematics --deg: the angles were typed in degrees, not in the field's rad.
+        # kinematics --deg: the angles were typed in degrees, not in the field's rad (checked as typed).
+        problem = specs.within_a_turn(values["q"], None)
+        if problem is not None:
+            args.parser.error(problem.replace("{name}", "--q"))
         values["q"] = [x * specs.DEG for x in values["q"]]
     return spec_of(args.spec_class, values, args.parser), args
 
@@ -165,19 +169,42 @@ def _report(spec, args):
 def _ssp(spec, args):
     import os
 
+    from cosim.engine import limits
     from cosim.engine.results import atomic_outputs, check_out_dir
     from cosim.exchange.engines import SSP_ENGINES
+    from cosim.exchange.ssp import read_ssp
+    from cosim.exchange.summary import ssp_summary
 
     check_out_dir(args.out)
     engine = SSP_ENGINES[spec.engine]
-    run = engine.run_ssp(spec.ssp, stop=spec.stop)
+    with limits.applied(specs.run_limits(spec)):
+        run = engine.run_ssp(spec.ssp, stop=spec.stop)
     names = list(run.values)
-    with atomic_outputs(args.out) as target:
+    structure = read_ssp(spec.ssp)
+    summary = ssp_summary(structure, run, spec.ssp, engine.description.split(" (")[0])
+    written = ["ssp_results.csv", "summary.json"] + ([] if args.no_plot else ["feet.png"])
+    with atomic_outputs(args.out, run="ssp") as target:
         path = target("ssp_results.csv")
         np.savetxt(path, np.column_stack([run.time] + [run.values[n] for n in names]), delimiter=",",
                    header=",".join(["time"] + names), comments="", fmt="%.17g")
-    print(f"ran {spec.ssp} in {engine.description.split(' (')[0]}: {len(run.time) - 1} steps to t = {run.time[-1]:g} s")
-    print(f"  wrote {os.path.join(args.out, 'ssp_results.csv')}")
+        with open(target("summary.json"), "w") as f:
+            json.dump(summary, f, indent=2)
+            f.write("\n")
+        if not args.no_plot:
+            from cosim.figures.ssp import feet_figure
+
+            feet_figure(structure, run, target("feet.png"), summary)
+    print(f"ran {spec.ssp} in {summary['engine']}: {summary['steps']} steps to t = {run.time[-1]:g} s")
+    for leg, foot in summary["feet"].items():
+        error = (f", tracking error up to {1e3 * foot['max_tracking_error_m']:.4f} mm"
+                 if "max_tracking_error_m" in foot else "")
+        print(f"  {leg}: foot path {1e3 * foot['path_length_m']:.1f} mm{error}")
+    if "walk" in summary:
+        w = summary["walk"]
+        print(f"  walk: {w['cycles']:g} cycles of {w['cycle_time_s']:.3f} s; advance planned {1e3 * w['planned_distance_m']:.1f}"
+              f" mm, from the stance feet {1e3 * w['stance_distance_m']:.1f} mm")
+    for name in written:
+        print(f"  wrote {os.path.join(args.out, name)}")
     return 0
 
 
@@ -222,7 +249,8 @@ def _simulate(spec, args):
 
     results.check_out_dir(args.out)  # before the run, not after it
     res = runs.simulate_run(spec, progress=None if args.quiet else _progress_bar)
-    return _write_run(res, args, figures.run_writers(plot=not args.no_plot, draw_leg=args.draw_leg and not args.no_plot))
+    return _write_run(res, args, figures.run_writers(plot=not args.no_plot, draw_leg=args.draw_leg and not args.no_plot),
+                      "simulate")
 
 
 def _walk(spec, args):
@@ -231,10 +259,10 @@ def _walk(spec, args):
 
     results.check_out_dir(args.out)  # before the run, not after it
     res = runs.walk_run(spec, progress=None if args.quiet else _progress_bar)
-    return _write_run(res, args, _walk_writers(args))
+    return _write_run(res, args, _walk_writers(args), "walk")
 
 
-def _write_run(res, args, writers):
+def _write_run(res, args, writers, command):
     """Write a run's results with ``writers`` to ``args.out``, print its summary and what was written; returns 0."""
     from cosim.engine import results
     from cosim.jobs import progress
@@ -242,7 +270,7 @@ def _write_run(res, args, writers):
     # The figures can take longer than the run itself (a walk's GIF most): a bar over them on a terminal.
     writers, bar = progress.counted(writers, quiet=args.quiet, desc="figures")
     try:
-        written = results.write_results(res, args.out, writers=writers)
+        written = results.write_results(res, args.out, writers=writers, run=command)
     finally:
         bar.close()
     print(res.summary_text())
@@ -287,7 +315,7 @@ def _payload(spec, args):
         bar.close()
     data = payload.payload_json(found, meta, time.perf_counter() - t0)
     names = ["payload.json"] + ([] if args.no_plot else ["payload.png"])
-    with results.atomic_outputs(args.out) as target:
+    with results.atomic_outputs(args.out, run="payload") as target:
         with open(target("payload.json"), "w") as f:
             json.dump(data, f, indent=2, default=results.jsonable)
             f.write("\n")
@@ -310,7 +338,7 @@ def _write_slopes(rows, args, seconds):
     from cosim.hexapod import payload
 
     names = ["slopes.json"] + ([] if args.no_plot else ["slopes.png"])
-    with results.atomic_outputs(args.out) as target:
+    with results.atomic_outputs(args.out, run="payload") as target:
         with open(target("slopes.json"), "w") as f:
             json.dump({"seconds": seconds, "searches": rows}, f, indent=2, default=results.jsonable)
             f.write("\n")
@@ -354,14 +382,16 @@ def _urdf(spec, args):
 
 def _design(spec, args):
     from cosim.design import gain as design
+    from cosim.engine import limits
     from cosim.engine.results import check_out_dir
 
     check_out_dir(args.out)
-    result = design.run_design(spec.fmu, args.out, step=spec.step,
-                               spec={"crossover_hz": spec.crossover, "phase_margin_deg": spec.phase_margin,
-                                     "gain_margin_db": spec.gain_margin},
-                               amplitude=spec.target_step, plot=not args.no_plot,
-                               delay_steps=spec.delay_steps)
+    with limits.applied(specs.run_limits(spec, table=False)):
+        result = design.run_design(spec.fmu, args.out, step=spec.step,
+                                   spec={"crossover_hz": spec.crossover, "phase_margin_deg": spec.phase_margin,
+                                         "gain_margin_db": spec.gain_margin},
+                                   amplitude=spec.target_step, plot=not args.no_plot,
+                                   delay_steps=spec.delay_steps)
     print(design.summary_text(result))
     for path in result["written"]:
         print(f"  wrote {path}")

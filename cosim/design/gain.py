@@ -488,7 +488,7 @@ def run_design(fmu_path=DEFAULT_DYNAMIC_FMU, out_dir="reports/design", step=1e-3
     c = compare_step(d, axis, amplitude, duration)
     step_summary = {k: v for k, v in c.items() if k not in ("t", "y_predicted", "y_cosimulated")}
     names = []
-    with atomic_outputs(out_dir) as target:
+    with atomic_outputs(out_dir, run="design") as target:
         with open(target("design.json"), "w") as fh:
             json.dump({"design": d.summary(), "step": step_summary}, fh, indent=2, default=jsonable)
             fh.write("\n")

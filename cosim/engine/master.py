@@ -32,7 +32,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cosim.control import CONTROLLERS, CallableController, Controller
-from cosim.engine.results import Results, file_sha256
+from cosim.engine import limits
+from cosim.engine.results import CSV_COLUMNS, JOINT_COLUMNS, Results, file_sha256
 from cosim.errors import ConfigError, FMICallError
 from cosim.fmi.fmu import CoSimulationFMU, call_error, non_finite_error
 from cosim.fmi.leg_fmu import COMMANDS, JOINTS_DRAWN, STANDARD_OUTPUTS, leg_from_fmu
@@ -40,18 +41,13 @@ from cosim.fmi.leg_fmu import start_values as leg_start_values
 from cosim.leg import kinematics
 from cosim.leg.description import checked_leg
 
-#: Most communication steps in one run (5000 s at 1 ms): its arrays and CSV stay within a few GB.
-MAX_STEPS = 5_000_000
-
 #: Loop engines: ``python`` (this module) and ``compiled`` (:mod:`cosim.engine.compiled`).
 ENGINES = ("python", "compiled")
 
 
-def check_step_count(n, step):
-    """ConfigError if a run of ``n`` steps of ``step`` s exceeds :data:`MAX_STEPS`."""
-    if n > MAX_STEPS:
-        raise ConfigError(f"a run of {n:.3g} steps of {step:g} s is too long (at most {MAX_STEPS:.0e} steps, "
-                          "memory); use a larger --step or a shorter run")
+def check_step_count(n, step, what="the run"):
+    """RunSizeError if a run of ``n`` steps of ``step`` s is beyond the limits in force (:mod:`cosim.engine.limits`)."""
+    limits.check_steps(n, step, what)
 
 
 def check_step(step):
@@ -342,6 +338,10 @@ def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None,
         if controller.joint_limits is not None:
             traj.check_limits(leg.replace(qlim=controller.joint_limits), kernels=_path_kernels(engine))
         time = time_grid(step, duration, traj.duration)
+        # results.csv: the standard columns, the joint origins, the FMU's other outputs, the controller's signals
+        # (Results.columns; a reset controller names its signals with none logged).
+        limits.check_output(len(time), len(CSV_COLUMNS) + len(JOINT_COLUMNS) + len(outputs) - len(STANDARD_OUTPUTS)
+                            + len(controller.signals()))
         p_des, v_des = sampled_path(traj, time, step)
         channel = Channel(fmu, outputs, controller, p_des, v_des)
         run_loop(time, step, [channel], progress, engine)

@@ -202,13 +202,26 @@ def _hash_file(path):
 _SHA256 = FileCache(_hash_file, kept=64)
 
 
+#: The list of the files a run wrote into its output directory (hidden; see :func:`atomic_outputs`).
+MANIFEST = ".cosim-outputs.json"
+
+
 @contextlib.contextmanager
-def atomic_outputs(out_dir):
+def atomic_outputs(out_dir, run=None, kept=()):
     """Collect output files under temporary names; rename them all only on success.
 
     Yields a function ``target(name) -> temporary path``; write each file to
     the path it returns. If the block raises, no file of the run appears in
     ``out_dir`` and the temporaries are removed.
+
+    With ``run`` (the command, e.g. ``"walk"``) the directory is the run's:
+    once its files are in place, the files an earlier run listed in the
+    directory's :data:`MANIFEST` that this run did not write are removed
+    (a walk without --no-plot, then one with it, leaves no figures of the
+    first), and the manifest lists this run's. Files no run of ours listed
+    are never touched. ``kept``: names the run wrote itself beside the block
+    (a sweep's tables), kept and listed too. Without ``run`` (a single file
+    written into a shared directory: the URDF, INTERFACES.md) no manifest is read or written.
     """
     check_out_dir(out_dir)
     try:
@@ -228,6 +241,8 @@ def atomic_outputs(out_dir):
             yield target
             for name in names:
                 os.replace(os.path.join(staging, name), os.path.join(out_dir, name))
+            if run is not None:
+                _replace_manifest(out_dir, run, [*kept, *names])
         except OSError as exc:
             # A full disk, or a directory where an output file should go: one line, not a traceback.
             where = exc.filename2 or exc.filename or out_dir
@@ -236,6 +251,27 @@ def atomic_outputs(out_dir):
         for name in os.listdir(staging):
             os.remove(os.path.join(staging, name))
         os.rmdir(staging)
+
+
+def _replace_manifest(out_dir, run, names):
+    """Remove the files of the earlier run listed in ``out_dir``'s manifest that are not in ``names``; list ``names``."""
+    path = os.path.join(out_dir, MANIFEST)
+    try:
+        with open(path, encoding="utf-8") as f:
+            earlier = json.load(f).get("files", [])
+    except (OSError, ValueError, AttributeError):
+        earlier = []  # none, or not ours to read: remove nothing
+    for name in set(earlier) - set(names):
+        # Only plain names of files in this directory (a hand-edited manifest cannot reach further).
+        if isinstance(name, str) and name == os.path.basename(name) and name not in ("", ".", "..", MANIFEST):
+            stale = os.path.join(out_dir, name)
+            if os.path.isfile(stale) and not os.path.islink(stale):
+                os.remove(stale)
+    partial = f"{path}.{os.getpid()}.partial"
+    with open(partial, "w", encoding="utf-8") as f:
+        json.dump({"command": run, "files": sorted(set(names))}, f, indent=2)
+        f.write("\n")
+    os.replace(partial, path)
 
 
 def check_out_dir(out_dir):
@@ -256,7 +292,7 @@ def check_out_dir(out_dir):
                          "pass a writable directory with --out")
 
 
-def write_results(results, out_dir, writers=()):
+def write_results(results, out_dir, writers=(), run=None):
     """Write results.csv, summary.json and whatever ``writers`` add, atomically: all of it or nothing.
 
     Parameters
@@ -268,13 +304,15 @@ def write_results(results, out_dir, writers=()):
         Each ``writer(results, target) -> list of file names`` writes its
         files through ``target(name) -> path`` (e.g. the figures of
         :func:`cosim.figures.run_writers`); if one raises, nothing is written.
+    run : str, optional
+        The command: the directory is then the run's (:func:`atomic_outputs`).
 
     Returns
     -------
     list of str
         The paths written.
     """
-    with atomic_outputs(out_dir) as target:
+    with atomic_outputs(out_dir, run=run) as target:
         with open(target("results.csv"), "w") as f:
             f.write(csv_text(results))
         with open(target("summary.json"), "w") as f:

@@ -101,12 +101,14 @@ class SystemStructure:
             Naming ``where`` (the SSP file), for a stop time not after the start
             or a run that is not a whole number of steps.
         """
-        from cosim.engine.master import check_step_count
+        from cosim.engine import limits
 
         T = self.stop if stop is None else float(stop)
         if not (math.isfinite(T) and T > self.start):
             raise SSPError(f"{where}: the stop time must be after the start time {self.start:g} s, got {T:g} s")
-        check_step_count((T - self.start) / self.step, self.step)
+        limits.check_steps((T - self.start) / self.step, self.step, f"the system of {where}")
+        # What an engine records: the time and every output connector at every communication point.
+        limits.check_output(int((T - self.start) / self.step) + 1, 1 + len(self.outputs()), "ssp_results.csv")
         n = int(round((T - self.start) / self.step))
         if n < 1 or not math.isclose(self.start + n * self.step, T, rel_tol=1e-9, abs_tol=1e-12):
             raise SSPError(f"{where}: the run from {self.start:g} s to {T:g} s "

@@ -149,6 +149,11 @@ def _axes(ax, res):
     ax.tick_params(labelsize=6)
 
 
+def stills_source(meta):
+    """What the stills are drawn from, for the caption: one robot FMU, or six leg FMU instances (a walk's ``meta``)."""
+    return "the dynamic robot FMU's outputs" if meta.get("body") == "dynamic" else "the six leg FMU instances' outputs"
+
+
 def stills_figure(res, path, n=6, view=(25, -60)):
     """The robot at ``n`` instants (3D), feet in stance as squares, centre of mass projected (x)."""
     idx = instants(res, n)
@@ -161,7 +166,7 @@ def stills_figure(res, path, n=6, view=(25, -60)):
             ax.plot(*(MM * res.foot_des[i, :k + 1]).T, "-", color=LEG_COLOURS[i], lw=0.5, alpha=0.5)
         draw_robot(ax, res, k)
         ax.set_title(f"t = {res.time[k]:.2f} s, {int(res.stance[k].sum())} feet down", fontsize=8)
-    fig.suptitle(f"The hexapod at {len(idx)} instants, drawn from the six FMU instances' outputs "
+    fig.suptitle(f"The hexapod at {len(idx)} instants, drawn from {stills_source(res.meta)} "
                  f"(stance feet: squares; centre of mass on the ground: x)\n{_caption(res)}", fontsize=9)
     fig.subplots_adjust(left=0.01, right=0.99, bottom=0.02, top=0.88, wspace=0.02, hspace=0.1)
     save(fig, path, dpi=110)

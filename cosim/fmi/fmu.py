@@ -13,6 +13,7 @@ import ctypes
 import os
 import shutil
 import stat
+import threading
 import zipfile
 
 import numpy as np
@@ -57,20 +58,27 @@ class FileCache:
         self.load = load
         self.kept = kept
         self._values = {}
+        # Threads of one process share the cache (a Dask worker's): its dict changes under the lock, while
+        # the loading runs outside it (two threads may load one file at once; the values are the same).
+        self._lock = threading.Lock()
 
     def __call__(self, path):
         """The value of the file at ``path`` (computed unless kept; a path that is no regular file is never kept)."""
         key = file_identity(path)
         if key is None:
             return self.load(path)
-        try:
-            value = self._values.pop(key)
-        except KeyError:
+        with self._lock:
+            value = self._values.pop(key, _MISSING)
+        if value is _MISSING:
             value = self.load(path)
-        self._values[key] = value  # most recently used last
-        while len(self._values) > self.kept:
-            del self._values[next(iter(self._values))]
+        with self._lock:
+            self._values[key] = value  # most recently used last
+            while len(self._values) > self.kept:
+                del self._values[next(iter(self._values))]
         return value
+
+
+_MISSING = object()
 
 
 def read_model_description(path):

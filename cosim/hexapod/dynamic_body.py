@@ -68,8 +68,12 @@ def template_data(robot=None):
 
     robot = load_robot() if robot is None else robot
     m, com, inertia = body_box(robot)
+    # The standing angles to 12 digits: computed (the mounts' rotations through numpy's matrix products, then
+    # the inverse kinematics), their last bits differ between CPUs (OpenBLAS picks its kernels by CPU), and
+    # the generated file must be the same on every machine. They are the FMU's defaults only: a walk sets
+    # its plan's own angles as start values.
     legs = [SimpleNamespace(i=i, name=rl.name, mount=(rl.mount.x, rl.mount.y, rl.mount.z, rl.mount.yaw),
-                            lengths=tuple(rl.leg.lengths), q0=tuple(rl.leg.q0))
+                            lengths=tuple(rl.leg.lengths), q0=tuple(float(f"{q:.12g}") for q in rl.leg.q0))
             for i, rl in enumerate(robot.legs, 1)]
     return SimpleNamespace(body_mass=float(m), body_com=tuple(float(c) for c in com),
                            body_inertia=[[float(x) for x in row] for row in inertia],

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim import tables
-from cosim.engine import compiled, master, robot_loop
+from cosim.engine import compiled, limits, master, robot_loop
 from cosim.engine.results import file_sha256
 from cosim.errors import FMUError
 from cosim.fmi.fmu import CoSimulationFMU, non_finite_error
@@ -35,8 +35,8 @@ from cosim.hexapod import dynamic_body as db
 from cosim.hexapod.frames import body_transforms
 from cosim.hexapod.gait import plan_walk
 from cosim.hexapod.posture import PostureLoop, design_posture_gains
-from cosim.hexapod.stability import stability_margins
-from cosim.hexapod.walk import WalkResults
+from cosim.hexapod.stability import refuse_fall, stability_margins, support_fall
+from cosim.hexapod.walk import WalkResults, leg_masses, planned_fall, robot_com, walk_columns
 
 #: The standing time before the plan starts, s: the contact and the servos' integrators settle in it.
 SETTLE_S = 0.5
@@ -245,6 +245,15 @@ READ = (list(db.BODY_POSITION + db.BODY_ANGLES) + list(db.COM) + db.names("leg{i
         + db.names("leg{i}_f_n") + db.names("leg{i}_f_t") + db.names("leg{i}_contact"))
 
 
+#: Each leg's outputs in the results, beside the walk's standard ones (joint speeds, torques, saturation, foot forces).
+LEG_OUTPUTS = tuple(f"{stem}_{j}" for stem in ("qd", "tau", "sat") for j in (1, 2, 3)) + ("f_n", "f_t")
+
+
+def dynamic_walk_columns(signals):
+    """The number of :attr:`DynamicWalkResults.columns`, each leg's controller logging ``signals`` signals."""
+    return walk_columns([len(LEG_OUTPUTS) + signals] * 6) + 6 + 6 + 3
+
+
 class FMUPlant:
     """The dynamic robot FMU as the walk's plant: ``read()`` the :data:`READ` values, ``write`` 18 commands, ``step``.
 
@@ -435,7 +444,7 @@ class NativeClosedLaws:
 
 def walk_dynamic(robot, g, command, fmu_path, step=1e-3, controller="closed", progress=None, start_values=None,
                  ground=Ground(), payload_kg=0.0, payload_at=(0.0, 0.0, 0.0), posture=True, settle=SETTLE_S,
-                 plant=None, engine="compiled"):
+                 plant=None, engine="compiled", allow_falling=False):
     """Co-simulate the hexapod walking with its own physics (one instance of the dynamic robot FMU).
 
     Parameters
@@ -468,14 +477,22 @@ def walk_dynamic(robot, g, command, fmu_path, step=1e-3, controller="closed", pr
         the robot FMU itself the whole stepping loop (:mod:`cosim.engine.robot_loop`: outputs, posture
         loop, feet, laws, commands, step); ``"python"``: this function's loop and the Python laws, the
         reference the compiled loop repeats bit for bit.
+    allow_falling : bool
+        As for :func:`cosim.hexapod.walk.walk`: a gait or plan without static support is refused unless given
+        (the planned margin with the robot file's leg masses).
 
     Returns
     -------
     DynamicWalkResults
     """
+    fall = refuse_fall(support_fall(g, robot), allow_falling)
     plan = on_ground(plan_walk(robot, g, command, step), ground.slope)
     legs = [rl.leg.replace(q0=plan.q0[i]) for i, rl in enumerate(robot.legs)]
+    if fall is None:
+        fall = refuse_fall(planned_fall(robot, plan, robot_com(robot, plan.body_T, plan.q_path,
+                                                               leg_masses(robot, None, legs))), allow_falling)
     controllers = [master.make_controller(controller, leg, step) for leg in legs]
+    limits.check_output(len(plan.time), dynamic_walk_columns(len(controllers[0].signals())))
     settlers = [master.make_controller(controller, leg, step) for leg in legs]
     gains = design_posture_gains(tables.CLOSED.gain, step)
     loop = PostureLoop(gains, step)
@@ -570,7 +587,7 @@ def walk_dynamic(robot, g, command, fmu_path, step=1e-3, controller="closed", pr
         bar.close()
     return _results(robot, plan, legs, controllers, Y, col, U, targets, corrections, fmu_path, step, gains,
                     dict(ground=ground, payload_kg=payload_kg, payload_at=payload_at, posture=posture,
-                         settle=settle, stall=stall, mass=mass,
+                         settle=settle, stall=stall, mass=mass, fall=fall,
                          engine="compiled" if native is not None else "python"))
 
 
@@ -602,12 +619,7 @@ def _results(robot, plan, legs, controllers, Y, col, U, targets, corrections, fm
     margin = stability_margins(foot, contact, com)
     outputs, reports = [], []
     for i in range(6):
-        out = {}
-        for stem in ("qd_{j}", "tau_{j}", "sat_{j}"):
-            for j in (1, 2, 3):
-                out[stem.format(j=j)] = Y[:, col[f"leg{i + 1}_" + stem.format(j=j)]]
-        for stem in ("f_n", "f_t"):
-            out[stem] = Y[:, col[f"leg{i + 1}_{stem}"]]
+        out = {name: Y[:, col[f"leg{i + 1}_{name}"]] for name in LEG_OUTPUTS}
         err = np.linalg.norm(foot[i] - foot_des[i], axis=1)
         reports.append(controllers[i].report(err, applied=n1 - 1))
         out.update(controllers[i].signals())
@@ -633,6 +645,7 @@ def _results(robot, plan, legs, controllers, Y, col, U, targets, corrections, fm
         "ground": {"mu": ground.mu, "slope_rad": list(ground.slope), "contact_stiffness_N_m": ground.stiffness},
         "payload": {"mass_kg": setting["payload_kg"], "at_m": list(setting["payload_at"])},
         "posture": {"on": bool(setting["posture"]), **gains.as_dict()},
+        "falls": setting["fall"],
         "mass": {"total_kg": setting["mass"], "body_kg": robot.body_mass, "payload_kg": setting["payload_kg"],
                  "legs_kg": setting["mass"] - robot.body_mass - setting["payload_kg"]},
         "stall_torque_Nm": setting["stall"],

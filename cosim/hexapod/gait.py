@@ -47,6 +47,9 @@ from cosim.errors import ConfigError, UnreachableError
 from cosim.hexapod.frames import body_transforms
 from cosim.leg import kinematics
 
+#: Gait events (a phase crossing 0 or the duty factor) closer than this, in cycles, are the same event.
+EVENT_TOLERANCE = 1e-9
+
 
 @dataclass(frozen=True)
 class Gait:
@@ -74,16 +77,29 @@ class Gait:
         if len(self.offsets) != 6 or not all(0.0 <= float(o) < 1.0 for o in self.offsets):
             raise ConfigError(f"gait {self.name!r}: needs six phase offsets in [0, 1), got {list(self.offsets)}")
 
-    def feet_down(self):
-        """The fewest feet on the ground over a cycle (leg i in stance while its phase is below the duty factor).
+    def support(self):
+        """The legs on the ground over a cycle, interval by interval.
 
-        Exact: the count changes only where a phase crosses 0 or the duty
-        factor, so it is evaluated once between each pair of such events.
+        Leg i is in stance while its phase is below the duty factor; the set
+        changes only where a phase crosses 0 or the duty factor, so it is
+        evaluated once between each pair of such events (exact).
+
+        Returns
+        -------
+        list of (float, float, tuple of int)
+            (start, end, legs down): each interval of the cycle's time (in
+            cycles, [0, 1)) and the indices of the legs in stance in it.
         """
         events = sorted({float(np.mod(-o, 1.0)) for o in self.offsets} |
                         {float(np.mod(self.duty - o, 1.0)) for o in self.offsets} | {0.0, 1.0})
-        mid = np.array([(a + b) / 2 for a, b in zip(events, events[1:]) if b > a])
-        return int((self.phase(mid, 1.0) < self.duty).sum(axis=1).min())
+        # Events within rounding of each other are one (1/3 + 1/3 is not 2/3 in floating point): no sliver between.
+        spans = [(a, b) for a, b in zip(events, events[1:]) if b - a > EVENT_TOLERANCE]
+        down = self.phase(np.array([(a + b) / 2 for a, b in spans]), 1.0) < self.duty
+        return [(a, b, tuple(int(i) for i in np.flatnonzero(d))) for (a, b), d in zip(spans, down)]
+
+    def feet_down(self):
+        """The fewest feet on the ground over a cycle (exact: see :meth:`support`)."""
+        return min(len(legs) for _, _, legs in self.support())
 
     def phase(self, t, T):
         """Phase of every leg at times ``t`` (s, shape (n,)) for a cycle ``T`` (s): shape (n, 6), in [0, 1)."""
@@ -398,7 +414,7 @@ def plan_walk(robot, g, command, step, native=False):
         swings.append(legs)
     t_end = max([T_walk] + [s[-1][1] for s in swings if s])
     n = max(1, int(math.ceil(t_end / step * (1.0 - 1e-12))))
-    check_step_count(n, step)
+    check_step_count(n, step, f"the walk (gait cycles of {T:,.6g} s)")
     time = np.arange(n + 1) * step
 
     def frame_at(t):

@@ -33,6 +33,7 @@ import hashlib
 import json
 import math
 import os
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -125,7 +126,7 @@ def design_posture_gains(leg_gain, step, crossover_hz=1.0, phase_margin_deg=60.0
                 known = dict(json.load(fh))
         known[key] = gains.as_dict()
         os.makedirs(os.path.dirname(path), exist_ok=True)
-        partial = f"{path}.{os.getpid()}.partial"
+        partial = f"{path}.{os.getpid()}-{threading.get_ident()}.partial"  # per process and thread
         with open(partial, "w", encoding="utf-8") as fh:
             json.dump(known, fh)
         os.replace(partial, path)  # atomic: a concurrent reader sees the old file or the new one

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cosim.errors import ConfigError, read_toml
+from cosim.errors import ConfigError, UnreachableError, read_toml
 from cosim.fmi.fmu import FileCache
 from cosim.hexapod.frames import body_transform  # noqa: F401  (re-exported: part of the robot's API)
 from cosim.leg import kinematics
@@ -135,7 +135,7 @@ class Robot:
 
         Raises
         ------
-        ConfigError
+        UnreachableError
             If a neutral foot is out of the new legs' reach or joint limits.
         """
         import dataclasses
@@ -186,8 +186,8 @@ def standing_angles(leg, foot, branches=None):
 
     Raises
     ------
-    ConfigError
-        If no branch reaches ``foot`` inside the limits.
+    UnreachableError
+        If no branch reaches ``foot`` inside the limits (a design that cannot stand: a sweep's infeasible point).
     """
     if branches is None:
         Q = kinematics.inverse_kinematics(foot, leg)
@@ -197,7 +197,7 @@ def standing_angles(leg, foot, branches=None):
     if not ok:
         where = ", ".join(f"{1e3 * v:.1f}" for v in foot)
         why = "out of reach" if len(Q) == 0 else "reachable only outside the joint limits"
-        raise ConfigError(f"leg {leg.name!r}: its neutral foot position ({where}) mm in its base frame is {why}; "
+        raise UnreachableError(f"leg {leg.name!r}: its neutral foot position ({where}) mm in its base frame is {why}; "
                           "move the neutral position or change the standing height")
     return min(ok, key=lambda q: float(np.sum((np.asarray(q) - np.asarray(leg.q0)) ** 2)))
 
@@ -323,10 +323,10 @@ def robot_from_dict(data, source="<dict>"):
         g = table(g, f"gaits.{gname}")
         if "duty" not in g or "offsets" not in g:
             fail(f"[gaits.{gname}] needs duty (in (0, 1)) and offsets (six phases in [0, 1), one per leg)")
+        duty, offsets = number(g["duty"], f"[gaits.{gname}] duty"), vector(g["offsets"], 6, f"[gaits.{gname}] offsets")
         try:
-            gaits[gname] = Gait(gname, number(g["duty"], f"[gaits.{gname}] duty"),
-                                vector(g["offsets"], 6, f"[gaits.{gname}] offsets"))
-        except ConfigError as exc:
+            gaits[gname] = Gait(gname, duty, offsets)
+        except ConfigError as exc:  # the Gait's own check, which does not name the file
             fail(str(exc))
     name = data.get("name", os.path.splitext(where)[0])
     return Robot(str(name), body_mass, body_com, height, tuple(legs), link_masses, source, gaits)

@@ -17,6 +17,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
+from cosim.errors import ConfigError
+
 
 def support_polygon(feet):
     """Vertices of the support polygon, counter-clockwise.
@@ -207,3 +209,76 @@ def _margins_on_hull(X, Y, cx, cy, tol):
         d = np.sqrt(ex * ex + ey * ey)
         signed, dist = (s, d) if signed is None else (np.maximum(signed, s), np.minimum(dist, d))
     return ok, np.where(inside, -signed, -dist)
+
+
+# -- gaits and plans the robot cannot stand on ------------------------------------------------------------
+
+#: The fewest stance feet whose support polygon has an inside: fewer, and the body falls.
+MIN_FEET = 3
+
+#: What lets a walk that falls run anyway (for study): the walk option, as a person types it.
+ALLOW = "--allow-falling"
+
+
+class FallingError(ConfigError):
+    """A gait or a plan that leaves the robot without static support: fewer than three feet, or a margin below 0."""
+
+
+def support_fall(g, robot):
+    """How gait ``g`` fails to hold ``robot`` up: the first phase with fewer than :data:`MIN_FEET` feet down, or None.
+
+    Returns
+    -------
+    dict or None
+        ``reason`` (one line), ``phase`` ([start, end] of the cycle, in cycles), ``legs_down`` (names).
+    """
+    for a, b, legs in g.support():
+        if len(legs) < MIN_FEET:
+            names = [robot.legs[i].name for i in legs]
+            down = f"only {', '.join(names)} down" if names else "no foot down"
+            return {"reason": f"gait {g.name!r} leaves {down} from phase {a:.3f} to {b:.3f} of its cycle "
+                              f"(fewer than {MIN_FEET} feet)", "phase": [a, b], "legs_down": names}
+    return None
+
+
+def margin_fall(robot, time, stance, margin, cycle_time, tol=1e-9):
+    """Where a planned walk's stability margin first falls below 0 (the body would tip), or None.
+
+    Parameters
+    ----------
+    robot : Robot
+    time : 1D array, shape (N,), s
+    stance : 2D bool array, shape (N, 6)
+    margin : 1D array, shape (N,), m
+        The planned margin (:func:`stability_margins` of the planned feet and centre of mass).
+    cycle_time : float
+        The gait cycle, s (the phase is named with the time).
+
+    Returns
+    -------
+    dict or None
+        ``reason`` (one line), ``time_s``, ``phase`` (of the cycle, in cycles), ``legs_down`` (names),
+        ``margin_m`` (the least margin, m).
+    """
+    below = np.flatnonzero(margin < -tol)
+    if not len(below):
+        return None
+    k = int(below[0])
+    worst = float(margin[below].min())
+    names = [robot.legs[i].name for i in np.flatnonzero(stance[k])]
+    phase = float(np.mod(time[k] / cycle_time, 1.0))
+    return {"reason": f"the planned centre of mass leaves the support polygon at t = {time[k]:.3f} s (phase "
+                      f"{phase:.3f} of the cycle, {', '.join(names) or 'no foot'} down; margin down to "
+                      f"{1e3 * worst:.1f} mm)", "time_s": float(time[k]), "phase": phase, "legs_down": names,
+            "margin_m": worst}
+
+
+def refuse_fall(fall, allow):
+    """``fall`` (of :func:`support_fall` or :func:`margin_fall`) as a :class:`FallingError`, unless ``allow``.
+
+    Returns ``fall`` (None if the walk stands) for the walk's summary to say that it falls.
+    """
+    if fall is not None and not allow:
+        raise FallingError(f"{fall['reason']}: the robot falls; choose another gait or pose, or pass {ALLOW} "
+                           "to walk it for study")
+    return fall

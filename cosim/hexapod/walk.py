@@ -18,14 +18,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cosim.engine import master
+from cosim.engine import limits, master
 from cosim.engine.results import file_sha256
 from cosim.errors import ConfigError
 from cosim.fmi.leg_fmu import STANDARD_OUTPUTS, fmu_defaults
 from cosim.fmi.leg_fmu import start_values as leg_start_values
 from cosim.fmi.params import instance_stall_torques, link_bodies
 from cosim.hexapod.gait import plan_walk
-from cosim.hexapod.stability import stability_margins
+from cosim.hexapod.stability import margin_fall, refuse_fall, stability_margins, support_fall
 from cosim.leg.kinematics import row_norms
 
 #: The dynamic leg's foot-force inputs (N, leg base frame): with them the stance legs carry the robot's weight.
@@ -169,6 +169,8 @@ class WalkResults:
             "max_foot_force_N": float(self.forces[:, :, 2].max()),
             "min_stance_foot_force_N": float(self.forces[:, :, 2][self.stance.T].min()),
         }
+        # A walk that cannot stand (walked with --allow-falling): says so, and where, instead of what it carries.
+        out["falls"] = self.meta.get("falls")
         loads = self.servo_loads()
         if loads is not None:
             out["servo_loads"] = loads
@@ -220,7 +222,8 @@ class WalkResults:
             "  limits acted          " + (", ".join(
                 f"{p['leg']} (speed {p['speed_limited_steps']}, angle {p['angle_limited_steps']} steps)"
                 for p in s["legs"] if p["speed_limited_steps"] or p["angle_limited_steps"]) or "none"),
-            f"  weight carried        {s['total_mass_kg']:.3f} kg, largest foot force {s['max_foot_force_N']:.2f} N",
+            (f"  FALLS                 {s['falls']['reason']}" if s.get("falls") else
+             f"  weight carried        {s['total_mass_kg']:.3f} kg, largest foot force {s['max_foot_force_N']:.2f} N"),
         ]
         if "servo_loads" in s:
             w = s["weakest_joint"]
@@ -231,7 +234,7 @@ class WalkResults:
 
     @property
     def columns(self):
-        """Column names of results.csv, in order (see :meth:`table`)."""
+        """Column names of results.csv, in order (see :meth:`table`); :func:`walk_columns` of them counts them."""
         names = ["time", "body_x", "body_y", "body_z", "body_roll", "body_pitch", "body_yaw",
                  "com_x", "com_y", "com_z", "stability_margin"]
         for i in range(6):
@@ -252,8 +255,15 @@ class WalkResults:
         return np.hstack(cols)
 
 
+def walk_columns(extra):
+    """The number of :attr:`WalkResults.columns`: body, centre of mass and margin, then per leg 16 and its
+    ``extra[i]`` outputs (its FMU's non-standard outputs and controller signals), before a run has any.
+    """
+    return 11 + sum(16 + n for n in extra)
+
+
 def walk(robot, g, command, fmu_path, step=1e-3, controller="closed", progress=None, start_values=None,
-         pool=None, engine="python"):
+         pool=None, engine="python", allow_falling=False):
     """Co-simulate the hexapod walking: six instances of the leg FMU in one loop.
 
     Parameters
@@ -274,6 +284,10 @@ def walk(robot, g, command, fmu_path, step=1e-3, controller="closed", progress=N
     pool : FMUPool, optional
         Reuse open instances (reset) instead of loading the FMU six times.
     engine : {"python", "compiled"}
+    allow_falling : bool
+        Walk a gait or plan that cannot hold the robot up (fewer than three feet down, or the planned
+        margin below 0) for study: its summary then says that it falls. Otherwise that is a
+        :class:`~cosim.hexapod.stability.FallingError`, before any step.
 
     Returns
     -------
@@ -284,6 +298,7 @@ def walk(robot, g, command, fmu_path, step=1e-3, controller="closed", progress=N
                           "Controller: one is made per leg")
     fmu_defaults(fmu_path)  # a wrong or incomplete FMU fails here, before the plan
     native = engine == "compiled"  # the kinematics around the loop in the compiled library too
+    fall = refuse_fall(support_fall(g, robot), allow_falling)
     plan = plan_walk(robot, g, command, step, native=native)
     legs = [rl.leg.replace(q0=plan.q0[i]) for i, rl in enumerate(robot.legs)]
     make = controller if callable(controller) else (lambda leg, h: master.make_controller(controller, leg, h))
@@ -295,6 +310,7 @@ def walk(robot, g, command, fmu_path, step=1e-3, controller="closed", progress=N
             fmus.append(stack.enter_context(master.opened(fmu_path, start, f"leg{i + 1}", pool)))
         mass = leg_masses(robot, fmus[0] if has_inputs(fmus[0], FOOT_FORCE) else None, legs, start_values)
         com_plan = robot_com(robot, plan.body_T, plan.q_path, mass, native=native)
+        fall = fall or refuse_fall(planned_fall(robot, plan, com_plan), allow_falling)
         forces = stance_forces(plan.foot_world, plan.stance, com_plan, mass.total * mass.g)
         channels = []
         for i, (leg, fmu) in enumerate(zip(legs, fmus)):
@@ -309,13 +325,25 @@ def walk(robot, g, command, fmu_path, step=1e-3, controller="closed", progress=N
                              **holding_start_values(fmu, leg, values[0])})
             channels.append(master.Channel(fmu, outputs, controllers[i], plan.foot_leg[i], plan.foot_leg_velocity[i],
                                            schedule, values))
+        limits.check_output(len(plan.time), walk_columns([len(ch.outputs) - len(STANDARD_OUTPUTS) + len(ch.controller.signals())
+                                                          for ch in channels]))
         master.run_loop(plan.time, step, channels, progress, engine)
         stall = instance_stall_torques(fmus[0])
     res = walk_results(robot, plan, channels, legs, fmu_path, step, mass, native=native)
     res.forces = forces
     res.meta["mass"] = mass.as_dict()
     res.meta["stall_torque_Nm"] = None if stall is None else stall.tolist()
+    res.meta["falls"] = fall
     return res
+
+
+def planned_fall(robot, plan, com):
+    """Where the plan's stability margin (planned feet, centre of mass ``com``, shape (N, 3), m) falls below 0, or None.
+
+    See :func:`cosim.hexapod.stability.margin_fall`.
+    """
+    margin = stability_margins(plan.foot_world, plan.stance, com)
+    return margin_fall(robot, plan.time, plan.stance, margin, plan.cycle_time)
 
 
 @dataclass(frozen=True)

@@ -7,18 +7,59 @@ command (:mod:`cosim.sweep.cli`, which may not import the app above it).
 from __future__ import annotations
 
 import argparse
+import difflib
+import re
 import sys
 
 from cosim.errors import CosimError
 
 
 class OneLineParser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors are one line, ``error: ... (see 'PROG --help')``, exit status 2."""
+    """An ArgumentParser whose errors are one line, ``error: ... (see 'PROG --help')``, exit status 2.
+
+    A mistyped option is named with the closest option of the command it was
+    given to (``did you mean --speed?``) and that command's help, not the
+    top-level one; a mistyped choice (a command, a controller) with the
+    closest choice.
+    """
+
+    def parse_args(self, args=None, namespace=None):
+        """As argparse's; unknown options are reported by the subcommand they were given to."""
+        namespace, extras = self.parse_known_args(args, namespace)
+        if extras:
+            parser = self._chosen_subparser(namespace)
+            unknown = [a for a in extras if a.startswith("-")]
+            hint = ""
+            if unknown:
+                flags = [f for action in parser._actions for f in action.option_strings]
+                near = difflib.get_close_matches(unknown[0].split("=")[0], flags, n=1, cutoff=0.6)
+                hint = f"; did you mean {near[0]}?" if near else ""
+            parser.error(f"unrecognized arguments: {' '.join(extras)}{hint}")
+        return namespace
+
+    def _chosen_subparser(self, namespace):
+        """The deepest subcommand's parser that ``namespace`` chose (self if none)."""
+        for action in self._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                chosen = action.choices.get(getattr(namespace, action.dest, None) or "")
+                if chosen is not None:
+                    return chosen._chosen_subparser(namespace) if isinstance(chosen, OneLineParser) else chosen
+        return self
 
     def error(self, message):
         """Print ``message`` as one line and exit with status 2."""
         # One line, not argparse's usage block: the user asked for --help if they want it.
+        match = _INVALID_CHOICE.search(message)
+        if match:
+            choices = [c.strip().strip("'") for c in match.group(2).split(",")]
+            near = difflib.get_close_matches(match.group(1), choices, n=1, cutoff=0.6)
+            if near:
+                message += f"; did you mean {near[0]!r}?"
         self.exit(2, f"error: {message} (see '{self.prog} --help')\n")
+
+
+#: argparse's message for a value not among an argument's choices.
+_INVALID_CHOICE = re.compile(r"invalid choice: '([^']*)' \(choose from (.*)\)")
 
 
 def guarded(run, *args, outputs="no results were written"):

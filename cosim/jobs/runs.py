@@ -10,9 +10,12 @@ from __future__ import annotations
 
 import math
 
+from cosim.engine import limits
+from cosim.jobs import specs
 
-def simulate_run(spec, pool=None, start_values=None, progress=None):
-    """One leg along a foot path.
+
+def simulate_run(spec, pool=None, start_values=None, progress=None, table=True):
+    """One leg along a foot path, within the spec's size limits (:func:`cosim.jobs.specs.run_limits`).
 
     Parameters
     ----------
@@ -23,11 +26,18 @@ def simulate_run(spec, pool=None, start_values=None, progress=None):
         Further FMU start values or parameters by name (SI).
     progress : callable, optional
         See :func:`cosim.engine.master.simulate`.
+    table : bool
+        The caller writes the run's results.csv (its size is then limited too); False for a sweep point.
 
     Returns
     -------
     Results
     """
+    with limits.applied(specs.run_limits(spec, table)):
+        return _simulate(spec, pool, start_values, progress)
+
+
+def _simulate(spec, pool, start_values, progress):
     from cosim.engine import master
     from cosim.fmi import leg_fmu
     from cosim.leg import trajectory
@@ -60,8 +70,8 @@ def walk_robot(spec):
     return r
 
 
-def walk_run(spec, pool=None, start_values=None, progress=None, robot=None):
-    """The hexapod walking.
+def walk_run(spec, pool=None, start_values=None, progress=None, robot=None, table=True):
+    """The hexapod walking, within the spec's size limits (:func:`cosim.jobs.specs.run_limits`).
 
     Parameters
     ----------
@@ -70,11 +80,18 @@ def walk_run(spec, pool=None, start_values=None, progress=None, robot=None):
         As for :func:`simulate_run`.
     robot : Robot, optional
         The robot to walk; default :func:`walk_robot` of ``spec``.
+    table : bool
+        As for :func:`simulate_run`.
 
     Returns
     -------
     WalkResults
     """
+    with limits.applied(specs.run_limits(spec, table)):
+        return _walk(spec, pool, start_values, progress, robot)
+
+
+def _walk(spec, pool, start_values, progress, robot):
     from cosim.hexapod import gait, walk
 
     r = walk_robot(spec) if robot is None else robot
@@ -86,10 +103,10 @@ def walk_run(spec, pool=None, start_values=None, progress=None, robot=None):
                                          step=spec.step, controller=spec.controller, progress=progress,
                                          start_values=start_values, ground=ground, payload_kg=spec.payload_kg,
                                          payload_at=spec.payload_at, posture=spec.posture == "on",
-                                         engine=spec.engine)
+                                         engine=spec.engine, allow_falling=spec.falling == "allow")
     return walk.walk(r, gait.gait(spec.gait, r), spec.walk_command(), spec.fmu, step=spec.step,
                      controller=spec.controller, progress=progress, start_values=start_values, pool=pool,
-                     engine=spec.engine)
+                     engine=spec.engine, allow_falling=spec.falling == "allow")
 
 
 def payload_run(spec, report=None, pool=None, start_values=None, trying=None):
@@ -124,7 +141,7 @@ def payload_run(spec, report=None, pool=None, start_values=None, trying=None):
         def walk_at(mass):
             if trying is not None:
                 trying(mass)
-            return walk_run(spec, pool=pool, start_values=start_values, robot=r.with_body_mass(mass))
+            return walk_run(spec, pool=pool, start_values=start_values, robot=r.with_body_mass(mass), table=False)
 
         settings, judge = {"step_s": spec.step, "controller": spec.controller, "body": spec.body}, None
         if spec.body == "dynamic":

@@ -31,6 +31,7 @@ import numbers
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+from cosim.engine import limits
 from cosim.errors import ConfigError
 from cosim.tables import CONTACT
 
@@ -242,6 +243,17 @@ def angles_within(limit_deg, what, bound, fix):
 
 #: Joint angles within a whole turn: no joint turns further, and a value beyond is a slip.
 within_a_turn = angles_within(360.0, "an angle", "a whole turn", "give joint angles in deg within +-360")
+
+
+def within_a_turn_rad(v, o):
+    """Joint angles typed in rad within a whole turn (2 pi): a larger one was meant in degrees."""
+    for x in v:
+        if not abs(x) <= 2 * math.pi:
+            return (f"{{name}}: an angle of {x:g} rad is beyond a whole turn (2 pi = 6.283 rad): the angles are in "
+                    "rad; add --deg if they are in degrees")
+    return None
+
+
 #: Each inclination within +-:data:`MAX_SLOPE_DEG`.
 within_slope = angles_within(MAX_SLOPE_DEG, "a slope", f"{MAX_SLOPE_DEG:g} deg", "give each inclination within that")
 
@@ -446,6 +458,17 @@ def _step():
     return option(1e-3, "communication step in s", unit="s", check=positive)
 
 
+def _max_steps():
+    return option(limits.DEFAULT_MAX_STEPS, "most communication steps a run may take: a larger one (a speed typed in "
+                                            "m/s, a step in ms) is refused before it starts, naming the likely cause",
+                  type=int, check=at_least_one)
+
+
+def _max_output():
+    return option(limits.DEFAULT_MAX_OUTPUT_BYTES, "largest results table a run may write, MB (estimated before it "
+                                                   "starts)", unit="B", user_unit="MB", scale=1e6, check=positive)
+
+
 _LENGTHS_HELP = "link lengths in m (default: the FMU's, 0.05 0.10 0.10)"
 
 
@@ -483,6 +506,8 @@ class SimulateSpec(Spec):
     lengths: tuple | None = _lengths()
     controller: str = option("closed", lambda: _described(_controllers, "closed"), type=str, choices=_controllers)
     engine: str = _engine()
+    max_steps: int = _max_steps()
+    max_output: float = _max_output()
 
 
 @dataclass(frozen=True)
@@ -543,6 +568,11 @@ class _WalkOptions(Spec):
     posture: str = option("on", "the body-posture loop that holds the planned height, roll and pitch (on or off), "
                                 "with --body dynamic", type=str, choices=("on", "off"),
                           switches=(("--no-posture", "off"),))
+    falling: str = option("refuse", "a gait or pose that cannot hold the robot up (fewer than three feet down, or "
+                                    "the planned stability margin below 0): refuse (default), or allow it for study "
+                                    "(the summary then says where it falls)", type=str, choices=("refuse", "allow"),
+                          switches=(("--allow-falling", "allow"),))
+    max_steps: int = _max_steps()
 
     def check(self):
         """One of stride and cycle time, one of cycles and distance; a gait the robot has; dynamic options with --body dynamic."""
@@ -603,6 +633,7 @@ class WalkSpec(_WalkOptions):
     body_mass: float | None = option(None, "body mass in kg, without the legs (default: the robot file's)",
                                      unit="kg", check=at_least_zero)
     cycles: float | None = option(None, f"gait cycles to walk (default {DEFAULT_CYCLES:g})", check=positive)
+    max_output: float = _max_output()
 
 
 @dataclass(frozen=True)
@@ -671,6 +702,7 @@ class DesignSpec(Spec):
                               type=int, choices=(0, 1))
     target_step: float = option(1 * MM, "step of the foot target along x for the check, mm", unit="m",
                                 user_unit="mm", scale=MM, check=positive)
+    max_steps: int = _max_steps()
 
 
 @dataclass(frozen=True)
@@ -679,7 +711,8 @@ class KinematicsSpec(Spec):
 
     COMMAND: ClassVar[str] = "kinematics"
 
-    q: tuple = option(help="joint angles (rad, or degrees with --deg)", unit="rad", names=("Q1", "Q2", "Q3"))
+    q: tuple = option(help="joint angles (rad, or degrees with --deg)", unit="rad", names=("Q1", "Q2", "Q3"),
+                      check=within_a_turn_rad)
     lengths: tuple | None = _lengths("link lengths in m (default 0.05 0.10 0.10)")
 
 
@@ -718,6 +751,8 @@ class SspSpec(Spec):
                       positional=True, metavar="FILE")
     stop: float | None = option(None, "stop time in s (default: the SSD's stopTime)", unit="s")
     engine: str = option("ecos", lambda: _described(_ssp_engines, "ecos"), type=str, choices=_ssp_engines)
+    max_steps: int = _max_steps()
+    max_output: float = _max_output()
 
 
 @dataclass(frozen=True)
@@ -730,6 +765,43 @@ class UrdfSpec(Spec):
                                metavar="FILE")
     dynamic_fmu: str = option("fmus/HexapodLegDynamic.fmu", "the dynamic leg FMU whose body parameters give the "
                                                              "links' masses and inertias", type=str, file=True)
+
+
+# -- how large a run may be ------------------------------------------------------------------------------
+
+#: Typed values that make a run far longer than meant, by field: (test on the typed value, what it suggests).
+_SUSPECTS = {
+    "speed": (lambda v: 0 < v < 1, lambda v: f"a speed in m/s? ({v:g} m/s is {1e3 * v:g} mm/s)"),
+    "step": (lambda v: v < 1e-4, lambda v: f"a step in ms? ({v:g} ms is {1e-3 * v:g} s)"),
+    "duration": (lambda v: v > 1e3, lambda v: "a duration in ms?"),
+    "cycle_time": (lambda v: v > 100, lambda v: "a cycle time in ms?"),
+    "distance": (lambda v: v > 1e5, lambda v: f"a distance in um? ({v:g} mm is {1e-3 * v:g} m)"),
+    "cycles": (lambda v: v > 100, lambda v: "that many cycles"),
+}
+
+
+def likely_cause(spec):
+    """The options of ``spec`` that most likely make its run very large, in words ("" if none looks wrong)."""
+    found = []
+    for f, o in options(spec):
+        test = _SUSPECTS.get(f.name)
+        value = getattr(spec, f.name)
+        if test is None or value is None:
+            continue
+        typed = o.to_user(value)
+        if test[0](typed):
+            found.append(f"{flag(f.name)} {format_value(typed)} {o.typed_unit}: {test[1](typed)}".replace("  ", " "))
+    if getattr(spec, "trajectory", None) and not found:
+        found.append(f"the trajectory file's speed or times ({spec.trajectory}: speed in mm/s, times in s)")
+    return "; ".join(found)
+
+
+def run_limits(spec, table=True):
+    """The :class:`cosim.engine.limits.RunLimits` of ``spec``'s run: its ``max_steps``, ``max_output`` if it writes a
+    ``table`` (results.csv), and the likely cause of a run too large.
+    """
+    max_output = getattr(spec, "max_output", None) if table else None
+    return limits.RunLimits(max_steps=spec.max_steps, max_output_bytes=max_output, cause=likely_cause(spec))
 
 
 #: Every spec by its command.

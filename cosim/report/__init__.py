@@ -194,7 +194,7 @@ def build(out_dir="reports", fmu="fmus/HexapodLeg.fmu", leg=None, step=1e-3, mak
     t0 = time.perf_counter()
     text = render(fmu, leg, step, dynamic_fmu, quiet=quiet, spec=spec)
     names = ["report.html"] + (["report.pdf"] if make_pdf else [])
-    with atomic_outputs(out_dir) as target:
+    with atomic_outputs(out_dir, run="report") as target:
         html_path = target("report.html")
         with open(html_path, "w", encoding="utf-8") as f:
             f.write(text)

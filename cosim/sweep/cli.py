@@ -78,11 +78,12 @@ def run(args):
     started = time.time()
     client, cluster = (None, None)
     interrupted = failed = False
-    n_workers = 0
+    n_workers = n_threads = 0
     try:
         if todo:
             client, cluster = connect(args.scheduler, args.workers, args.connect_timeout)
-            n_workers = len(client.scheduler_info()["workers"])
+            workers = client.scheduler_info()["workers"]
+            n_workers, n_threads = len(workers), sum(int(w.get("nthreads", 1)) for w in workers.values())
             _run_points(client, sweep, todo, files, store, total=len(sweep.points), quiet=args.quiet)
     except KeyboardInterrupt:
         interrupted = True
@@ -104,17 +105,45 @@ def run(args):
 
     rows = _all_rows(args.out)
     seconds = time.time() - started
-    ok = sum(r["status"] == "ok" for r in rows)
-    print(f"sweep {sweep.path}: {len(rows)} points ({ok} ok, {len(rows) - ok} error); "
-          f"{len(todo)} run in {seconds:.1f} s on {n_workers} workers"
+    counts = status_counts(rows)
+    print(f"sweep {sweep.path}: {len(rows)} points ({counts_text(counts)}); "
+          f"{len(todo)} run in {seconds:.1f} s on {n_workers} worker{'s' if n_workers != 1 else ''}"
+          + (f" ({n_threads} threads)" if n_threads != n_workers else "")
           + (f" ({len(todo) / seconds:.2f} points/s)" if todo and seconds > 0 else ""))
-    errors = [r for r in rows if r["status"] != "ok"]
-    if errors:
-        print(f"  first error (point {errors[0]['point'] + 1}): {errors[0]['error']}")
+    for status in ("infeasible", "error"):
+        first = next((r for r in rows if r["status"] == status), None)
+        if first is not None:
+            print(f"  first {'failure' if status == 'error' else 'infeasible design'} (point {first['point']}): "
+                  f"{first['error']}")
     written += _best_and_figures(rows, sweep, store.metrics or [], args.out, plot=not args.no_plot)
     for path in written:
         print(f"  wrote {path}")
+    if counts["error"]:
+        # Not an answer: the best designs above are of the points that completed, and may not be the sweep's.
+        print(f"error: {counts['error']} of {len(rows)} points failed by an error (not an infeasible design), so "
+              f"the sweep's answer is incomplete; their rows have status 'error' in {os.path.join(args.out, CSV_NAME)}"
+              f" (first: point {next(r['point'] for r in rows if r['status'] == 'error')})", file=sys.stderr)
+        return 1
     return 0
+
+
+def _statuses():
+    from cosim.sweep.worker import STATUSES
+
+    return STATUSES
+
+
+def status_counts(rows):
+    """Rows per status, every one of :data:`cosim.sweep.worker.STATUSES` (0 if none): dict of str to int."""
+    counts = dict.fromkeys(_statuses(), 0)
+    for r in rows:
+        counts[r["status"]] = counts.get(r["status"], 0) + 1
+    return counts
+
+
+def counts_text(counts):
+    """``"22 ok, 3 infeasible, 0 failed"``: the counts of :func:`status_counts` as a person reads them."""
+    return f"{counts['ok']} ok, {counts['infeasible']} infeasible, {counts['error']} failed"
 
 
 def connect(scheduler, workers, timeout):
@@ -145,7 +174,7 @@ def connect(scheduler, workers, timeout):
         except Exception:
             client.close()
             raise CosimError(f"the Dask scheduler at {scheduler} has no workers after {timeout:g} s; start some "
-                             f"with 'dask worker {scheduler} --nthreads 1'") from None
+                             f"with 'dask worker {scheduler}'") from None
         return client, None
     n = workers or os.cpu_count() or 1
     # Ctrl-C in a terminal reaches the whole process group. The worker processes are
@@ -237,7 +266,9 @@ def _run_points(client, sweep, todo, files, store, total, quiet):
     send_files()
     # All at once, in order: the scheduler queues them (one task at a time per worker) and hands out the
     # largest first.
-    for points in _batches(todo, len(client.scheduler_info()["workers"])):
+    # Sized by the threads that run tasks (a worker with several threads runs as many tasks at once).
+    threads = sum(int(w.get("nthreads", 1)) for w in client.scheduler_info()["workers"].values())
+    for points in _batches(todo, threads):
         submit(points)
     resubmitted = {}
     # On a terminal only (cosim.jobs.progress), with the failures so far beside the count; it stays at the end.
@@ -359,6 +390,8 @@ def _meta(sweep, store, args, started, n_workers, complete):
         "command": sweep.command,
         "points": len(sweep.points),
         "complete": bool(complete),
+        # Completed points, infeasible designs and failed runs (those last make the sweep's answer incomplete).
+        "counts": {status: store.counts.get(status, 0) for status in _statuses()},
         "parameters": types,
         "metrics": store.metrics or [],
         "objective": sweep.objective,
@@ -394,6 +427,7 @@ def _best_and_figures(rows, sweep, metrics, out_dir, plot):
     import csv
 
     from cosim.engine.results import atomic_outputs
+    from cosim.sweep.store import CSV_NAME, META_NAME, PARQUET_NAME
 
     params = [p.name for p in sweep.parameters]
     best = []
@@ -403,7 +437,9 @@ def _best_and_figures(rows, sweep, metrics, out_dir, plot):
         else:
             best = best_rows(rows, sweep.objective, sweep.goal, sweep.best)
     written = []
-    with atomic_outputs(out_dir) as target:
+    # The directory is the sweep's: its tables (written by the store) are kept, an earlier sweep's figures not.
+    tables = [n for n in (CSV_NAME, PARQUET_NAME, META_NAME) if os.path.isfile(os.path.join(out_dir, n))]
+    with atomic_outputs(out_dir, run="sweep", kept=tables) as target:
         if best:
             cols = ["point", *params, *metrics]
             with open(target("best.csv"), "w", newline="") as f:
@@ -412,11 +448,12 @@ def _best_and_figures(rows, sweep, metrics, out_dir, plot):
                 for r in best:
                     w.writerow([repr(r[c]) if isinstance(r[c], float) else r[c] for c in cols])
             written.append("best.csv")
-            print(f"  best by {sweep.objective} ({sweep.goal}):")
-            for r in best[:min(3, len(best))]:
+            fewer = f" (only {len(best)} completed points of the {sweep.best} asked for)" if len(best) < sweep.best else ""
+            print(f"  best by {sweep.objective} ({sweep.goal}){fewer}:")
+            for r in best:
                 values = ", ".join(f"{p} = {r[p]:.6g}" if isinstance(r[p], float) else f"{p} = {r[p]}"
                                    for p in params)
-                print(f"    point {r['point'] + 1}: {values}: {sweep.objective} = {r[sweep.objective]:.6g}")
+                print(f"    point {r['point']}: {values}: {sweep.objective} = {r[sweep.objective]:.6g}")
         if plot:
             from cosim.sweep import figures
 

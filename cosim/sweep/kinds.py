@@ -51,13 +51,13 @@ class PointKind:
 def _run_simulate(spec, start_values, pool):
     from cosim.jobs.runs import simulate_run
 
-    return simulate_run(spec, pool=pool, start_values=start_values)
+    return simulate_run(spec, pool=pool, start_values=start_values, table=False)
 
 
 def _run_walk(spec, start_values, pool):
     from cosim.jobs.runs import walk_run
 
-    return walk_run(spec, pool=pool, start_values=start_values)
+    return walk_run(spec, pool=pool, start_values=start_values, table=False)
 
 
 class PayloadOutcome:

@@ -9,7 +9,8 @@ readable once its footer is written). Both hold the same rows, in the order
 points finished; the ``point`` column gives their order in the sweep.
 
 Columns: ``point``, ``key`` (the ``--resume`` identity), the parameters,
-``status`` (``ok`` / ``error``), ``error`` (one line), ``wall_s``,
+``status`` (``ok``; ``infeasible``: a design that cannot stand or walk,
+out of reach or past a joint limit; ``error``: the run failed), ``error`` (one line), ``wall_s``,
 ``worker``, then the metrics (float64, SI units; empty/null where a run
 has no such number).
 """
@@ -72,6 +73,8 @@ class SweepStore:
         self.metrics = list(sweep.keep) if sweep.keep else None
         self.done = {}
         self.new_rows = 0
+        #: Rows per status (ok, infeasible, error), the earlier run's kept rows included.
+        self.counts = {}
         self._pending = []   # rows waiting for the metric columns (the first ok row names them)
         self._ready = False
         self._csv = None
@@ -117,6 +120,7 @@ class SweepStore:
                                         "wall_s": float(rec["wall_s"]), "worker": rec["worker"],
                                         "metrics": {m: _float(rec[m]) for m in metrics}})
                 self.done[point.key] = row
+                self._count(row["status"])
 
     # -- writing ------------------------------------------------------------------
     def add(self, point, result):
@@ -126,12 +130,16 @@ class SweepStore:
         names the metric columns (or shows a ``keep`` name the run lacks,
         which is then an error with nothing written).
         """
+        self._count(result["status"])
         if not self._ready:
             if result["status"] != "ok":
                 self._pending.append((point, result))
                 return
             self._settle(result["metrics"])
         self._write(self._row(point, result))
+
+    def _count(self, status):
+        self.counts[status] = self.counts.get(status, 0) + 1
 
     def _settle(self, metrics):
         if self.sweep.keep:

@@ -7,35 +7,54 @@ process stores each of them once in its local directory.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import math
 import os
 import tempfile
+import threading
 import time
 
 import numpy as np
 
-from cosim.errors import ConfigError, CosimError
+from cosim.errors import ConfigError, CosimError, UnreachableError
 from cosim.fmi.fmu import first_line
 
-_pool = None
+#: A row's status: the run completed; the design cannot be built or walked (UnreachableError); the run failed.
+STATUSES = ("ok", "infeasible", "error")
+
+#: Idle pools of open FMU instances (:class:`cosim.fmi.fmu.FMUPool`), each used by one run at a time.
+_idle_pools = []
+_pools_lock = threading.Lock()
 
 
+@contextlib.contextmanager
 def fmu_pool():
-    """The :class:`cosim.fmi.fmu.FMUPool` of this process: one instance per FMU, reused across points with fmi3Reset.
+    """An :class:`cosim.fmi.fmu.FMUPool` of this process for the block's runs alone: instances reused with fmi3Reset.
 
-    The one place that decides reuse: return None here for a fresh
-    instance per point.
+    A pool is handed out under a lock and given back at the end of the
+    block, so two threads of one worker (``dask worker`` starts as many as
+    the machine has cores) never step the same instance: the FMI standard
+    does not ask an instance to be thread-safe (two threads stepping one
+    instance ended most points of a 2-thread worker in fmi3Error), while
+    distinct instances of our FMUs run in parallel threads (tests/test_threads.py).
+    A block that never ends (a hung point) keeps its pool: nobody else gets it.
+    The one place that decides reuse: yield None here for a fresh instance per point.
     """
-    global _pool
-    if _pool is None:
+    with _pools_lock:
+        pool = _idle_pools.pop() if _idle_pools else None
+    if pool is None:
         from cosim.fmi.fmu import FMUPool
 
-        _pool = FMUPool()
-    return _pool
+        pool = FMUPool()
+    try:
+        yield pool
+    finally:
+        with _pools_lock:
+            _idle_pools.append(pool)
 
 
-def run_point(command, spec, start_values, file_names, *file_data):
+def run_point(command, spec, start_values, file_names, *file_data, pool=None):
     """Run one point and return its row (everything but the parameters).
 
     Parameters
@@ -50,11 +69,13 @@ def run_point(command, spec, start_values, file_names, *file_data):
         Per spec field: (SHA-256, file name) of an input file.
     *file_data : bytes
         The files' contents, in the order of ``file_names``.
+    pool : cosim.fmi.fmu.FMUPool, optional
+        Instances to reuse, used by this run alone (:func:`fmu_pool`); default: one checked out for this point.
 
     Returns
     -------
     dict
-        ``status`` ("ok" or "error"), ``error`` (one line, "" if ok),
+        ``status`` (one of :data:`STATUSES`), ``error`` (one line, "" if ok),
         ``wall_s`` (s), ``worker`` (its address) and ``metrics`` (flat dict
         of str to float; empty on error).
     """
@@ -65,8 +86,17 @@ def run_point(command, spec, start_values, file_names, *file_data):
     try:
         local = {field: local_file(sha, name, data)
                  for (field, (sha, name)), data in zip(file_names.items(), file_data)}
-        res = KINDS[command].run(spec.replace(**local) if local else spec, dict(start_values), fmu_pool())
+        spec = spec.replace(**local) if local else spec
+        if pool is None:
+            with fmu_pool() as own:
+                res = KINDS[command].run(spec, dict(start_values), own)
+        else:
+            res = KINDS[command].run(spec, dict(start_values), pool)
         metrics = flatten(res.summary())
+    except UnreachableError as exc:
+        # A design that cannot be built or walked (a foot out of reach, past a joint limit): an answer of the
+        # sweep, not a failure of its run.
+        status, error = "infeasible", first_line(exc)
     except CosimError as exc:
         status, error = "error", first_line(exc)
     except Exception as exc:
@@ -95,26 +125,26 @@ def run_points(command, points, file_names, *file_data, timeout_s=None):
     thread's start and join cost about 0.5 ms in a busy worker, some 5 % of
     the cheapest points.
     """
-    global _pool
-
     if timeout_s is None:
-        return [run_point(command, spec, start_values, file_names, *file_data) for spec, start_values in points]
+        with fmu_pool() as pool:
+            return [run_point(command, spec, start_values, file_names, *file_data, pool=pool)
+                    for spec, start_values in points]
     import contextvars
     import queue
-    import threading
 
     done = queue.SimpleQueue()
     stop = threading.Event()  # set at a timeout: should the hung point ever return, run no more
 
     def run_all():
-        for spec, start_values in points:
-            if stop.is_set():
-                return
-            try:
-                row = run_point(command, spec, start_values, file_names, *file_data)
-            except BaseException:  # SystemExit, which run_point lets through: a row, and on to the next point
-                row = error_row("the point's run ended without a result")
-            done.put(row)
+        with fmu_pool() as pool:  # kept by this thread for good if one of its points hangs
+            for spec, start_values in points:
+                if stop.is_set():
+                    return
+                try:
+                    row = run_point(command, spec, start_values, file_names, *file_data, pool=pool)
+                except BaseException:  # SystemExit, which run_point lets through: a row, and on to the next point
+                    row = error_row("the point's run ended without a result")
+                done.put(row)
 
     context = contextvars.copy_context()  # the worker (get_worker) stays visible in the thread
     threading.Thread(target=context.run, args=(run_all,), daemon=True, name="cosim-points").start()
@@ -125,7 +155,6 @@ def run_points(command, points, file_names, *file_data, timeout_s=None):
             rows.append(done.get(timeout=timeout_s))
         except queue.Empty:
             stop.set()
-            _pool = None  # the thread still holds an instance
             _take_no_more_work()
             rows.append(error_row(f"timed out after {timeout_s:g} s", time.perf_counter() - t0, timed_out=True))
             break
@@ -214,7 +243,7 @@ def local_file(sha, name, data):
         if hashlib.sha256(data).hexdigest() != sha:
             raise ConfigError(f"{name} arrived corrupted on worker {worker_name()} (SHA-256 differs)")
         os.makedirs(os.path.dirname(path), exist_ok=True)
-        tmp = f"{path}.{os.getpid()}.partial"
+        tmp = f"{path}.{os.getpid()}-{threading.get_ident()}.partial"  # per thread: two may write at once
         with open(tmp, "wb") as f:
             f.write(data)
         os.replace(tmp, path)  # several threads or processes may race here: the same bytes win
