@@ -40,8 +40,8 @@ SCENARIO ?= stroke
 SIM_FMU  ?= $(LEG_FMU)
 SIM_ARGS ?=
 
-# make report [L1=0.05] [L2=0.12] [L3=0.10] [REPORT_ARGS=...]; lengths not given are the FMU's.
-REPORT_LENGTHS = $(if $(L1)$(L2)$(L3),--lengths $(or $(L1),0.05) $(or $(L2),0.10) $(or $(L3),0.10))
+# make report [L1=...] [L2=0.12] [L3=...] [REPORT_ARGS=...]; lengths not given are the study's (STUDY_L1..3, fmus/fmus.mk).
+REPORT_LENGTHS = $(if $(L1)$(L2)$(L3),--lengths $(or $(L1),$(STUDY_L1)) $(or $(L2),$(STUDY_L2)) $(or $(L3),$(STUDY_L3)))
 REPORT_ARGS ?=
 
 # make bench [BENCH_ARGS=--quick]

@@ -38,6 +38,7 @@ sys.path.insert(0, HERE)
 import loops  # noqa: E402
 import numpy as np  # noqa: E402
 
+from cosim import tables  # noqa: E402
 from cosim.engine import compiled, master
 from cosim.errors import CosimError  # noqa: E402
 from cosim.fmi.leg_fmu import (  # noqa: E402
@@ -109,7 +110,7 @@ def _stats(xs):
 
 def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--fmu", default=os.path.join(ROOT, "fmus", "HexapodLeg.fmu"))
+    p.add_argument("--fmu", default=os.path.join(ROOT, tables.fmu("HexapodLeg").path))
     p.add_argument("--c-loop", default=os.path.join(ROOT, "reports", "bench", "c_loop"))
     p.add_argument("--step", type=float, default=1e-3, help="communication step, s (default 0.001)")
     p.add_argument("--duration", type=float, default=6.0, help="simulated time per run, s (default 6)")

@@ -16,6 +16,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
+from cosim import tables
 from cosim.engine import master
 from cosim.errors import CosimError  # noqa: E402
 from cosim.leg import trajectory
@@ -25,7 +26,7 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--cycles", type=int, default=100, help="step cycles of 3 s each (default 100)")
     p.add_argument("--step", type=float, default=1e-3, help="communication step, s (default 0.001)")
-    p.add_argument("--fmu", default="fmus/HexapodLeg.fmu", help="the leg FMU (default fmus/HexapodLeg.fmu)")
+    p.add_argument("--fmu", default=tables.fmu("HexapodLeg").path, help=f"the leg FMU (default {tables.fmu('HexapodLeg').path})")
     args = p.parse_args()
     rows = []
     for name in ("open", "closed"):

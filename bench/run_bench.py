@@ -45,6 +45,7 @@ import numpy as np  # noqa: E402
 import robot_bench  # noqa: E402
 import viewer_bench  # noqa: E402
 
+from cosim import tables  # noqa: E402
 from cosim.app.cli import guarded  # noqa: E402
 from cosim.control import InverseJacobianController  # noqa: E402
 from cosim.engine import master
@@ -278,7 +279,8 @@ def main(argv=None):
 
 def _run(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--fmu", default=os.path.join(ROOT, "fmus", "HexapodLeg.fmu"), help="the FMU (default fmus/HexapodLeg.fmu)")
+    p.add_argument("--fmu", default=os.path.join(ROOT, tables.fmu("HexapodLeg").path),
+                   help=f"the FMU (default {tables.fmu('HexapodLeg').path})")
     p.add_argument("--c-loop", default=os.path.join(ROOT, "reports", "bench", "c_loop"),
                    help="the compiled bench/c_loop.c (make bench builds it)")
     p.add_argument("--out", default=os.path.join(ROOT, "reports", "bench"), help="directory for bench.json")

@@ -38,6 +38,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, ROOT)
 
+from cosim import tables  # noqa: E402
 from cosim.errors import CosimError  # noqa: E402
 
 
@@ -265,8 +266,8 @@ def repeated_runs(sweep, repeats):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--fmu", default=os.path.join(ROOT, "fmus", "HexapodLeg.fmu"))
-    ap.add_argument("--dynamic-fmu", default=os.path.join(ROOT, "fmus", "HexapodLegDynamic.fmu"),
+    ap.add_argument("--fmu", default=os.path.join(ROOT, tables.fmu("HexapodLeg").path))
+    ap.add_argument("--dynamic-fmu", default=os.path.join(ROOT, tables.fmu("HexapodLegDynamic").path),
                     help="the dynamic leg, for the payload search's figure")
     ap.add_argument("--points", type=int, default=400, help="points in the sweep (a square grid; default 400)")
     ap.add_argument("--repeats", type=int, default=5, help="repeats of the four throughput runs (1 and 2 "

@@ -1,3 +1,7 @@
+"""``python -m cosim``: the command line of :mod:`cosim.app.cli`; one line, not a traceback, in a Python without the
+project's packages.
+"""
+
 import sys
 
 try:

@@ -20,6 +20,7 @@ Units are SI: m, rad, s, kg, N m.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 
@@ -96,6 +97,62 @@ class Layout:
         return out
 
 
+# -- the defaults of a run ----------------------------------------------------------------------
+
+#: The communication step of every run unless one is given, s: the closed law's gain is designed for it
+#: (ClosedDefaults.gain), and the Modelica classes' experiment(Interval) is it.
+STEP = 1e-3
+
+
+@dataclass(frozen=True)
+class StrokeDefaults:
+    """The study's forward stroke (the ``stroke`` scenario, the trajectory FMU, the stroke SSP).
+
+    Attributes
+    ----------
+    length : float
+        Stroke length along the direction of travel, m.
+    speed : float
+        Foot speed along it, m/s.
+    """
+
+    length: float = 0.04
+    speed: float = 0.02
+
+
+@dataclass(frozen=True)
+class WalkDefaults:
+    """A walk's command unless one is given (``walk``, ``payload``, the gait FMU, the tripod SSP).
+
+    Attributes
+    ----------
+    speed : float
+        Body speed, m/s.
+    step_height : float
+        Swing foot lift, m.
+    lift_fraction : float
+        Fraction of each swing, at either end, in which the foot moves only vertically.
+    stride : float
+        Foot travel relative to the body per stance, m (sets the cycle time).
+    cycles : float
+        Gait cycles walked.
+    """
+
+    speed: float = 0.03
+    step_height: float = 0.03
+    lift_fraction: float = 0.1
+    stride: float = 0.04
+    cycles: float = 3.0
+
+
+STROKE = StrokeDefaults()
+WALK = WalkDefaults()
+
+#: The leg's DH twists alpha_1..alpha_3, rad (the study's Table 1): the hip's axis is perpendicular to the knee's
+#: and ankle's, which are parallel. cosim.leg.kinematics.dh_table, the Modelica templates and the URDF read them.
+DH_ALPHA = (-math.pi / 2, 0.0, 0.0)
+
+
 # -- the controller laws ------------------------------------------------------------------------
 
 LENGTHS_FIELD = Field("lengths", 3, "m", "link lengths L1, L2, L3 (DH a_1..a_3); must be the FMU's",
@@ -157,7 +214,7 @@ class ClosedDefaults:
     """
 
     gain: float = 25.0
-    step: float = 1e-3
+    step: float = STEP
     speed_limit: float = 5.0
     sigma_0: float = 0.01
     lambda_max: float = 0.005
@@ -172,6 +229,185 @@ class OpenDefaults:
 
 CLOSED = ClosedDefaults()
 OPEN = OpenDefaults()
+
+
+#: Diagnostics per call of every law (the columns of the loops' D arrays).
+N_DIAG = 5
+#: Floats of state per law and leg in the loops.
+LAW_STATE = 1
+
+
+@dataclass(frozen=True)
+class NativeLaw:
+    """A controller law with a compiled version: everything the C loops and ``make generate`` need of it.
+
+    The C side of a law is one function of :data:`LAW_SIGNATURE`, ``cosim_law_<name>`` in
+    ``cosim/engine/native/controllers.c``; ``make generate`` writes its kind
+    (``COSIM_LAW_<NAME>``, its index in :data:`LAWS`), its parameter layout and the dispatch table the
+    loops call it through (``cosim_layout.h``, ``cosim_layout.c``). The Python side is the controller of
+    ``cosim.control`` whose ``law`` is ``name`` (its ``native_params()`` gives the vector).
+
+    Attributes
+    ----------
+    name : str
+        The ``--controller`` name, and the C names' stem.
+    layout : Layout
+        Its parameter vector; it starts with the leg's lengths (:data:`LENGTHS_FIELD`), from which the
+        robot loop computes the feet.
+    diagnostics : tuple of str
+        What it writes per call beside the command, in order: at most :data:`N_DIAG` values (the rest 0).
+    state : int
+        Floats it keeps from one call to the next (the open law's last sign of det J_v), at most
+        :data:`LAW_STATE`, 0 before the first call.
+    description : str
+        One line, for the generated C.
+    """
+
+    name: str
+    layout: Layout
+    diagnostics: tuple
+    state: int = 0
+    description: str = ""
+
+    def __post_init__(self):
+        if not self.layout.fields or self.layout.fields[0] != LENGTHS_FIELD:
+            raise ValueError(f"law {self.name!r}: its layout must start with the lengths field")
+        if len(self.diagnostics) > N_DIAG or not 0 <= self.state <= LAW_STATE:
+            raise ValueError(f"law {self.name!r}: at most {N_DIAG} diagnostics and {LAW_STATE} floats of state")
+
+
+#: The compiled laws, in kind order (a law's C kind is its index here). One entry here, its layout, its
+#: controller in cosim.control and its C function are a new law (docs/architecture.md, "Add a controller law").
+LAWS = (
+    NativeLaw("open", OPEN_LAYOUT, OPEN_DIAGNOSTICS, state=1,
+        description="the study's open loop, qdot = J_v^-1 xdot_d; state: the last sign of det J_v"),
+    NativeLaw("closed", CLOSED_LAYOUT, CLOSED_DIAGNOSTICS,
+        description="resolved rate with feedback, damping and joint speed and angle limits"),
+)
+
+#: The C signature every law's function has (``cosim_law_<name>``); it returns nonzero to stop the run
+#: (the open law at a singular configuration, with the normalised det J_v in diag[0]).
+LAW_SIGNATURE = ("int {name}(const double q[3], const double x[3], const double x_d[3], const double xdot_d[3], "
+                 "const double *params, double *state, double qdot[3], double diag[COSIM_N_DIAG])")
+
+
+def law(name):
+    """The :class:`NativeLaw` called ``name`` (KeyError naming the laws otherwise)."""
+    for entry in LAWS:
+        if entry.name == name:
+            return entry
+    raise KeyError(f"no compiled law {name!r}; the laws are {', '.join(entry.name for entry in LAWS)}")
+
+
+# -- the compiled loops' interface: status codes, FMI functions, structs ---------------------------------
+
+#: How a compiled loop ends (``COSIM_<NAME>``, the code its index): name and meaning.
+LOOP_STATUSES = (
+    ("ok", "every step done"),
+    ("fmi_error", "an FMI call returned a status above fmi3Warning"),
+    ("terminate", "fmi3DoStep asked to terminate the simulation"),
+    ("non_finite", "an output read after a step is not finite"),
+    ("singular", "a law stopped the run (the open law at a singular configuration)"),
+    ("bad_plan", "a kind or size the loop does not know"),
+)
+#: Which FMI function failed (``FN_<NAME>`` codes, their index; 0 for none).
+LOOP_FUNCTIONS = (None, "fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep")
+#: The robot loop's fixed number of legs.
+ROBOT_LEGS = 6
+
+
+@dataclass(frozen=True)
+class Member:
+    """One member of a struct the compiled loops share with Python: its name, C type, count and meaning.
+
+    ``ctype`` is one of :data:`MEMBER_TYPES` (the C type; ctypes mirrors it from the same word); a ``count``
+    makes it an array of that many (0: a single value).
+    """
+
+    name: str
+    ctype: str
+    description: str = ""
+    count: int = 0
+
+
+#: The member types the structs use: C type by the word a Member names.
+MEMBER_TYPES = {
+    "instance": "fmi3Instance", "get": "fmi3GetFloat64TYPE *", "set": "fmi3SetFloat64TYPE *",
+    "do_step": "fmi3DoStepTYPE *", "refs": "const fmi3ValueReference *", "int": "int64_t", "real": "double",
+    "reals_in": "const double *", "reals": "double *", "ints_in": "const int64_t *",
+}
+
+
+@dataclass(frozen=True)
+class Struct:
+    """A C struct of the compiled loops (``typedef struct {...} <name>;`` in cosim_layout.h), member by member."""
+
+    name: str
+    description: str
+    members: tuple
+
+
+_FMU = (Member("instance", "instance", "the FMU instance (fmi3Instance)"),
+        Member("get", "get", "its fmi3GetFloat64"), Member("set", "set", "its fmi3SetFloat64"),
+        Member("do_step", "do_step", "its fmi3DoStep"))
+
+#: The structs, in the order ``cosim_struct_layout`` numbers them (the library's layout is checked against
+#: these at load: cosim.engine.compiled.load).
+STRUCTS = (
+    Struct("cosim_status", "How a compiled run ended", (
+        Member("code", "int", "COSIM_* (LOOP_STATUSES)"),
+        Member("instance", "int", "index of the instance concerned, -1 for none"),
+        Member("k", "int", "communication point (robot loop: step) concerned"),
+        Member("function", "int", "FN_* for COSIM_FMI_ERROR"),
+        Member("fmi_status", "int", "the FMI status returned"),
+        Member("value", "real", "singular: diag[0] of the law; terminate: last successful time, s; non-finite: the value"),
+    )),
+    Struct("cosim_instance", "One FMU instance of the leg loop (loop.c) with its law and its arrays; rows k = 0..n, "
+                             "*_stride the distance between rows in doubles", _FMU + (
+        Member("out_refs", "refs", "n_out outputs: 0..2 are q, 3..5 the foot x"),
+        Member("in_refs", "refs", "3 commands, then n_sched scheduled inputs"),
+        Member("n_out", "int"), Member("n_sched", "int"),
+        Member("kind", "int", "the law, COSIM_LAW_*"),
+        Member("params", "reals_in", "the law's parameter vector"),
+        Member("p_des", "reals_in", "desired foot position, m"), Member("p_stride", "int"),
+        Member("v_des", "reals_in", "desired foot velocity, m/s"), Member("v_stride", "int"),
+        Member("S", "reals_in", "scheduled inputs over step k (NULL if n_sched = 0)"), Member("s_stride", "int"),
+        Member("Y", "reals", "outputs at t_k"), Member("y_stride", "int"),
+        Member("U", "reals", "commands computed at t_k, rad/s"), Member("u_stride", "int"),
+        Member("D", "reals", "the law's diagnostics at t_k"), Member("d_stride", "int"),
+        Member("state", "real", "the law's state, carried from call to call", count=LAW_STATE),
+        Member("in_buffer", "reals", "3 + n_sched doubles of scratch"),
+    )),
+    Struct("cosim_robot", "One dynamic robot FMU instance with its six legs' law, its posture loop and its arrays "
+                          "(robot_loop.c): steps j < n_settle stand on point 0, steps n_settle + k are the plan's "
+                          "points k; 6 x n x 3 arrays are leg-major", _FMU + (
+        Member("out_refs", "refs", "n_out outputs, read into a row of Y"),
+        Member("cmd_refs", "refs", "18 joint speed commands, leg-major"),
+        Member("n_out", "int"),
+        Member("iq", "ints_in", "18: the columns of Y of leg i's q_1..q_3, leg-major"),
+        Member("iz", "ints_in", "3: the columns of Y of the body's z, roll, pitch"),
+        Member("kind", "int", "the legs' law, COSIM_LAW_*"),
+        Member("params", "reals_in", "6 x the law's parameters (each leg's lengths its own)"),
+        Member("posture", "reals_in", "POSTURE_N_PARAMS"),
+        Member("n_settle", "int"), Member("n_points", "int"),
+        Member("h", "real", "communication step, s"),
+        Member("body_plan", "reals_in", "n_points x body_stride: planned z, roll, pitch first in a row"),
+        Member("body_stride", "int"),
+        Member("feet_body", "reals_in", "6 x n x 3: the planned feet, body frame"),
+        Member("foot_plan", "reals_in", "6 x n x 3: the planned feet, leg frames"),
+        Member("foot_velocity", "reals_in", "6 x n x 3: their velocities, m/s"),
+        Member("Y", "reals", "n x n_out, written: outputs read at point k"),
+        Member("U", "reals", "6 x n x 3, written: commands computed at k, rad/s"),
+        Member("targets", "reals", "6 x n x 3, written: foot targets at k (shifted)"),
+        Member("corrections", "reals", "n x 3, written: the posture corrections at k"),
+        Member("D", "reals", "n x 6 x COSIM_N_DIAG, written: the laws' diagnostics"),
+        Member("scratch", "reals", "n_out doubles: the outputs read while settling"),
+        Member("t", "real", "the FMU's time, s, summed step by step as the Python loop does"),
+        Member("integral", "real", "the posture loop's integrals", count=3),
+        Member("correction", "real", "its corrections (height m, roll rad, pitch rad)", count=3),
+        Member("state", "real", "each leg's law state", count=ROBOT_LEGS * LAW_STATE),
+    )),
+)
 
 #: The closed controller FMU's parameter names of the law's scalar defaults (Python name -> Modelica name).
 CLOSED_FMU_PARAMETERS = {"gain": "K", "sigma_0": "sigma_0", "lambda_max": "lambda_max", "speed_limit": "speed_limit"}
@@ -358,7 +594,7 @@ FMUS = (
     # half its time (the figures: docs/hexapod.md, the bound: tests/test_robot_dynamic.py).
     FMU("HexapodRobotDynamic", "HexapodLeg.RobotDynamic",
         "the whole hexapod with its own physics: free body, six dynamic legs, foot-ground contact with friction",
-        fmi2=False, integrator="rk4:0.001"),
+        fmi2=False, integrator=f"rk4:{STEP:g}"),
 )
 
 

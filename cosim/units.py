@@ -4,6 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 
+#: Metres per millimetre: a length typed in mm times this is SI (the specs' user units).
+M_PER_MM = 1e-3
+#: Millimetres per metre: an SI length times this is what a figure or a printout shows.
+MM_PER_M = 1e3
+
 
 def mm_T(T):
     """A homogeneous transform with its translation in mm (rotation untouched).

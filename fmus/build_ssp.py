@@ -26,6 +26,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 sys.path.insert(0, ROOT)
 
+from cosim import tables  # noqa: E402
 from cosim.app.options import add_options, given, spec_of  # noqa: E402
 from cosim.errors import CosimError  # noqa: E402
 from cosim.exchange import ssp  # noqa: E402
@@ -89,21 +90,23 @@ def main(argv=None):
     p.add_argument("--out", required=True, help="path of the .ssp to write")
     p.add_argument("--system", choices=("stroke", "tripod"), default="stroke",
                    help="stroke: one leg's closed loop (default); tripod: the walking hexapod")
-    p.add_argument("--leg", default=os.path.join(HERE, "HexapodLeg.fmu"), help="leg FMU (default fmus/HexapodLeg.fmu)")
-    p.add_argument("--step", type=float, default=1e-3, help="communication step, s (default 0.001)")
+    p.add_argument("--leg", default=os.path.join(ROOT, tables.fmu("HexapodLeg").path),
+                   help=f"leg FMU (default {tables.fmu('HexapodLeg').path})")
+    p.add_argument("--step", type=float, default=tables.STEP, help=f"communication step, s (default {tables.STEP:g})")
     p.add_argument("--fmi", type=int, choices=(3, 2), default=3,
                    help="FMI version of the default FMUs: 3 (fmus/, default) or 2 (fmus/fmi2/)")
     speeds = [specs.format_value(specs.to_user(cls())["speed"]) for cls in (specs.SimulateSpec, specs.WalkSpec)]
     p.add_argument("--speed", type=float, default=None, help=f"foot speed (stroke, default {speeds[0]}) or body "
                    f"speed (tripod, default {speeds[1]}), mm/s")
     stroke_args = p.add_argument_group("stroke")
-    stroke_args.add_argument("--controller", default=os.path.join(HERE, "HexapodLegController.fmu"), help="controller FMU")
-    stroke_args.add_argument("--trajectory", default=os.path.join(HERE, "HexapodLegStrokeTrajectory.fmu"),
+    stroke_args.add_argument("--controller", default=os.path.join(ROOT, tables.fmu("HexapodLegController").path),
+                             help="controller FMU")
+    stroke_args.add_argument("--trajectory", default=os.path.join(ROOT, tables.fmu("HexapodLegStrokeTrajectory").path),
                              help="trajectory FMU")
     add_options(stroke_args, specs.SimulateSpec, only=STROKE_OPTIONS)
     walk_args = p.add_argument_group("tripod")
-    walk_args.add_argument("--gait-fmu", default=os.path.join(HERE, "HexapodLegGait.fmu"), help="gait FMU")
-    walk_args.add_argument("--closed-controller", default=os.path.join(HERE, "HexapodLegClosedController.fmu"),
+    walk_args.add_argument("--gait-fmu", default=os.path.join(ROOT, tables.fmu("HexapodLegGait").path), help="gait FMU")
+    walk_args.add_argument("--closed-controller", default=os.path.join(ROOT, tables.fmu("HexapodLegClosedController").path),
                            help="closed-loop controller FMU")
     add_options(walk_args, specs.WalkSpec, only=WALK_OPTIONS)
     walk_args.add_argument("--gain", type=float, default=ssp.CLOSED_CONTROLLER_DEFAULTS["K"],

@@ -13,7 +13,7 @@ import mujoco
 import numpy as np
 
 from cosim import tables
-from cosim.hexapod.dynamic_walk import READ
+from cosim.hexapod.robot_plant import READ
 from cosim.hexapod.urdf import link_inertials, urdf_text
 
 SERVO = {d.name: d.values for d in tables.SERVO}
@@ -71,7 +71,7 @@ def calibrated_impedance(robot, dyn_fmu, start_values, stiffness=tables.CONTACT.
 
 
 class MujocoPlant:
-    """The plant interface of :class:`cosim.hexapod.dynamic_walk.FMUPlant`, on MuJoCo."""
+    """The plant interface of :class:`cosim.hexapod.robot_plant.FMUPlant`, on MuJoCo."""
 
     def __init__(self, model, start_values):
         self.m, self.d = model, mujoco.MjData(model)

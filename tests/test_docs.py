@@ -411,6 +411,24 @@ def test_every_path_and_dotted_name_a_page_mentions_exists(path):
     assert not unresolved, f"{path.relative_to(ROOT)} names what cosim does not have: {unresolved}"
 
 
+def test_every_module_of_cosim_is_in_the_architecture_map():
+    """docs/architecture.md's module map names every module under cosim/, and no other (make generate writes it)."""
+    text = (DOCS / "architecture.md").read_text(encoding="utf-8")
+    mapped = re.findall(r"^\| `(cosim/[\w/]+\.py)` \|", text, re.M)
+    present = sorted(str(p.relative_to(ROOT)) for p in (ROOT / "cosim").rglob("*.py") if "__pycache__" not in p.parts)
+    assert sorted(mapped) == present, (sorted(set(present) - set(mapped)), sorted(set(mapped) - set(present)))
+
+
+def test_every_dotted_name_in_a_template_resolves():
+    """The Modelica templates and sources name Python objects in their descriptions (cosim.x.y): each must exist."""
+    files = sorted((ROOT / "modelica").rglob("*.mo")) + sorted((ROOT / "modelica").rglob("*.mo.in"))
+    assert files
+    for path in files:
+        names = set(DOTTED.findall(path.read_text(encoding="utf-8")))
+        unresolved = sorted(n for n in names if resolve(n.rstrip(".")) is None)
+        assert not unresolved, f"{path.relative_to(ROOT)} names what cosim does not have: {unresolved}"
+
+
 def test_the_name_check_can_fail():
     # The two checks above pass on a page whose names the patterns never saw.
     text = (DOCS / "usage.md").read_text(encoding="utf-8")

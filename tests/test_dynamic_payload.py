@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import FMU_PATHS, run_cli
-from cosim.hexapod import dynamic_walk, gait, payload
+from cosim.hexapod import dynamic_walk, gait, ground, payload, payload_criterion
 from cosim.hexapod.frames import body_transforms
 from cosim.hexapod.robot import load_robot
 from cosim.jobs import specs
@@ -24,7 +24,7 @@ def ground_normal(slope_x, slope_y):
 @pytest.mark.parametrize("slope", [(0.0, -0.3), (0.2, 0.0), (0.15, -0.25)])
 def test_the_plan_on_a_slope_puts_the_stance_feet_on_the_ground_and_the_body_above_it(slope):
     flat = gait.plan_walk(ROBOT, gait.GAITS["tripod"], gait.WalkCommand(cycles=1, yaw_rate=0.2), 1e-3)
-    plan = dynamic_walk.on_ground(flat, slope)
+    plan = ground.on_ground(flat, slope)
     n = ground_normal(*slope)
     # The ground plane passes through the world origin: a point p is on it when n . p = 0.
     on_plane = np.einsum("j,lkj->lk", n, plan.foot_world)
@@ -37,7 +37,7 @@ def test_the_plan_on_a_slope_puts_the_stance_feet_on_the_ground_and_the_body_abo
     # The pose's roll, pitch and yaw are its transform's; the legs' targets are the flat plan's.
     assert np.abs(body_transforms(plan.body) - plan.body_T).max() < 1e-12
     assert np.array_equal(plan.foot_leg, flat.foot_leg) and np.array_equal(plan.q0, flat.q0)
-    assert dynamic_walk.on_ground(flat, (0.0, 0.0)) is flat
+    assert ground.on_ground(flat, (0.0, 0.0)) is flat
 
 
 def test_up_the_hill_rises_along_the_walk_and_across_to_the_left():
@@ -99,7 +99,7 @@ def test_the_dynamic_searchs_limiting_joint_is_the_one_judged_on_the_steady_cycl
     # The dynamic rule judges the steady cycles only; the joint it names, its peak and the peak's time are the
     # largest share of stall over those rows of the walk at the mass found, recomputed here from its outputs.
     fmu = FMU_PATHS["HexapodRobotDynamic"]
-    criterion = dynamic_walk.PayloadCriterion()
+    criterion = payload_criterion.PayloadCriterion()
     command = gait.WalkCommand(cycles=3)
     walk_at = lambda m: dynamic_walk.walk_dynamic(ROBOT.with_body_mass(m), gait.GAITS["tripod"], command,  # noqa: E731
                                                   str(fmu))

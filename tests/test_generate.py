@@ -39,9 +39,9 @@ def test_committed_outputs_are_what_make_generate_writes(tmp_path):
     proc = run_generate("--out", tmp_path)
     assert proc.returncode == 0, proc.stderr
     written = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*") if p.is_file())
-    # The header, the FMU list, the docs page with the gait table, and one Modelica source per template.
+    # The header, the FMU list, the docs pages with the gait table and the module map, one Modelica source per template.
     templates = sorted(p.name[:-3] for p in (ROOT / "modelica" / "templates").glob("*.mo.in"))
-    assert written == sorted([generate.HEADER_OUT, generate.MAKE_OUT, generate.GAIT_DOC]
+    assert written == sorted([generate.HEADER_OUT, generate.LAYOUT_OUT, generate.MAKE_OUT, generate.GAIT_DOC, generate.MODULE_DOC]
                              + [f"{generate.MODELICA_OUT}/{t}" for t in templates])
     stale = [rel for rel in written if (tmp_path / rel).read_bytes() != (ROOT / rel).read_bytes()]
     assert stale == [], f"run 'make generate' and commit: {stale}"

@@ -178,7 +178,11 @@ def test_make_report_passes_the_lengths_through():
     proc = subprocess.run(["make", "-n", "-W", "fmus/HexapodLeg.fmu", "report", "L2=0.12"], cwd=ROOT,
                           capture_output=True, text=True)
     line = [x for x in proc.stdout.splitlines() if "-m cosim report" in x]
-    assert line and "--lengths 0.05 0.12 0.10" in line[0] and "--out reports" in line[0]
+    # The lengths not given are the study's (STUDY_L1, STUDY_L3 of fmus/fmus.mk, from cosim.leg.description).
+    from cosim.leg.description import STUDY_LEG
+
+    lengths = [float(x) for x in line[0].split("--lengths ")[1].split()[:3]] if line else []
+    assert lengths == [STUDY_LEG.lengths[0], 0.12, STUDY_LEG.lengths[2]] and "--out reports" in line[0]
     assert "--dynamic-fmu fmus/HexapodLegDynamic.fmu" in line[0]
     proc = subprocess.run(["make", "-n", "report"], cwd=ROOT, capture_output=True, text=True)
     assert "--lengths" not in proc.stdout

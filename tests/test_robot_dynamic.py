@@ -392,9 +392,9 @@ def test_up_a_slope_steeper_than_the_friction_cone_the_robot_slides_back(robot_f
     """20 deg up: tan 20 deg = 0.364. With mu 0.5 the feet hold and the robot climbs about as planned; with mu 0.3
     gravity along the slope beats friction on every foot and the robot slides back down, its advance along the
     plan's way negative, its stance feet far off their footholds."""
-    from cosim.hexapod import dynamic_walk, gait
+    from cosim.hexapod import dynamic_walk, gait, ground
 
-    ground = dynamic_walk.Ground(mu=mu, slope=(0.0, -np.radians(20.0)))
+    ground = ground.Ground(mu=mu, slope=(0.0, -np.radians(20.0)))
     res = dynamic_walk.walk_dynamic(ROBOT, gait.GAITS["tripod"], gait.WalkCommand(cycles=2), robot_fmu,
                                     ground=ground)
     d = res.summary()["dynamic"]
@@ -413,10 +413,10 @@ def test_on_stiff_grippy_ground_the_dynamic_walk_approaches_the_quasi_static_one
     """Ten times the contact stiffness, mu 1.5: the body follows the plan within 1 mm and 0.1 deg, and away
     from the load swaps the servo torques are the quasi-static walk's (the kinematic walk with the dynamic leg
     FMU, vertical-only foot forces) but for the small horizontal forces the stuck stance feet share."""
-    from cosim.hexapod import dynamic_walk, gait, walk
+    from cosim.hexapod import dynamic_walk, gait, ground, walk
 
     tripod, command = gait.GAITS["tripod"], gait.WalkCommand(cycles=2)
-    ground = dynamic_walk.Ground(mu=1.5, stiffness=10 * tables.CONTACT.stiffness)
+    ground = ground.Ground(mu=1.5, stiffness=10 * tables.CONTACT.stiffness)
     dyn = dynamic_walk.walk_dynamic(ROBOT, tripod, command, robot_fmu, ground=ground)
     qs = walk.walk(ROBOT, tripod, command, dyn_fmu, engine="compiled")
     assert np.array_equal(dyn.time, qs.time)
@@ -447,7 +447,7 @@ def test_a_dynamic_payload_walks_at_least_three_cycles(tmp_path):
 
 
 def test_longest_run_counts_samples():
-    from cosim.hexapod.dynamic_walk import longest_run
+    from cosim.hexapod.dynamic_results import longest_run
 
     assert longest_run([]) == 0 and longest_run([False, False]) == 0
     assert longest_run([True, False, True, True, True, False, True, True]) == 3
@@ -570,9 +570,9 @@ def test_every_fmu_names_an_integrator_build_fmu_accepts():
 
 
 def test_the_loops_leg_kinematics_are_the_dh_chains():
-    from cosim.hexapod.dynamic_walk import feet_in_leg_frames, leg_frame_origins
     from cosim.leg import kinematics
     from cosim.leg.description import STUDY_LEG
+    from cosim.leg.kinematics import feet_in_leg_frames, leg_frame_origins
 
     rng = np.random.default_rng(7)
     Q = rng.uniform(-2.5, 2.5, (40, 3))
@@ -587,7 +587,7 @@ class IntegratingPlant:
     """A stand-in robot: the joints integrate their commands, the body stands still at its start pose."""
 
     def __init__(self, start):
-        from cosim.hexapod.dynamic_walk import READ
+        from cosim.hexapod.robot_plant import READ
 
         self.col = {n: k for k, n in enumerate(READ)}
         self.y = np.zeros(len(READ))
@@ -641,6 +641,9 @@ def _reports_close(a, b):
     """The controllers' reports of two walks equal but for the last digit of C's hypot (sigma_min)."""
     assert len(a) == len(b)
     for ra, rb in zip(a, b):
+        if ra is None or rb is None:  # a law without a report (the open one)
+            assert ra is rb is None
+            continue
         assert ra.keys() == rb.keys()
         for key, value in ra.items():
             assert value == (pytest.approx(rb[key], rel=1e-14, abs=0) if isinstance(value, float) else rb[key]), key
@@ -649,14 +652,16 @@ def _reports_close(a, b):
 @pytest.mark.parametrize("setting", [
     {},
     {"payload_kg": 0.6, "payload_at": (0.03, -0.02, 0.04), "slope": (np.radians(4.0), np.radians(-6.0))},
-], ids=["tripod", "payload-slope"])
+    {"controller": "open"},
+], ids=["tripod", "payload-slope", "open-law"])
 def test_the_compiled_loop_walks_as_the_python_loop(robot_fmu, setting):
     """The whole loop in C (cosim/engine/native/robot_loop.c) against walk_dynamic's Python loop on the real FMU.
 
     The Python loop is numpy and the Python laws (cosim.control); the C loop its own arithmetic: the FMU's
-    outputs, the commands, the shifted targets and the posture corrections agree bit for bit.
+    outputs, the commands, the shifted targets and the posture corrections agree bit for bit, with the closed
+    law and with the open one (the loop takes any law of cosim.tables.LAWS, its state carried per leg).
     """
-    from cosim.hexapod import dynamic_walk, gait
+    from cosim.hexapod import dynamic_walk, gait, ground
 
     class Bar:
         """A progress display: the steps done, as the loops report them."""
@@ -671,7 +676,7 @@ def test_the_compiled_loop_walks_as_the_python_loop(robot_fmu, setting):
             bars.append(self)
 
     setting, bars = dict(setting), []
-    ground = dynamic_walk.Ground(slope=setting.pop("slope", (0.0, 0.0)))
+    ground = ground.Ground(slope=setting.pop("slope", (0.0, 0.0)))
     runs = {engine: dynamic_walk.walk_dynamic(ROBOT, gait.GAITS["tripod"], gait.WalkCommand(cycles=1), robot_fmu,
                                               settle=0.05, engine=engine, ground=ground, progress=Bar, **setting)
             for engine in ("compiled", "python")}

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from conftest import FMU_PATHS, built
-from cosim.hexapod import dynamic_walk, gait
+from cosim.hexapod import dynamic_walk, gait, robot_plant
 from cosim.hexapod.gait import plan_walk
 from cosim.hexapod.robot import load_robot
 
@@ -29,20 +29,20 @@ def robot_fmu():
 @pytest.fixture(scope="module")
 def mujoco_model(dyn_fmu):
     plan = plan_walk(ROBOT, TRIPOD, gait.WalkCommand(), 1e-3)
-    impedance = mujoco_robot.calibrated_impedance(ROBOT, dyn_fmu, dynamic_walk.robot_start_values(ROBOT, plan))
+    impedance = mujoco_robot.calibrated_impedance(ROBOT, dyn_fmu, robot_plant.robot_start_values(ROBOT, plan))
     return mujoco_robot.build_model(ROBOT, dyn_fmu, impedance=impedance)
 
 
 def stand(plant_factory, seconds=1.5):
     plan = plan_walk(ROBOT, TRIPOD, gait.WalkCommand(), 1e-3)
-    with plant_factory(dynamic_walk.robot_start_values(ROBOT, plan)) as plant:
+    with plant_factory(robot_plant.robot_start_values(ROBOT, plan)) as plant:
         for k in range(round(seconds / 1e-3)):
             plant.step(k * 1e-3, 1e-3)
-        return dict(zip(dynamic_walk.READ, plant.read()))
+        return dict(zip(robot_plant.READ, plant.read()))
 
 
 def test_standing_forces_per_foot_agree_within_one_percent(robot_fmu, mujoco_model):
-    ours = stand(lambda sv: dynamic_walk.FMUPlant(robot_fmu, sv))
+    ours = stand(lambda sv: robot_plant.FMUPlant(robot_fmu, sv))
     theirs = stand(lambda sv: mujoco_robot.MujocoPlant(mujoco_model, sv))
     f_ours = np.array([ours[f"leg{i}_f_z"] for i in range(1, 7)])
     f_theirs = np.array([theirs[f"leg{i}_f_z"] for i in range(1, 7)])

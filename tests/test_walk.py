@@ -217,3 +217,15 @@ def test_never_fewer_feet_down_than_the_gait_keeps(name, feet):
     for h in (1e-3, 2e-3, 5e-4):
         plan = plan_walk(ROBOT, GAITS[name], WalkCommand(cycles=3.0), h)
         assert plan.stance.sum(axis=1).min() == feet, (name, h)
+
+
+def test_the_robot_files_leg_masses_are_the_dynamic_legs_bodies():
+    """default.toml's [leg_mass] links (for a kinematic leg FMU) are the dynamic leg's default link masses from
+    cosim.tables.BODY: each link's tube (mass per length times its length) and the body at its far end."""
+    from cosim import tables
+    from cosim.hexapod.robot import load_robot
+    from cosim.leg.description import STUDY_LEG
+
+    body = {d.name: d.values for d in tables.BODY}
+    expected = [rho * L + m for rho, L, m in zip(body["rho"], STUDY_LEG.lengths, body["m_end"])]
+    assert load_robot(None).leg_link_masses == pytest.approx(expected, rel=0, abs=1e-12)

@@ -4,7 +4,9 @@ The master (:mod:`cosim.engine.master`) calls, for every leg instance it steps:
 
 1. ``reset(n_calls)`` once before the run, with the number of calls the run
    will make (one per communication point), so a log is sized once;
-2. ``controller(t, q, x, x_d, xdot_d)`` once per communication point;
+2. ``controller(t, q, x, x_d, xdot_d)`` once per communication point (or, in
+   the compiled loop, its law in C, and then ``record(t, diagnostics)`` of
+   those calls, and ``stopped_error`` where the law stopped the run);
 3. ``report(error, applied)`` and ``signals()`` once after the run.
 
 and reads two attributes before it: ``step`` (the communication step the
@@ -38,6 +40,9 @@ class Controller:
     name = "controller"
     step = None
     joint_limits = None
+    #: The compiled law this class is (a name of cosim.tables.LAWS), with ``native_params()`` its vector; None:
+    #: Python only. Read from the class itself, not a base: a subclass may change the law.
+    law = None
 
     def __call__(self, t, q, x, x_d, xdot_d):
         """Joint speed commands (rad/s, shape (3,)) for one communication point.
@@ -79,6 +84,19 @@ class Controller:
     def signals(self):
         """Per-call signals for results.csv: name -> 1D array, shape (calls,); empty by default."""
         return {}
+
+    def record(self, t, diagnostics):
+        """Log calls the compiled loop made for this controller: times ``t`` (s, shape (m,)) and the law's
+        ``diagnostics`` (shape (m, 5)); nothing by default.
+        """
+
+    def stopped_error(self, t, q, value):
+        """The exception of a run the compiled law stopped at time ``t`` (s), angles ``q`` (rad), with its
+        ``diag[0]`` ``value``: what the Python law would have raised there.
+        """
+        from cosim.errors import SingularityError
+
+        return SingularityError(f"the {self.name} law stopped the run at t = {t:.3f} s (diagnostic {value:.3g})")
 
 
 class CallableController(Controller):

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -37,9 +38,16 @@ class OpenParams:
     lengths: tuple = STUDY_LEG.lengths
     singular_tol: float = tables.OPEN.singular_tol
 
+    #: The compiled law (cosim.tables.LAWS).
+    law: ClassVar[str] = "open"
+
     def __post_init__(self):
         object.__setattr__(self, "lengths", lengths_of(self.lengths))
         object.__setattr__(self, "singular_tol", float(self.singular_tol))
+
+    def native_params(self):
+        """The parameters as the compiled law reads them: shape (4,), :data:`cosim.tables.OPEN_LAYOUT`."""
+        return np.array(tables.OPEN_LAYOUT.pack(lengths=self.lengths, singular_tol=self.singular_tol))
 
     @property
     def det_scale(self):
@@ -99,6 +107,7 @@ class InverseJacobianController(Controller):
     """
 
     name = "open"
+    law = "open"
 
     def __init__(self, leg=STUDY_LEG, singular_tol=tables.OPEN.singular_tol):
         self.leg = checked_leg(leg)
@@ -109,6 +118,16 @@ class InverseJacobianController(Controller):
     def reset(self, n_calls=None):
         """Forget the previous run's determinant sign (``n_calls`` is unused: nothing is logged)."""
         self._last_det_sign = 0.0
+
+    def native_params(self):
+        """The compiled law's parameter vector (:meth:`OpenParams.native_params`)."""
+        return self.params.native_params()
+
+    def stopped_error(self, t, q, value):
+        """The :class:`SingularityError` the Python law raises at a singular configuration (``value``: the
+        normalised det J_v).
+        """
+        return singular_error(t, q, value, self.singular_tol)
 
     def normalised_det(self, q):
         """Det J_v / (L2 L3 (L1 + L2 + L3)), dimensionless, at joint angles ``q`` (rad)."""

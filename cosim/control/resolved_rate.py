@@ -46,6 +46,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -133,6 +134,13 @@ class ClosedParams:
         set_(self, "lambda_max", float(self.lambda_max))
         set_(self, "lower", tuple(lo for lo, _ in self.joint_limits))
         set_(self, "upper", tuple(hi for _, hi in self.joint_limits))
+
+    #: The compiled law (cosim.tables.LAWS).
+    law: ClassVar[str] = "closed"
+
+    def native_params(self):
+        """The parameters as the compiled law reads them (:meth:`vector`)."""
+        return self.vector()
 
     def vector(self):
         """The parameters as one float vector, in the order the compiled law reads them.
@@ -318,6 +326,7 @@ class ResolvedRateController(Controller):
     """
 
     name = "closed"
+    law = "closed"
 
     def __init__(self, leg=STUDY_LEG, gain=DEFAULT_GAIN, step=tables.CLOSED.step, speed_limit=DEFAULT_SPEED_LIMIT,
                  sigma_0=tables.CLOSED.sigma_0, lambda_max=tables.CLOSED.lambda_max):
@@ -331,6 +340,10 @@ class ResolvedRateController(Controller):
         self.sigma_0 = p.sigma_0
         self.lambda_max = p.lambda_max
         self.reset()
+
+    def native_params(self):
+        """The compiled law's parameter vector (:meth:`ClosedParams.vector`)."""
+        return self.params.vector()
 
     def reset(self, n_calls=None):
         """Forget the log of a previous run; ``n_calls`` (optional) is how many calls the next run makes.

@@ -45,6 +45,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cosim import tables
 from cosim.engine.results import jsonable
 from cosim.errors import ConfigError
 from cosim.leg import kinematics
@@ -56,7 +57,7 @@ SPEC = {"crossover_hz": 4.0, "phase_margin_deg": 60.0, "gain_margin_db": 10.0}
 #: States a dynamic leg FMU trims (servo integrators) to hold still (zero joint accelerations).
 TRIM = (("hip_servo.tau_i", "knee_servo.tau_i", "ankle_servo.tau_i"), ("hip.w", "knee.w", "ankle.w"))
 
-DEFAULT_DYNAMIC_FMU = "fmus/HexapodLegDynamic.fmu"
+DEFAULT_DYNAMIC_FMU = tables.fmu("HexapodLegDynamic").path
 
 
 @dataclass
@@ -287,7 +288,7 @@ def _gain_at(L1, f_hz):
     return np.abs(np.diag(H)), H
 
 
-def design_gain(fmu_path=DEFAULT_DYNAMIC_FMU, step=1e-3, crossover_hz=SPEC["crossover_hz"],
+def design_gain(fmu_path=DEFAULT_DYNAMIC_FMU, step=tables.STEP, crossover_hz=SPEC["crossover_hz"],
                 phase_margin_deg=SPEC["phase_margin_deg"], gain_margin_db=SPEC["gain_margin_db"],
                 delay_steps=0, leg=None):
     """Choose K for a crossover of ``crossover_hz`` with the stated margins.
@@ -466,7 +467,7 @@ def compare_step(design, axis=0, amplitude=1e-3, duration=0.5, fmu_path=None):
     }
 
 
-def run_design(fmu_path=DEFAULT_DYNAMIC_FMU, out_dir="reports/design", step=1e-3, spec=None, axis=0,
+def run_design(fmu_path=DEFAULT_DYNAMIC_FMU, out_dir="reports/design", step=tables.STEP, spec=None, axis=0,
                amplitude=1e-3, duration=0.5, plot=True, delay_steps=0):
     """Design K, check it on a co-simulated step, and write figures and design.json to ``out_dir``.
 

@@ -60,30 +60,54 @@ from cosim.leg.trajectory import PathKernels
 
 #: The C sources, in cosim/engine/native/, in the order they are compiled (the headers first: hashed, not compiled).
 NATIVE_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "native")
-#: cosim_layout.h is generated from cosim.tables by `make generate` (the parameter vectors' layout).
+#: cosim_layout.h and cosim_layout.c are generated from cosim.tables by `make generate` (the laws, the codes,
+#: the structs and their layout check).
 HEADERS = ("cosim_native.h", "cosim_layout.h", "robot_loop.h")
-SOURCES = ("controllers.c", "loop.c", "kinematics.c", "robot_loop.c")
+SOURCES = ("controllers.c", "cosim_layout.c", "loop.c", "kinematics.c", "robot_loop.c")
 #: Compiler flags. -ffp-contract=off: no fused multiply-add, so the C arithmetic is Python's.
 CFLAGS = ("-O2", "-shared", "-fPIC", "-ffp-contract=off", "-std=c99", "-Wall")
-#: Must equal COSIM_ABI_VERSION in cosim_native.h (the structs below mirror it).
-ABI_VERSION = 1
+#: Must equal COSIM_ABI_VERSION in cosim_native.h (the functions' signatures; the structs are checked member by
+#: member at load).
+ABI_VERSION = 2
 
 #: Names of the closed controller's diagnostics, the columns of D (SI; limit_blocked is a count).
 CLOSED_DIAGNOSTICS = tables.CLOSED_DIAGNOSTICS
 #: The open controller's diagnostics: D[:, 0] is the normalised det J_v, the rest (0, 1, 0, 0).
 OPEN_DIAGNOSTICS = tables.OPEN_DIAGNOSTICS
 #: Number of diagnostics per command (the columns of :attr:`Instance.D`).
-N_DIAG = len(CLOSED_DIAGNOSTICS)
+N_DIAG = tables.N_DIAG
 #: Length of the parameter vectors (cosim.tables.CLOSED_LAYOUT, OPEN_LAYOUT).
 N_CLOSED_PARAMS = tables.CLOSED_LAYOUT.size
 N_OPEN_PARAMS = tables.OPEN_LAYOUT.size
-KINDS = {"open": 0, "closed": 1}
+#: The compiled laws' C kinds, by name: their index in :data:`cosim.tables.LAWS`.
+KINDS = {entry.name: k for k, entry in enumerate(tables.LAWS)}
 
-# Loop status codes (cosim_native.h) and FMI functions by code.
-OK, FMI_ERROR, TERMINATE, NON_FINITE, SINGULAR, BAD_PLAN = range(6)
-STATUS_NAMES = ("ok", "fmi_error", "terminate", "non_finite", "singular", "bad_plan")
-FUNCTIONS = (None, "fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep")
+# Loop status codes and FMI functions by code (cosim.tables.LOOP_STATUSES, LOOP_FUNCTIONS; cosim_layout.h).
+STATUS_NAMES = tuple(name for name, _ in tables.LOOP_STATUSES)
+OK, FMI_ERROR, TERMINATE, NON_FINITE, SINGULAR, BAD_PLAN = (STATUS_NAMES.index(n) for n in (
+    "ok", "fmi_error", "terminate", "non_finite", "singular", "bad_plan"))
+FUNCTIONS = tables.LOOP_FUNCTIONS
 FMI_STATUS = ("fmi3OK", "fmi3Warning", "fmi3Discard", "fmi3Error", "fmi3Fatal")
+
+#: The ctypes of each member type of cosim.tables.MEMBER_TYPES (pointers to functions and instances as void *).
+_CTYPES = {"instance": ctypes.c_void_p, "get": ctypes.c_void_p, "set": ctypes.c_void_p, "do_step": ctypes.c_void_p,
+           "refs": ctypes.POINTER(ctypes.c_uint32), "int": ctypes.c_int64, "real": ctypes.c_double,
+           "reals_in": ctypes.POINTER(ctypes.c_double), "reals": ctypes.POINTER(ctypes.c_double),
+           "ints_in": ctypes.POINTER(ctypes.c_int64)}
+
+
+def c_structure(name):
+    """The ctypes.Structure of the struct ``name`` of :data:`cosim.tables.STRUCTS` (its C twin: cosim_layout.h)."""
+    struct = next(s for s in tables.STRUCTS if s.name == name)
+    fields = [(m.name, _CTYPES[m.ctype] * m.count if m.count else _CTYPES[m.ctype]) for m in struct.members]
+    return type(name, (ctypes.Structure,), {"_fields_": fields, "__doc__": f"Mirror of {name} ({struct.description})."})
+
+
+#: The structs the loops share with Python (checked against the library's own layout at load).
+CStatus = c_structure("cosim_status")
+CInstance = c_structure("cosim_instance")
+CRobot = c_structure("cosim_robot")
+_STRUCTURES = (CStatus, CInstance, CRobot)
 
 
 class NativeError(CosimError):
@@ -209,13 +233,16 @@ def _load(path):
     if lib.cosim_abi_version() != ABI_VERSION:
         raise NativeError(f"the compiled engine {path} has ABI {lib.cosim_abi_version()}, not {ABI_VERSION}; "
                           "delete it to rebuild")
+    check_layout(lib, path)
     d3 = ctypes.POINTER(ctypes.c_double)
     lib.cosim_closed_command.argtypes = [d3, d3, d3, d3, d3, d3, d3]
     lib.cosim_closed_command.restype = None
     lib.cosim_open_command.argtypes = [d3, d3, d3, d3, d3, d3]
     lib.cosim_open_command.restype = ctypes.c_int
+    lib.cosim_law.argtypes = [ctypes.c_int64, d3, d3, d3, d3, d3, d3, d3, d3]
+    lib.cosim_law.restype = ctypes.c_int
     lib.cosim_run.argtypes = [ctypes.c_int64, ctypes.c_int64, ctypes.c_int64, ctypes.c_double,
-                              ctypes.POINTER(_CInstance), ctypes.c_int64, ctypes.POINTER(_CStatus)]
+                              ctypes.POINTER(CInstance), ctypes.c_int64, ctypes.POINTER(CStatus)]
     lib.cosim_run.restype = ctypes.c_int64
     i64 = ctypes.c_int64
     lib.cosim_ik_branches.argtypes = [d3, i64, i64, d3, i64, d3]
@@ -225,6 +252,19 @@ def _load(path):
     lib.cosim_leg_mass_moment.argtypes = [d3, i64, i64, d3, d3, d3, d3, d3]
     lib.cosim_leg_mass_moment.restype = None
     return lib
+
+
+def check_layout(lib, path="the compiled engine"):
+    """NativeError unless the library's structs (``cosim_struct_layout``) are the ctypes ones, member by member."""
+    lib.cosim_struct_layout.argtypes = [ctypes.c_int64, ctypes.POINTER(ctypes.c_int64)]
+    lib.cosim_struct_layout.restype = ctypes.c_int64
+    for which, (struct, mirror) in enumerate(zip(tables.STRUCTS, _STRUCTURES)):
+        offsets = (ctypes.c_int64 * len(struct.members))()
+        size = lib.cosim_struct_layout(which, offsets)
+        ours = [getattr(mirror, m.name).offset for m in struct.members]
+        if size != ctypes.sizeof(mirror) or list(offsets) != ours:
+            raise NativeError(f"{path}: the struct {struct.name} is laid out otherwise than cosim.tables.STRUCTS says "
+                              "(make generate, then delete the library to rebuild)")
 
 
 _last = []  # the library load() returned last
@@ -304,30 +344,28 @@ def open_params(lengths, singular_tol):
 
 
 def controller_spec(controller):
-    """(kind, params vector) of a controller the compiled loop can run, or NativeError.
+    """(law, params vector) of a controller the compiled loops can run, or NativeError.
 
     Parameters
     ----------
-    controller : ResolvedRateController, InverseJacobianController, ClosedParams or OpenParams
-        Exactly these classes (a subclass may change the law, so it runs on the Python path).
+    controller : Controller or its parameters
+        An object whose own class (not a base class) names a compiled law, ``law`` (a name of
+        :data:`cosim.tables.LAWS`), and gives its vector, ``native_params()``: ResolvedRateController,
+        InverseJacobianController, ClosedParams, OpenParams, or a law added by the recipe. A subclass that
+        does not name its law again may change it, so it runs on the Python path.
 
     Returns
     -------
-    kind : str
-        ``"closed"`` or ``"open"``.
+    law : str
+        A name of :data:`KINDS`.
     params : 1D array
-        :func:`closed_params` (18) or :func:`open_params` (4).
+        Its parameter vector (:func:`closed_params`, :func:`open_params`, ...), of the law's layout's size.
     """
-    from cosim.control import ClosedParams, InverseJacobianController, OpenParams, ResolvedRateController
-
-    p = controller.params if type(controller) in (ResolvedRateController, InverseJacobianController) else controller
-    if type(p) is ClosedParams:
-        return "closed", closed_params(p.lengths, p.gain, p.step, p.speed_limit, p.joint_limits, p.sigma_0,
-                                       p.lambda_max)
-    if type(p) is OpenParams:
-        return "open", open_params(p.lengths, p.singular_tol)
-    name = getattr(controller, "name", type(controller).__name__)
-    raise NativeError(f"the controller {name!r} has no compiled version; it runs on the Python path")
+    law = vars(type(controller)).get("law")
+    if law is None or law not in KINDS:
+        name = getattr(controller, "name", type(controller).__name__)
+        raise NativeError(f"the controller {name!r} has no compiled version; it runs on the Python path")
+    return law, _vec(controller.native_params(), tables.law(law).layout.size, f"{law} params")
 
 
 def _vec(a, n, what):
@@ -506,29 +544,6 @@ def leg_mass_moment(Q, leg, rc, masses, mount, acc):
 
 # -- the loop -------------------------------------------------------------------------------
 
-class _CInstance(ctypes.Structure):
-    _fields_ = [
-        ("instance", ctypes.c_void_p), ("get", ctypes.c_void_p), ("set", ctypes.c_void_p),
-        ("do_step", ctypes.c_void_p),
-        ("out_refs", ctypes.POINTER(ctypes.c_uint32)), ("in_refs", ctypes.POINTER(ctypes.c_uint32)),
-        ("n_out", ctypes.c_int64), ("n_sched", ctypes.c_int64), ("kind", ctypes.c_int64),
-        ("params", ctypes.POINTER(ctypes.c_double)),
-        ("p_des", ctypes.POINTER(ctypes.c_double)), ("p_stride", ctypes.c_int64),
-        ("v_des", ctypes.POINTER(ctypes.c_double)), ("v_stride", ctypes.c_int64),
-        ("S", ctypes.POINTER(ctypes.c_double)), ("s_stride", ctypes.c_int64),
-        ("Y", ctypes.POINTER(ctypes.c_double)), ("y_stride", ctypes.c_int64),
-        ("U", ctypes.POINTER(ctypes.c_double)), ("u_stride", ctypes.c_int64),
-        ("D", ctypes.POINTER(ctypes.c_double)), ("d_stride", ctypes.c_int64),
-        ("det_sign", ctypes.c_double),
-        ("in_buffer", ctypes.POINTER(ctypes.c_double)),
-    ]
-
-
-class _CStatus(ctypes.Structure):
-    _fields_ = [("code", ctypes.c_int64), ("instance", ctypes.c_int64), ("k", ctypes.c_int64),
-                ("function", ctypes.c_int64), ("fmi_status", ctypes.c_int64), ("value", ctypes.c_double)]
-
-
 @dataclass
 class Instance:
     """One FMU instance of a compiled run, with its controller and its (caller-allocated) arrays.
@@ -548,9 +563,9 @@ class Instance:
     cmd_refs : sequence of 3 int
         Value references of the joint speed commands (rad/s).
     kind : str
-        ``"closed"`` or ``"open"``.
+        The law, a name of :data:`KINDS` (``"closed"``, ``"open"``, ...).
     params : 1D array_like
-        :func:`closed_params` (18) or :func:`open_params` (4).
+        The law's parameter vector (:func:`controller_spec`; its layout in :data:`cosim.tables.LAWS`).
     p_des, v_des : 2D array, shape (n+1, 3)
         Desired foot position (m) and velocity (m/s) at t_k.
     Y : 2D array, shape (n+1, m), written
@@ -563,8 +578,9 @@ class Instance:
         Value references of further inputs set with the commands (e.g. foot forces).
     S : 2D array, shape (n, s) or (n+1, s), optional
         Their values over step k (row k is written before the step from t_k).
-    det_sign : float
-        Open controller: the sign of det J_v at the previous call (0: none); updated by the run.
+    state : sequence of float
+        The law's state at the first call (:data:`cosim.tables.LAW_STATE` floats; the open law's the sign of
+        det J_v at the previous call, 0 for none); updated by the run.
     """
 
     slave: object
@@ -579,7 +595,7 @@ class Instance:
     D: np.ndarray
     sched_refs: Sequence[int] = ()
     S: np.ndarray | None = None
-    det_sign: float = 0.0
+    state: Sequence[float] = (0.0,) * tables.LAW_STATE
 
 
 @dataclass
@@ -682,7 +698,7 @@ def _c_instance(inst, n, keep):
     kind = KINDS.get(inst.kind)
     if kind is None:
         raise NativeError(f"controller kind must be one of {', '.join(KINDS)}, got {inst.kind!r}")
-    params = _vec(inst.params, N_CLOSED_PARAMS if kind else N_OPEN_PARAMS, f"{inst.kind} params")
+    params = _vec(inst.params, tables.LAWS[kind].layout.size, f"{inst.kind} params")
     out_refs = (ctypes.c_uint32 * len(inst.out_refs))(*inst.out_refs)
     if len(inst.cmd_refs) != 3:
         raise NativeError(f"cmd_refs must be 3 value references, got {len(inst.cmd_refs)}")
@@ -692,7 +708,7 @@ def _c_instance(inst, n, keep):
     m = len(inst.out_refs)
     if m < 6:
         raise NativeError(f"out_refs must list at least 6 outputs (q, then the foot), got {m}")
-    c = _CInstance()
+    c = CInstance()
     c.instance = ctypes.cast(inst.slave.component, ctypes.c_void_p).value
     c.get, c.set, c.do_step = (_function(inst.slave, f) for f in ("fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep"))
     c.out_refs, c.in_refs, c.in_buffer = out_refs, in_refs, buffer
@@ -707,7 +723,8 @@ def _c_instance(inst, n, keep):
         if inst.S is None:
             raise NativeError("sched_refs given without S")
         c.S, c.s_stride = _rows(inst.S, n, len(sched), "S")
-    c.det_sign = float(inst.det_sign)
+    state = _vec(inst.state, tables.LAW_STATE, "state")
+    c.state[:] = state.tolist()
     keep.extend([params, out_refs, in_refs, buffer, inst])
     return c
 
@@ -740,8 +757,8 @@ def run_loop(plan, update: Callable[[int], None] | None = None, chunk=65536):
     if n < 1 or not (h > 0.0 and np.isfinite(h)):
         raise NativeError(f"a compiled run needs n_steps >= 1 and a positive step, got {n}, {h!r}")
     keep = []
-    structs = (_CInstance * len(plan.instances))(*(_c_instance(i, n, keep) for i in plan.instances))
-    status = _CStatus()
+    structs = (CInstance * len(plan.instances))(*(_c_instance(i, n, keep) for i in plan.instances))
+    status = CStatus()
     k = 0
     while k <= n:
         end = min(k + int(chunk), n + 1)
@@ -752,7 +769,7 @@ def run_loop(plan, update: Callable[[int], None] | None = None, chunk=65536):
         if update is not None:
             update(k)
     for inst, c in zip(plan.instances, structs):
-        inst.det_sign = c.det_sign
+        inst.state = tuple(c.state)
     function = FUNCTIONS[status.function] if 0 <= status.function < len(FUNCTIONS) else None
     return Outcome(STATUS_NAMES[status.code], int(status.instance), int(status.k), function,
                    int(status.fmi_status), float(status.value))
@@ -870,8 +887,7 @@ def run_channels(time, step, channels, progress=None, note=note_once):
     # Calls completed for every instance: all points on success, those before point k otherwise.
     done = n + 1 if outcome.ok else outcome.k
     for ch, inst in zip(channels, instances):
-        if inst.kind == "closed":
-            ch.controller.record(time[:done], inst.D[:done])
+        ch.controller.record(time[:done], inst.D[:done])
     if not outcome.ok:
         raise _channel_error(outcome, time, channels, instances)
     return True
@@ -883,11 +899,64 @@ def _channel_error(outcome, time, channels, instances):
     name = ch.fmu.instance_name
     k = outcome.k
     if outcome.status == "singular":
-        from cosim.control.open_loop import singular_error
-
-        return singular_error(float(time[k]), inst.Y[k, 0:3], outcome.value, ch.controller.singular_tol)
+        return ch.controller.stopped_error(float(time[k]), inst.Y[k, 0:3], outcome.value)
     error = status_error(outcome.status, ch.fmu, ch.outputs, inst.Y[k], float(time[k]), outcome.function,
                          outcome.fmi_status, outcome.value)
     if error is not None:
         return error
     return NativeError(f"the compiled loop rejected the plan of instance {name!r} ({outcome.status})")
+
+
+class NativeLaws:
+    """The legs' law in C (the same arithmetic as the Python law), for a loop in Python (the dynamic walk's).
+
+    One ctypes call per leg on preallocated rows, with no per-call conversion: the Python law's scalar
+    arithmetic was most of the dynamic walk's loop. Built by :meth:`of`, which says None when the
+    controllers are not all one compiled law or no C compiler is at hand (the loop then calls them).
+
+    Attributes
+    ----------
+    law : str
+        The legs' law (a name of :data:`KINDS`).
+    params : 2D array, shape (legs, the law's vector)
+    diag : 2D array, shape (legs, N_DIAG)
+        The last call's diagnostics.
+    state : 2D array, shape (legs, :data:`cosim.tables.LAW_STATE`)
+        The law's state, carried from call to call.
+    """
+
+    def __init__(self, law, params):
+        lib = load()
+        self.law = law
+        self.params = np.ascontiguousarray(params, dtype=float)
+        n = len(self.params)
+        self.q, self.x, self.x_d, self.v_d, self.qdot = (np.zeros((n, 3)) for _ in range(5))
+        self.diag = np.zeros((n, N_DIAG))
+        self.state = np.zeros((n, tables.LAW_STATE))
+        self.stopped = np.zeros(n, dtype=np.int64)
+        arrays = (self.q, self.x, self.x_d, self.v_d, self.params, self.state, self.qdot, self.diag)
+        pointers = [[ctypes.cast(a.ctypes.data + i * a.strides[0], ctypes.POINTER(ctypes.c_double))
+                     for a in arrays] for i in range(n)]
+        self._calls = [functools.partial(lib.cosim_law, KINDS[law], *row) for row in pointers]
+
+    @classmethod
+    def of(cls, controllers):
+        """The compiled law of ``controllers`` (all one law), or None when they must run in Python."""
+        try:
+            specs = [controller_spec(c) for c in controllers]
+            if len({law for law, _ in specs}) != 1:
+                return None
+            return cls(specs[0][0], [p for _, p in specs])
+        except NativeError:
+            return None
+
+    def __call__(self, q, x, x_d, v_d):
+        """Joint speeds (n, 3) for the legs' angles, feet, targets and target velocities (n, 3 each).
+
+        The diagnostics are left in :attr:`diag` (n, 5), the law's per leg (:data:`cosim.tables.LAWS`); a leg
+        whose law stops the run (the open law at a singular configuration) is marked in :attr:`stopped`.
+        """
+        self.q[:], self.x[:], self.x_d[:], self.v_d[:] = q, x, x_d, v_d
+        for i, call in enumerate(self._calls):
+            self.stopped[i] = call()
+        return self.qdot.copy()

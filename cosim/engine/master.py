@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cosim import tables
 from cosim.control import CONTROLLERS, CallableController, Controller
 from cosim.engine import limits
 from cosim.engine.results import CSV_COLUMNS, JOINT_COLUMNS, Results, file_sha256
@@ -281,7 +282,7 @@ def opened(fmu_path, start_values, instance_name="leg", pool=None):
         yield fmu
 
 
-def simulate(fmu_path, make_trajectory, step=1e-3, duration=None, q0=None,
+def simulate(fmu_path, make_trajectory, step=tables.STEP, duration=None, q0=None,
              controller=None, progress=None, start_values=None, leg=None, pool=None, engine="python"):
     """Run one co-simulation of the leg FMU following a desired foot path.
 

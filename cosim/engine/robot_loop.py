@@ -1,9 +1,10 @@
-"""The dynamic robot walk's stepping loop in C: one robot FMU, six closed leg laws, the posture loop.
+"""The dynamic robot walk's stepping loop in C: one robot FMU, six legs' law, the posture loop.
 
 :func:`cosim.hexapod.dynamic_walk.walk_dynamic` runs it for ``engine="compiled"`` on the robot FMU
 (``cosim/engine/native/robot_loop.c``, in the library :mod:`cosim.engine.compiled` builds): per step the
-FMU's outputs are read, the posture loop updated, the feet computed from the joint angles, the six closed
-laws evaluated and the commands written before the FMU's step, all with no Python per step. The Python
+FMU's outputs are read, the posture loop updated, the feet computed from the joint angles, the six legs'
+law (any compiled law of :data:`cosim.tables.LAWS`) evaluated and the commands written before the FMU's step,
+all with no Python per step. The Python
 loop of ``walk_dynamic`` (``engine="python"``) is the reference it repeats operation for operation.
 
     walk = robot_loop.RobotWalk(fmu=fmu, out_names=READ, cmd_names=COMMANDS, ...)
@@ -25,27 +26,7 @@ from cosim import tables
 from cosim.engine import compiled
 
 #: The legs of the robot (the loop's fixed size).
-LEGS = 6
-
-
-class _CRobot(ctypes.Structure):
-    """Mirror of cosim_robot (robot_loop.h)."""
-
-    d = ctypes.POINTER(ctypes.c_double)
-    _fields_ = [
-        ("instance", ctypes.c_void_p), ("get", ctypes.c_void_p), ("set", ctypes.c_void_p),
-        ("do_step", ctypes.c_void_p),
-        ("out_refs", ctypes.POINTER(ctypes.c_uint32)), ("cmd_refs", ctypes.POINTER(ctypes.c_uint32)),
-        ("n_out", ctypes.c_int64),
-        ("iq", ctypes.POINTER(ctypes.c_int64)), ("iz", ctypes.POINTER(ctypes.c_int64)),
-        ("params", d), ("posture", d),
-        ("n_settle", ctypes.c_int64), ("n_points", ctypes.c_int64), ("h", ctypes.c_double),
-        ("body_plan", d), ("body_stride", ctypes.c_int64),
-        ("feet_body", d), ("foot_plan", d), ("foot_velocity", d),
-        ("Y", d), ("U", d), ("targets", d), ("corrections", d), ("D", d), ("scratch", d),
-        ("t", ctypes.c_double), ("integral", ctypes.c_double * 3), ("correction", ctypes.c_double * 3),
-    ]
-    del d
+LEGS = tables.ROBOT_LEGS
 
 
 def posture_params(kp, ki, on):
@@ -82,8 +63,10 @@ class RobotWalk:
         Columns of Y of each leg's joint angles q_1..q_3 (rad).
     iz : array_like of int, shape (3,)
         Columns of Y of the body's z (m), roll and pitch (rad).
-    params : 2D array, shape (6, 18)
-        Each leg's closed law, :func:`cosim.engine.compiled.closed_params` (its lengths are the leg's).
+    law : str
+        The legs' law, a name of :data:`cosim.engine.compiled.KINDS`.
+    params : 2D array, shape (6, the law's vector)
+        Each leg's law, :func:`cosim.engine.compiled.controller_spec` of its controller (its lengths the leg's).
     posture : 1D array, shape (3,)
         :func:`posture_params`.
     n_settle : int
@@ -101,7 +84,10 @@ class RobotWalk:
     corrections : 2D array, shape (n, 3), written
         The posture loop's corrections: height m, roll and pitch rad.
     D : 3D array, shape (n, 6, 5), written
-        The closed laws' diagnostics, :data:`cosim.tables.CLOSED_DIAGNOSTICS`.
+        The laws' diagnostics (the law's, :data:`cosim.tables.LAWS`).
+    stopped : callable (leg, k, value) -> Exception, optional
+        The error of a run a leg's law stopped at point k (k < 0: while settling; ``value`` its diag[0]);
+        default a SingularityError.
     """
 
     fmu: object
@@ -122,6 +108,8 @@ class RobotWalk:
     targets: np.ndarray
     corrections: np.ndarray
     D: np.ndarray
+    law: str = "closed"
+    stopped: Callable | None = None
 
 
 def unsupported(fmu):
@@ -135,7 +123,7 @@ def unsupported(fmu):
 @functools.cache
 def _function(lib):
     fn = lib.cosim_robot_run
-    fn.argtypes = [ctypes.POINTER(_CRobot), ctypes.c_int64, ctypes.c_int64, ctypes.POINTER(compiled._CStatus)]
+    fn.argtypes = [ctypes.POINTER(compiled.CRobot), ctypes.c_int64, ctypes.c_int64, ctypes.POINTER(compiled.CStatus)]
     fn.restype = ctypes.c_int64
     return fn
 
@@ -183,7 +171,10 @@ def run(walk: RobotWalk, update: Callable[[int], None] | None = None, chunk=1000
     iz = np.ascontiguousarray(walk.iz, dtype=np.int64).reshape(3)
     if iq.min() < 0 or iq.max() >= m or iz.min() < 0 or iz.max() >= m:
         raise compiled.NativeError("iq and iz must be columns of Y")
-    params = _array(np.ascontiguousarray(walk.params, dtype=float), (LEGS, compiled.N_CLOSED_PARAMS), "params")
+    if walk.law not in compiled.KINDS:
+        raise compiled.NativeError(f"law must be one of {', '.join(compiled.KINDS)}, got {walk.law!r}")
+    params = _array(np.ascontiguousarray(walk.params, dtype=float), (LEGS, tables.law(walk.law).layout.size),
+                    "params")
     posture = _array(np.ascontiguousarray(walk.posture, dtype=float), (tables.POSTURE_LAYOUT.size,), "posture")
     body = np.asarray(walk.body_plan, dtype=float)
     if body.ndim != 2 or len(body) != n or body.shape[1] < 3 or body.strides[1] != 8 or body.strides[0] % 8:
@@ -196,7 +187,8 @@ def run(walk: RobotWalk, update: Callable[[int], None] | None = None, chunk=1000
             _array(walk.corrections, (n, 3), "corrections", True),
             _array(walk.D, (n, LEGS, compiled.N_DIAG), "D", True)]
     scratch = np.zeros(m)
-    c = _CRobot()
+    c = compiled.CRobot()
+    c.kind = compiled.KINDS[walk.law]
     c.instance = ctypes.cast(fmu.slave.component, ctypes.c_void_p).value
     c.get, c.set, c.do_step = (compiled._function(fmu.slave, f)
                                for f in ("fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep"))
@@ -209,7 +201,7 @@ def run(walk: RobotWalk, update: Callable[[int], None] | None = None, chunk=1000
     c.Y, c.U, c.targets, c.corrections, c.D = (compiled._ptr(a) for a in outs)
     c.scratch = compiled._ptr(scratch)
     c.t = 0.0
-    status = compiled._CStatus()
+    status = compiled.CStatus()
     total = walk.n_settle + n
     j = 0
     while j < total:
@@ -222,8 +214,16 @@ def run(walk: RobotWalk, update: Callable[[int], None] | None = None, chunk=1000
 
 
 def _error(status, fmu, walk, scratch, t):
-    """The exception of a failed step, with the Python loop's message (cosim.fmi.fmu)."""
+    """The exception of a failed step, with the Python loop's message (cosim.fmi.fmu, or the law's)."""
     code, k = int(status.code), int(status.k) - walk.n_settle
+    if code == compiled.SINGULAR:
+        leg, value = int(status.instance), float(status.value)
+        if walk.stopped is not None:
+            return walk.stopped(leg, k, value)
+        from cosim.errors import SingularityError
+
+        return SingularityError(f"leg {leg + 1}'s {walk.law} law stopped the walk at step {int(status.k)} "
+                                f"(diagnostic {value:.3g})")
     name = compiled.STATUS_NAMES[code] if 0 <= code < len(compiled.STATUS_NAMES) else str(code)
     f = int(status.function)
     function = compiled.FUNCTIONS[f] if 0 <= f < len(compiled.FUNCTIONS) else str(f)

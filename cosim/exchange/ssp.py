@@ -340,8 +340,8 @@ def _float(text):
     return v if math.isfinite(v) else None
 
 
-def closed_loop(step=1e-3, duration=2.0, leg=STUDY_LEG, speed=0.02, stroke=0.04, direction=(1.0, 0.0, 0.0),
-                sources=None):
+def closed_loop(step=tables.STEP, duration=2.0, leg=STUDY_LEG, speed=tables.STROKE.speed, stroke=tables.STROKE.length,
+                direction=(1.0, 0.0, 0.0), sources=None):
     """The stroke scenario's closed loop as a SystemStructure (SI units).
 
     The trajectory starts at the foot position of ``leg.q0`` (forward
@@ -390,18 +390,23 @@ def closed_loop(step=1e-3, duration=2.0, leg=STUDY_LEG, speed=0.02, stroke=0.04,
         "stroke", "Hexapod leg, the study's forward stroke: trajectory -> inverse-Jacobian controller -> leg -> controller")
 
 
+def _resource(name):
+    """The archive path of the FMU ``name`` of cosim.tables.FMUS: resources/ and its file name."""
+    return "resources/" + os.path.basename(tables.fmu(name).path)
+
+
 DEFAULT_SOURCES = {
-    "trajectory": "resources/HexapodLegStrokeTrajectory.fmu",
-    "controller": "resources/HexapodLegController.fmu",
-    "leg": "resources/HexapodLeg.fmu",
+    "trajectory": _resource("HexapodLegStrokeTrajectory"),
+    "controller": _resource("HexapodLegController"),
+    "leg": _resource("HexapodLeg"),
 }
 
 
 #: Archive paths of the hexapod system's three FMUs.
 HEXAPOD_SOURCES = {
-    "gait": "resources/HexapodLegGait.fmu",
-    "controller": "resources/HexapodLegClosedController.fmu",
-    "leg": "resources/HexapodLeg.fmu",
+    "gait": _resource("HexapodLegGait"),
+    "controller": _resource("HexapodLegClosedController"),
+    "leg": _resource("HexapodLeg"),
 }
 
 #: Parameters of the closed controller FMU beside the lengths, SI, as its defaults: the closed law's
@@ -453,7 +458,7 @@ def gait_parameters(robot, plan, step):
     return {k: float(v) for k, v in p.items()}
 
 
-def hexapod_system(robot, g, command, step=1e-3, controller=None, sources=None, name="HexapodTripod"):
+def hexapod_system(robot, g, command, step=tables.STEP, controller=None, sources=None, name="HexapodTripod"):
     """The walking hexapod as a SystemStructure: gait FMU, six closed controllers, six legs (SI units).
 
     The plan (:func:`cosim.hexapod.gait.plan_walk`) gives the gait's parameters,

@@ -17,8 +17,8 @@ import numpy as np
 
 from cosim.figures.common import new_figure, save
 from cosim.hexapod.stability import support_polygon
+from cosim.units import MM_PER_M
 
-MM = 1e3
 #: One colour per leg, in robot-file order.
 LEG_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
 
@@ -26,8 +26,8 @@ LEG_COLOURS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "
 def _caption(res):
     m = res.meta
     c = m["command"]
-    return (f"{m['gait']['name']} gait, {MM * c['speed']:g} mm/s at {np.rad2deg(c['heading']):g} deg, "
-            f"yaw rate {np.rad2deg(c['yaw_rate']):g} deg/s, step {MM * m['step']:g} ms; "
+    return (f"{m['gait']['name']} gait, {MM_PER_M * c['speed']:g} mm/s at {np.rad2deg(c['heading']):g} deg, "
+            f"yaw rate {np.rad2deg(c['yaw_rate']):g} deg/s, step {MM_PER_M * m['step']:g} ms; "
             f"FMU {os.path.basename(str(m['fmu']))} sha256 {str(m['fmu_sha256'])[:12]} (6 instances)")
 
 
@@ -67,19 +67,19 @@ def footprint_figure(res, path, n=5):
     ax = fig.add_subplot(1, 1, 1)
     for i in range(6):
         pts = np.array([res.foot[i, a] for a, _ in res.stance_intervals(i)])
-        ax.plot(*(MM * res.foot[i, :, :2]).T, "-", color=LEG_COLOURS[i], lw=0.6, alpha=0.6)
-        ax.plot(*(MM * pts[:, :2]).T, "o", color=LEG_COLOURS[i], ms=5, label=f"leg{i + 1} footholds")
-    ax.plot(*(MM * res.body[:, :2]).T, "k-", lw=1.5, label="body origin")
-    ax.plot(*(MM * res.com[:, :2]).T, "--", color="0.4", lw=1.2, label="centre of mass")
+        ax.plot(*(MM_PER_M * res.foot[i, :, :2]).T, "-", color=LEG_COLOURS[i], lw=0.6, alpha=0.6)
+        ax.plot(*(MM_PER_M * pts[:, :2]).T, "o", color=LEG_COLOURS[i], ms=5, label=f"leg{i + 1} footholds")
+    ax.plot(*(MM_PER_M * res.body[:, :2]).T, "k-", lw=1.5, label="body origin")
+    ax.plot(*(MM_PER_M * res.com[:, :2]).T, "--", color="0.4", lw=1.2, label="centre of mass")
     for j, k in enumerate(instants(res, n)):
         stance = res.stance[k]
         poly = support_polygon(res.foot[stance, k])
         if len(poly) >= 3:
             closed = np.vstack([poly, poly[:1]])
-            ax.fill(*(MM * closed).T, alpha=0.10, color="tab:gray")
-            ax.plot(*(MM * closed).T, "-", color="tab:gray", lw=1)
-        ax.plot(*(MM * res.com[k, :2]), "kx", ms=8)
-        ax.annotate(f"t = {res.time[k]:.2f} s\nmargin {MM * res.margin[k]:.0f} mm", MM * res.com[k, :2],
+            ax.fill(*(MM_PER_M * closed).T, alpha=0.10, color="tab:gray")
+            ax.plot(*(MM_PER_M * closed).T, "-", color="tab:gray", lw=1)
+        ax.plot(*(MM_PER_M * res.com[k, :2]), "kx", ms=8)
+        ax.annotate(f"t = {res.time[k]:.2f} s\nmargin {MM_PER_M * res.margin[k]:.0f} mm", MM_PER_M * res.com[k, :2],
                     xytext=(6, 6 + 14 * (j % 2)), textcoords="offset points", fontsize=7)
     ax.set_aspect("equal")
     ax.set_xlabel("world x (mm)")
@@ -95,11 +95,11 @@ def margin_figure(res, path):
     """Static stability margin over time, with the number of feet on the ground."""
     fig = new_figure(figsize=(10, 4.2), constrained_layout=True)
     ax = fig.add_subplot(1, 1, 1)
-    ax.plot(res.time, MM * res.margin, color="tab:blue", lw=1.2, label="stability margin")
+    ax.plot(res.time, MM_PER_M * res.margin, color="tab:blue", lw=1.2, label="stability margin")
     ax.axhline(0.0, color="k", lw=0.8)
     k = int(np.argmin(res.margin))
-    ax.plot(res.time[k], MM * res.margin[k], "v", color="tab:red",
-            label=f"minimum {MM * res.margin[k]:.1f} mm at t = {res.time[k]:.2f} s")
+    ax.plot(res.time[k], MM_PER_M * res.margin[k], "v", color="tab:red",
+            label=f"minimum {MM_PER_M * res.margin[k]:.1f} mm at t = {res.time[k]:.2f} s")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("margin (mm)")
     ax2 = ax.twinx()
@@ -118,7 +118,7 @@ def margin_figure(res, path):
 
 def draw_robot(ax, res, k, alpha=1.0):
     """The robot at sample ``k``: body outline through the hips, each leg hip-knee-ankle-foot, in mm."""
-    J = MM * res.joints[:, k]  # (6, 4, 3)
+    J = MM_PER_M * res.joints[:, k]  # (6, 4, 3)
     hips = J[:, 0]
     order = [0, 1, 2, 5, 4, 3, 0] if len(hips) == 6 else list(range(len(hips))) + [0]
     ax.plot(*hips[order].T, "-", color="0.2", lw=2.5, alpha=alpha)
@@ -128,11 +128,11 @@ def draw_robot(ax, res, k, alpha=1.0):
         ax.plot(*J[i].T, "-o", color=colour, lw=2, ms=3, alpha=alpha)
         if res.stance[k, i]:
             ax.plot(*J[i, 3], "s", color=colour, ms=6, alpha=alpha)
-    ax.plot(*(MM * res.com[k, :2]), 0.0, "kx", ms=7, alpha=alpha)
+    ax.plot(*(MM_PER_M * res.com[k, :2]), 0.0, "kx", ms=7, alpha=alpha)
 
 
 def _bounds(res):
-    return np.concatenate([MM * res.joints.reshape(-1, 3), [[0, 0, 0]]])
+    return np.concatenate([MM_PER_M * res.joints.reshape(-1, 3), [[0, 0, 0]]])
 
 
 def _axes(ax, res):
@@ -163,7 +163,7 @@ def stills_figure(res, path, n=6, view=(25, -60)):
         _axes(ax, res)
         ax.view_init(*view)
         for i in range(6):
-            ax.plot(*(MM * res.foot_des[i, :k + 1]).T, "-", color=LEG_COLOURS[i], lw=0.5, alpha=0.5)
+            ax.plot(*(MM_PER_M * res.foot_des[i, :k + 1]).T, "-", color=LEG_COLOURS[i], lw=0.5, alpha=0.5)
         draw_robot(ax, res, k)
         ax.set_title(f"t = {res.time[k]:.2f} s, {int(res.stance[k].sum())} feet down", fontsize=8)
     fig.suptitle(f"The hexapod at {len(idx)} instants, drawn from {stills_source(res.meta)} "

@@ -17,8 +17,8 @@ import numpy as np
 
 from cosim.figures.common import new_figure, save
 from cosim.figures.hexapod import LEG_COLOURS, _caption
+from cosim.units import MM_PER_M
 
-MM = 1e3
 JOINTS = ("hip", "knee", "ankle")
 
 
@@ -34,23 +34,23 @@ def layout_figure(robot, path=None):
     ax = fig.add_subplot(1, 1, 1)
     hips = np.array([[rl.mount.x, rl.mount.y] for rl in robot.legs])
     order = [0, 1, 2, 5, 4, 3, 0] if len(hips) == 6 else list(range(len(hips))) + [0]
-    ax.fill(*(MM * hips[order]).T, color="0.85", zorder=0)
-    ax.plot(*(MM * hips[order]).T, "-", color="0.3", lw=2, label="body (through the hips)")
+    ax.fill(*(MM_PER_M * hips[order]).T, color="0.85", zorder=0)
+    ax.plot(*(MM_PER_M * hips[order]).T, "-", color="0.3", lw=2, label="body (through the hips)")
     for i, rl in enumerate(robot.legs):
         c = LEG_COLOURS[i % len(LEG_COLOURS)]
         h = np.array([rl.mount.x, rl.mount.y])
         n = np.array(rl.neutral)
         # At theta_1 = 90 deg the leg points along its base frame's +y: (-sin yaw, cos yaw) in the body.
         d = np.array([-math.sin(rl.mount.yaw), math.cos(rl.mount.yaw)])
-        ax.annotate("", MM * (h + 0.05 * d), MM * h, arrowprops={"arrowstyle": "->", "color": c, "lw": 1.5})
-        ax.plot(*(MM * np.vstack([h, n])).T, ":", color=c, lw=1)
-        ax.plot(*(MM * n), "o", color=c, ms=8)
-        ax.plot(*(MM * h), "s", color=c, ms=6)
-        ax.annotate(f"leg{i + 1} {rl.name}\nmount ({MM * rl.mount.x:.0f}, {MM * rl.mount.y:.0f}) mm, "
-                    f"yaw {math.degrees(rl.mount.yaw):.0f}°\nneutral ({MM * n[0]:.0f}, {MM * n[1]:.0f}) mm",
-                    MM * n, xytext=(0, 12 if n[1] > 0 else -34), textcoords="offset points", ha="center",
+        ax.annotate("", MM_PER_M * (h + 0.05 * d), MM_PER_M * h, arrowprops={"arrowstyle": "->", "color": c, "lw": 1.5})
+        ax.plot(*(MM_PER_M * np.vstack([h, n])).T, ":", color=c, lw=1)
+        ax.plot(*(MM_PER_M * n), "o", color=c, ms=8)
+        ax.plot(*(MM_PER_M * h), "s", color=c, ms=6)
+        ax.annotate(f"leg{i + 1} {rl.name}\nmount ({MM_PER_M * rl.mount.x:.0f}, {MM_PER_M * rl.mount.y:.0f}) mm, "
+                    f"yaw {math.degrees(rl.mount.yaw):.0f}°\nneutral ({MM_PER_M * n[0]:.0f}, {MM_PER_M * n[1]:.0f}) mm",
+                    MM_PER_M * n, xytext=(0, 12 if n[1] > 0 else -34), textcoords="offset points", ha="center",
                     fontsize=7, color=c)
-    ax.plot(*(MM * np.array(robot.body_com[:2])), "kx", ms=9, label="body centre of mass")
+    ax.plot(*(MM_PER_M * np.array(robot.body_com[:2])), "kx", ms=9, label="body centre of mass")
     ax.plot([], [], "ks", ms=6, label="hip (mount)")
     ax.plot([], [], "ko", ms=8, label="neutral foot")
     ax.set_aspect("equal")
@@ -107,8 +107,8 @@ def margins_figure(walks, path=None):
     fig = new_figure(figsize=(10, 4.0), constrained_layout=True)
     ax = fig.add_subplot(1, 1, 1)
     for k, (name, res) in enumerate(walks.items()):
-        ax.plot(res.time, MM * res.margin, color=LEG_COLOURS[k % len(LEG_COLOURS)], lw=1.1,
-                label=f"{name}: min {MM * res.margin.min():.1f} mm")
+        ax.plot(res.time, MM_PER_M * res.margin, color=LEG_COLOURS[k % len(LEG_COLOURS)], lw=1.1,
+                label=f"{name}: min {MM_PER_M * res.margin.min():.1f} mm")
     ax.axhline(0.0, color="k", lw=0.8)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("stability margin (mm)")

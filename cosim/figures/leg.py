@@ -27,8 +27,8 @@ from cosim.figures.common import equal_axes_3d, new_figure, run_caption, save
 from cosim.fmi.params import body_coms, com_positions
 from cosim.leg import kinematics
 from cosim.leg.description import STUDY_LEG, Leg
+from cosim.units import MM_PER_M
 
-MM = 1e3
 #: Colours of the triad axes x, y, z.
 TRIAD_COLOURS = ("tab:red", "tab:green", "tab:blue")
 LINK_COLOURS = ("#6b7b8c", "#8c9bab", "#aab8c6")
@@ -90,30 +90,30 @@ def draw_leg(ax, q, leg, frames=True, com=None, points=None, alpha=1.0, triad=No
     reach = float(leg.reach)
     triad = 0.10 * reach if triad is None else triad
     radius = 0.025 * reach if radius is None else radius
-    O_mm = MM * origins
+    O_mm = MM_PER_M * origins
     if base:
-        s = 0.25 * reach * MM
+        s = 0.25 * reach * MM_PER_M
         corners = np.array([[-s, -s], [s, -s], [s, s], [-s, s], [-s, -s]])
         ax.plot(corners[:, 0] - s * 0.2, corners[:, 1], np.zeros(5), color="0.3", lw=1.2)
         ax.plot_surface(np.array([[-1.2 * s, 0.8 * s], [-1.2 * s, 0.8 * s]]),
                         np.array([[-s, -s], [s, s]]), np.zeros((2, 2)), color="0.85", alpha=0.3 * alpha)
     for i in range(3):
-        _rod(ax, O_mm[i], O_mm[i + 1], MM * radius, LINK_COLOURS[i], alpha)
+        _rod(ax, O_mm[i], O_mm[i + 1], MM_PER_M * radius, LINK_COLOURS[i], alpha)
     for i in range(3):
         z = T[i][:3, 2]
-        seg = np.array([O_mm[i] - MM * 0.6 * triad * z, O_mm[i] + MM * 0.6 * triad * z])
+        seg = np.array([O_mm[i] - MM_PER_M * 0.6 * triad * z, O_mm[i] + MM_PER_M * 0.6 * triad * z])
         ax.plot(*seg.T, color="k", lw=2.5, alpha=alpha, solid_capstyle="round")
         ax.scatter(*O_mm[i], color="k", s=30, alpha=alpha, depthshade=False)
         if labels:
-            ax.text(*(O_mm[i] + MM * 0.3 * triad * np.array([0, 0, 1])), JOINT_NAMES[i], fontsize=7)
+            ax.text(*(O_mm[i] + MM_PER_M * 0.3 * triad * np.array([0, 0, 1])), JOINT_NAMES[i], fontsize=7)
     ax.scatter(*O_mm[3], color="tab:red", s=25, alpha=alpha, depthshade=False)
     if frames:
         for i in range(4):
             for k in range(3):
-                tip = O_mm[i] + MM * triad * T[i][:3, k]
+                tip = O_mm[i] + MM_PER_M * triad * T[i][:3, k]
                 ax.plot(*np.array([O_mm[i], tip]).T, color=TRIAD_COLOURS[k], lw=1.2, alpha=alpha)
     if com is not None:
-        C = MM * com_positions(q, leg, np.asarray(com, dtype=float))
+        C = MM_PER_M * com_positions(q, leg, np.asarray(com, dtype=float))
         ax.scatter(*C.T, marker="o", s=40, facecolor="w", edgecolor="k", linewidth=1.2, alpha=alpha,
                    depthshade=False)
         ax.scatter(*C.T, marker="o", s=6, color="k", alpha=alpha, depthshade=False)
@@ -143,16 +143,16 @@ def _run_leg(results):
 
 
 def _bounds(results):
-    P = MM * _run_points(results).reshape(-1, 3)
-    reach = MM * float(_run_leg(results).reach)
+    P = MM_PER_M * _run_points(results).reshape(-1, 3)
+    reach = MM_PER_M * float(_run_leg(results).reach)
     plate = np.array([[-0.3 * reach, -0.25 * reach, 0.0], [0.2 * reach, 0.25 * reach, 0.0]])
-    return np.vstack([P, MM * results.foot_des, plate])
+    return np.vstack([P, MM_PER_M * results.foot_des, plate])
 
 
 def _draw_path(ax, results, k=None):
-    ax.plot(*(MM * results.foot_des).T, "--", color="tab:blue", lw=1.2, label="desired foot path")
+    ax.plot(*(MM_PER_M * results.foot_des).T, "--", color="tab:blue", lw=1.2, label="desired foot path")
     upto = len(results.time) if k is None else k + 1
-    ax.plot(*(MM * results.foot[:upto]).T, "-", color="tab:red", lw=1.0, label="foot (FMU)")
+    ax.plot(*(MM_PER_M * results.foot[:upto]).T, "-", color="tab:red", lw=1.0, label="foot (FMU)")
 
 
 def instants(results, n=6):
@@ -230,7 +230,7 @@ def animate(results, path, frames=30, fps=8, com=None, view=(22, -60), dpi=90):
     fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.88)
     _leg_axes(ax, _bounds(results))
     ax.view_init(*view)
-    ax.plot(*(MM * results.foot_des).T, "--", color="tab:blue", lw=1.2, label="desired foot path")
+    ax.plot(*(MM_PER_M * results.foot_des).T, "--", color="tab:blue", lw=1.2, label="desired foot path")
     trace, = ax.plot([], [], [], "-", color="tab:red", lw=1.0, label="foot (FMU)")
     ax.legend(loc="upper left", fontsize=7)
     fixed_lines, fixed_collections = len(ax.lines), len(ax.collections)
@@ -238,7 +238,7 @@ def animate(results, path, frames=30, fps=8, com=None, view=(22, -60), dpi=90):
     for k in idx:
         for artist in ax.lines[fixed_lines:] + ax.collections[fixed_collections:] + ax.texts[:]:
             artist.remove()
-        trace.set_data_3d(*(MM * results.foot[:k + 1]).T)
+        trace.set_data_3d(*(MM_PER_M * results.foot[:k + 1]).T)
         draw_leg(ax, results.q[k], leg, com=com, points=pts[k])
         ax.set_title(f"t = {results.time[k]:.2f} s of {results.time[-1]:.2f} s\n"
                      f"{os.path.basename(str(results.meta.get('fmu')))}, scenario "

@@ -7,9 +7,7 @@ import numpy as np
 from cosim.exchange.summary import foot_components, foot_targets
 from cosim.figures.common import new_figure, save
 from cosim.figures.hexapod import LEG_COLOURS
-
-#: mm per m.
-MM = 1e3
+from cosim.units import MM_PER_M
 
 
 def feet_figure(structure, run, path, summary):
@@ -33,10 +31,10 @@ def feet_figure(structure, run, path, summary):
         colour = LEG_COLOURS[n % len(LEG_COLOURS)]
         target = foot_targets(structure, c.name)
         for k, a in enumerate("xyz"):
-            axes[k].plot(t, MM * np.asarray(run.values[f"{c.name}::foot_{a}"]), color=colour, lw=1.1,
+            axes[k].plot(t, MM_PER_M * np.asarray(run.values[f"{c.name}::foot_{a}"]), color=colour, lw=1.1,
                          label=c.name if k == 0 else None)
             if target is not None and target[k] in run.values:
-                axes[k].plot(t, MM * np.asarray(run.values[target[k]]), "--", color=colour, lw=0.8, alpha=0.7,
+                axes[k].plot(t, MM_PER_M * np.asarray(run.values[target[k]]), "--", color=colour, lw=0.8, alpha=0.7,
                              label=f"{c.name} target" if k == 0 and n == 0 else None)
     for k, a in enumerate("xyz"):
         axes[k].set_ylabel(f"foot {a} [mm]")
@@ -44,8 +42,8 @@ def feet_figure(structure, run, path, summary):
     axes[-1].set_xlabel("time [s]")
     axes[0].legend(fontsize=7, ncol=min(len(legs) + 1, 7), loc="upper left")
     walk = summary.get("walk")
-    extra = (f"; advance planned {MM * walk['planned_distance_m']:.1f} mm, from the stance feet "
-             f"{MM * walk['stance_distance_m']:.1f} mm" if walk else "")
+    extra = (f"; advance planned {MM_PER_M * walk['planned_distance_m']:.1f} mm, from the stance feet "
+             f"{MM_PER_M * walk['stance_distance_m']:.1f} mm" if walk else "")
     fig.suptitle(f"{summary['system']} in {summary['engine']}: each foot in its leg's base frame "
                  f"(dashed: the target its controller follows){extra}", fontsize=9)
     save(fig, path, dpi=120)

@@ -43,6 +43,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cosim import tables
 from cosim.errors import ConfigError, UnreachableError
 from cosim.hexapod.frames import body_transforms
 from cosim.leg import kinematics
@@ -169,19 +170,19 @@ class WalkCommand:
         Instead of ``cycles``: the distance to walk, m.
     """
 
-    speed: float = 0.03
+    speed: float = tables.WALK.speed
     heading: float = 0.0
     yaw_rate: float = 0.0
-    step_height: float = 0.03
-    lift_fraction: float = 0.1
-    stride: float = 0.04
+    step_height: float = tables.WALK.step_height
+    lift_fraction: float = tables.WALK.lift_fraction
+    stride: float = tables.WALK.stride
     cycle_time: float = None
     body_height: float = None
     roll: float = 0.0
     pitch: float = 0.0
     yaw: float = 0.0
     shift: tuple = (0.0, 0.0, 0.0)
-    cycles: float = 3.0
+    cycles: float = tables.WALK.cycles
     distance: float = None
 
     def as_dict(self):

@@ -23,10 +23,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from cosim import tables
 from cosim.hexapod.stability import stance_groups
 
-#: Standard gravity, m/s^2 (the dynamic leg's default ``g``).
-G = 9.80665
+#: Standard gravity, m/s^2: the dynamic leg's default ``g`` (cosim.tables.GRAVITY).
+G = tables.GRAVITY
 
 
 def distribute_weight(feet, com, weight):

@@ -123,7 +123,7 @@ def evaluate(walk_at, mass, judge=None):
         One walk with the dynamic leg at that body mass.
     mass : float
     judge : callable (results) -> (carries bool, saturated list of (leg, joint)), optional
-        Another rule than the module's (the dynamic robot's, :class:`cosim.hexapod.dynamic_walk.PayloadCriterion`),
+        Another rule than the module's (the dynamic robot's, :class:`cosim.hexapod.payload_criterion.PayloadCriterion`),
         with a method ``rows(results)``: the rows it judges, of which the peaks and the limiting joint are.
 
     Returns

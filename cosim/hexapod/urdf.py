@@ -21,10 +21,12 @@ box spanning the hips, 40 mm thick, of the robot file's body mass.
 
 from __future__ import annotations
 
-import math
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
+
+from cosim import tables
+from cosim.leg import kinematics
 
 #: Link names of a leg, proximal to distal.
 LINK_NAMES = ("coxa", "femur", "tibia")
@@ -33,6 +35,13 @@ JOINT_NAMES = ("hip", "knee", "ankle")
 #: Thickness of the body's box, m.
 BODY_THICKNESS = 0.04
 
+
+
+#: The servos' stall torque (N m) and no-load speed (rad/s, stall torque over friction) per joint, the URDF's
+#: effort and velocity limits: the dynamic leg's defaults (cosim.tables.SERVO).
+_SERVO = {d.name: d.values for d in tables.SERVO}
+STALL = _SERVO["tau_stall"]
+NO_LOAD_SPEED = tuple(t / b for t, b in zip(_SERVO["tau_stall"], _SERVO["b"]))
 
 def link_inertials(dynamic_fmu, robot):
     """Mass, centre of mass and inertia of every link of every leg, read from the dynamic leg FMU.
@@ -101,11 +110,11 @@ def urdf_text(robot, inertials):
     m, com, inertia = body_box(robot)
     lines += ['  <link name="body">', _inertial(max(m, 1e-9), com, inertia), "  </link>"]
     for i, rl in enumerate(robot.legs, 1):
-        L1, L2, L3 = rl.leg.lengths
+        dh = kinematics.dh_table(rl.leg)
         # Fixed origins of the three joints and the foot in the previous link's frame: DH Trans_x(a) Rot_x(alpha).
         origins = [((rl.mount.x, rl.mount.y, rl.mount.z), (0.0, 0.0, rl.mount.yaw)),
-                   ((L1, 0.0, 0.0), (-math.pi / 2, 0.0, 0.0)),
-                   ((L2, 0.0, 0.0), (0.0, 0.0, 0.0))]
+                   ((dh[0].a, 0.0, 0.0), (dh[0].alpha, 0.0, 0.0)),
+                   ((dh[1].a, 0.0, 0.0), (dh[1].alpha, 0.0, 0.0))]
         parent = "body"
         for j in range(3):
             link = f"leg{i}_{LINK_NAMES[j]}"
@@ -116,13 +125,14 @@ def urdf_text(robot, inertials):
                       f'    <parent link="{parent}"/><child link="{link}"/>',
                       f"    {_origin(*origins[j])}",
                       '    <axis xyz="0 0 1"/>',
-                      f'    <limit lower="{lo:.17g}" upper="{hi:.17g}" effort="1.08" velocity="7.48"/>',
+                      f'    <limit lower="{lo:.17g}" upper="{hi:.17g}" effort="{STALL[j]:g}" '
+                      f'velocity="{NO_LOAD_SPEED[j]:.3g}"/>',
                       "  </joint>"]
             parent = link
         lines += [f'  <link name="leg{i}_foot"/>',
                   f'  <joint name="leg{i}_foot_joint" type="fixed">',
                   f'    <parent link="{parent}"/><child link="leg{i}_foot"/>',
-                  f"    {_origin((L3, 0.0, 0.0))}",
+                  f"    {_origin((dh[2].a, 0.0, 0.0))}",
                   "  </joint>"]
     lines.append("</robot>")
     return "\n".join(lines) + "\n"

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cosim import tables
 from cosim.engine import limits, master
 from cosim.engine.results import file_sha256
 from cosim.errors import ConfigError
@@ -262,7 +263,7 @@ def walk_columns(extra):
     return 11 + sum(16 + n for n in extra)
 
 
-def walk(robot, g, command, fmu_path, step=1e-3, controller="closed", progress=None, start_values=None,
+def walk(robot, g, command, fmu_path, step=tables.STEP, controller="closed", progress=None, start_values=None,
          pool=None, engine="python", allow_falling=False):
     """Co-simulate the hexapod walking: six instances of the leg FMU in one loop.
 
@@ -556,6 +557,27 @@ def world_points(robot, body_T, channels, columns):
     return out
 
 
+def walk_meta(robot, plan, controller, reports, step, fmu_path, legs):
+    """What a walk's summary.json says of how it was run: robot, gait, command, plan, controller and its reports,
+    step (s), FMU and its SHA-256, the legs' initial angles (rad).
+    """
+    return {
+        "robot": robot.as_dict(),
+        "leg_names": [rl.name for rl in robot.legs],
+        "gait": {"name": plan.gait.name, "duty": plan.gait.duty, "offsets": list(plan.gait.offsets)},
+        "command": plan.command.as_dict(),
+        "cycle_time_s": plan.cycle_time,
+        "walk_time_s": plan.walk_time,
+        "plan": plan.info,
+        "controller": controller,
+        "controller_reports": reports,
+        "step": float(step),
+        "fmu": str(fmu_path),
+        "fmu_sha256": file_sha256(fmu_path),
+        "q0_rad": [list(leg.q0) for leg in legs],
+    }
+
+
 def walk_results(robot, plan, channels, legs, fmu_path, step, mass, native=False):
     """Assemble :class:`WalkResults` (world frame) from the six channels after the loop (``native``: see :func:`robot_com`)."""
     n1 = len(plan.time)
@@ -576,20 +598,6 @@ def walk_results(robot, plan, channels, legs, fmu_path, step, mass, native=False
         reports.append(ch.controller.report(row_norms(ch.Y[:, 3:6] - ch.p_des), applied=n1 - 1))
         out.update(ch.controller.signals())
         outputs.append(out)
-    meta = {
-        "robot": robot.as_dict(),
-        "leg_names": [rl.name for rl in robot.legs],
-        "gait": {"name": plan.gait.name, "duty": plan.gait.duty, "offsets": list(plan.gait.offsets)},
-        "command": plan.command.as_dict(),
-        "cycle_time_s": plan.cycle_time,
-        "walk_time_s": plan.walk_time,
-        "plan": plan.info,
-        "controller": channels[0].controller.name,
-        "controller_reports": reports,
-        "step": float(step),
-        "fmu": str(fmu_path),
-        "fmu_sha256": file_sha256(fmu_path),
-        "q0_rad": [list(leg.q0) for leg in legs],
-    }
+    meta = walk_meta(robot, plan, channels[0].controller.name, reports, step, fmu_path, legs)
     return WalkResults(plan.time, plan.body, com, margin, plan.stance.copy(), lambda: np.stack(q),
                        np.stack([ch.U for ch in channels]), foot, plan.foot_world.copy(), joints, outputs, meta)

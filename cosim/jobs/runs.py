@@ -97,8 +97,9 @@ def _walk(spec, pool, start_values, progress, robot):
     r = walk_robot(spec) if robot is None else robot
     if spec.body == "dynamic":
         from cosim.hexapod import dynamic_walk
+        from cosim.hexapod.ground import Ground
 
-        ground = dynamic_walk.Ground(mu=spec.mu, slope=spec.slope, stiffness=spec.contact_stiffness)
+        ground = Ground(mu=spec.mu, slope=spec.slope, stiffness=spec.contact_stiffness)
         return dynamic_walk.walk_dynamic(r, gait.gait(spec.gait, r), spec.walk_command(), spec.robot_fmu,
                                          step=spec.step, controller=spec.controller, progress=progress,
                                          start_values=start_values, ground=ground, payload_kg=spec.payload_kg,
@@ -145,7 +146,7 @@ def payload_run(spec, report=None, pool=None, start_values=None, trying=None):
 
         settings, judge = {"step_s": spec.step, "controller": spec.controller, "body": spec.body}, None
         if spec.body == "dynamic":
-            from cosim.hexapod.dynamic_walk import PayloadCriterion
+            from cosim.hexapod.payload_criterion import PayloadCriterion
 
             judge = PayloadCriterion()
             settings["criterion"] = judge.as_dict()

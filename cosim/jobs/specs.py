@@ -31,12 +31,12 @@ import numbers
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+from cosim import tables
 from cosim.engine import limits
 from cosim.errors import ConfigError
 from cosim.tables import CONTACT
+from cosim.units import M_PER_MM
 
-#: m per mm.
-MM = 1e-3
 #: The steepest ground a dynamic walk takes, deg.
 MAX_SLOPE_DEG = 45.0
 #: How the body moves in a walk: as planned, or by its own physics (the dynamic robot FMU).
@@ -222,7 +222,7 @@ def link_lengths(v, o):
     for x in v:
         if x > MAX_LENGTH_M:
             return (f"{{name}}: link length {x:g} m is over {MAX_LENGTH_M:g} m: lengths are in m "
-                    "(the study's leg is 0.05 0.10 0.10)")
+                    f"(the study's leg is {_study_lengths()})")
     if not all(x > 0 for x in v):
         return f"{{name}}: link lengths must be three positive finite numbers in m, got {list(v)}"
     return None
@@ -455,7 +455,7 @@ def _gait_help():
 # -- the specs ----------------------------------------------------------------------------------------------
 
 def _step():
-    return option(1e-3, "communication step in s", unit="s", check=positive)
+    return option(tables.STEP, "communication step in s", unit="s", check=positive)
 
 
 def _max_steps():
@@ -469,7 +469,14 @@ def _max_output():
                                                    "starts)", unit="B", user_unit="MB", scale=1e6, check=positive)
 
 
-_LENGTHS_HELP = "link lengths in m (default: the FMU's, 0.05 0.10 0.10)"
+def _study_lengths():
+    """The study's link lengths as typed, m: ``0.05 0.1 0.1`` (cosim.leg.description.STUDY_LEG)."""
+    from cosim.leg.description import STUDY_LEG
+
+    return format_value(tuple(STUDY_LEG.lengths))
+
+
+_LENGTHS_HELP = f"link lengths in m (default: the FMU's, {_study_lengths()})"
 
 
 def _lengths(help=_LENGTHS_HELP):
@@ -488,16 +495,16 @@ class SimulateSpec(Spec):
 
     COMMAND: ClassVar[str] = "simulate"
 
-    fmu: str = option("fmus/HexapodLeg.fmu", "FMI 3.0 (or 2.0: fmus/fmi2/) Co-Simulation FMU", type=str, file=True)
+    fmu: str = option(tables.fmu("HexapodLeg").path, "FMI 3.0 (or 2.0: fmus/fmi2/) Co-Simulation FMU", type=str, file=True)
     scenario: str = option("stroke", lambda: _described(_scenarios, None), type=str, choices=_scenarios)
     trajectory: str | None = option(None, "waypoints in a TOML file (overrides --scenario)", type=str, file=True,
                                     metavar="FILE")
     step: float = _step()
     duration: float | None = option(None, "simulated time in s (default: the path's own)", unit="s", check=positive)
-    speed: float = option(20 * MM, "foot speed on straight strokes, mm/s", unit="m/s", user_unit="mm/s",
-                          scale=MM, check=positive)
-    stroke: float = option(40 * MM, "stroke length, mm", unit="m", user_unit="mm", scale=MM, check=positive)
-    lift: float = option(20 * MM, "swing lift height for 'step', mm", unit="m", user_unit="mm", scale=MM,
+    speed: float = option(tables.STROKE.speed, "foot speed on straight strokes, mm/s", unit="m/s", user_unit="mm/s",
+                          scale=M_PER_MM, check=positive)
+    stroke: float = option(tables.STROKE.length, "stroke length, mm", unit="m", user_unit="mm", scale=M_PER_MM, check=positive)
+    lift: float = option(20 * M_PER_MM, "swing lift height for 'step', mm", unit="m", user_unit="mm", scale=M_PER_MM,
                          check=at_least_zero)
     swing_time: float = option(1.0, "swing duration for 'step', s", unit="s", check=positive)
     cycles: int = option(1, "number of step cycles for 'step'", type=int, check=at_least_one)
@@ -515,36 +522,37 @@ class _WalkOptions(Spec):
     """The options of a walk, shared by :class:`WalkSpec` and :class:`PayloadSpec` (one definition)."""
 
     #: Stride when neither ``stride`` nor ``cycle_time`` is given, m.
-    DEFAULT_STRIDE: ClassVar[float] = 40 * MM
+    DEFAULT_STRIDE: ClassVar[float] = tables.WALK.stride
     #: Gait cycles when neither ``cycles`` nor ``distance`` is given (a subclass's own).
-    DEFAULT_CYCLES: ClassVar[float] = 3.0
+    DEFAULT_CYCLES: ClassVar[float] = tables.WALK.cycles
 
     robot: str | None = option(None, "robot file (TOML; default: the shipped cosim/hexapod/robots/default.toml)",
                                type=str, file=True, metavar="FILE")
     gait: str = option("tripod", _gait_help, type=str)
     lengths: tuple | None = _lengths("link lengths of all six legs in m (default: the robot file's)")
-    speed: float = option(30 * MM, "body speed, mm/s", unit="m/s", user_unit="mm/s", scale=MM, check=at_least_zero)
+    speed: float = option(tables.WALK.speed, "body speed, mm/s", unit="m/s", user_unit="mm/s", scale=M_PER_MM,
+                          check=at_least_zero)
     heading: float = option(0.0, "direction of travel in the body frame, deg (0 forward, 90 left; default {default})",
                             unit="rad", user_unit="deg", scale=DEG)
     yaw_rate: float = option(0.0, "turning rate, deg/s", unit="rad/s", user_unit="deg/s", scale=DEG)
-    step_height: float = option(30 * MM, "swing foot lift, mm", unit="m", user_unit="mm", scale=MM,
+    step_height: float = option(tables.WALK.step_height, "swing foot lift, mm", unit="m", user_unit="mm", scale=M_PER_MM,
                                 check=at_least_zero)
-    lift_fraction: float = option(0.1, "fraction of each swing, at either end, in which the foot moves only "
-                                       "vertically: lifts straight off, sets straight down (0 to 0.5)",
-                                  check=below_half)
+    lift_fraction: float = option(tables.WALK.lift_fraction, "fraction of each swing, at either end, in which the "
+                                                             "foot moves only vertically: lifts straight off, sets "
+                                                             "straight down (0 to 0.5)", check=below_half)
     stride: float | None = option(None, f"foot travel relative to the body per stance, mm (default "
-                                        f"{DEFAULT_STRIDE / MM:g}; sets the cycle time)", unit="m", user_unit="mm",
-                                  scale=MM, check=positive)
+                                        f"{DEFAULT_STRIDE / M_PER_MM:g}; sets the cycle time)", unit="m", user_unit="mm",
+                                  scale=M_PER_MM, check=positive)
     cycle_time: float | None = option(None, "gait cycle, s (instead of --stride)", unit="s", check=positive)
     body_height: float | None = option(None, "body above the ground, mm (default: the robot's standing height)",
-                                       unit="m", user_unit="mm", scale=MM, check=positive)
+                                       unit="m", user_unit="mm", scale=M_PER_MM, check=positive)
     roll: float = option(0.0, "body roll held during the walk, deg", unit="rad", user_unit="deg", scale=DEG)
     pitch: float = option(0.0, "body pitch held during the walk, deg", unit="rad", user_unit="deg", scale=DEG)
     yaw: float = option(0.0, "body yaw offset held during the walk, deg", unit="rad", user_unit="deg", scale=DEG)
     shift: tuple = option((0.0, 0.0, 0.0), "body shift held during the walk, mm (walking frame: x forward, y left, "
-                                           "z up)", unit="m", user_unit="mm", scale=MM, names=("X", "Y", "Z"))
+                                           "z up)", unit="m", user_unit="mm", scale=M_PER_MM, names=("X", "Y", "Z"))
     distance: float | None = option(None, "distance to walk, mm (instead of --cycles)", unit="m", user_unit="mm",
-                                    scale=MM, check=positive)
+                                    scale=M_PER_MM, check=positive)
     step: float = _step()
     controller: str = option("closed", "each leg's controller", type=str, choices=_controllers)
     engine: str = _engine()
@@ -552,7 +560,7 @@ class _WalkOptions(Spec):
     body: str = option("planned", "planned (default): the body moves as planned and the stance feet share its weight "
                                   "quasi-statically; dynamic: the whole robot with its own physics (free body, foot "
                                   "contact with friction; --robot-fmu)", type=str, choices=BODIES)
-    robot_fmu: str = option("fmus/HexapodRobotDynamic.fmu", "the dynamic robot FMU, with --body dynamic", type=str,
+    robot_fmu: str = option(tables.fmu("HexapodRobotDynamic").path, "the dynamic robot FMU, with --body dynamic", type=str,
                             file=True)
     mu: float = option(_CONTACT.mu, "foot-ground friction coefficient, with --body dynamic", check=at_least_zero)
     slope: tuple = option((0.0, 0.0), "ground inclination about the world x and y axes, deg (normal Rot_y(Y) Rot_x(X) "
@@ -564,7 +572,7 @@ class _WalkOptions(Spec):
     payload_kg: float = option(0.0, "a payload on the body, kg, with --body dynamic", unit="kg", check=at_least_zero)
     payload_at: tuple = option((0.0, 0.0, 0.0), "where the payload sits, mm, body frame (x forward, y left, z up; "
                                                 "within the body's box), with --body dynamic", unit="m",
-                               user_unit="mm", scale=MM, names=("X", "Y", "Z"))
+                               user_unit="mm", scale=M_PER_MM, names=("X", "Y", "Z"))
     posture: str = option("on", "the body-posture loop that holds the planned height, roll and pitch (on or off), "
                                 "with --body dynamic", type=str, choices=("on", "off"),
                           switches=(("--no-posture", "off"),))
@@ -605,9 +613,10 @@ class _WalkOptions(Spec):
             xs, ys = [rl.mount.x for rl in robot.legs], [rl.mount.y for rl in robot.legs]
             x, y, z = self.payload_at
             if not (min(xs) <= x <= max(xs) and min(ys) <= y <= max(ys) and abs(z) <= 0.5 * BODY_THICKNESS + 0.1):
-                raise SpecError(f"{{payload_at}}: the payload at {x / MM:g} {y / MM:g} {z / MM:g} mm is outside the body "
-                                f"(x {min(xs) / MM:g}..{max(xs) / MM:g} mm, y {min(ys) / MM:g}..{max(ys) / MM:g} mm "
-                                f"between the hips, z within 120 mm)", ("payload_at",))
+                mm = [v / M_PER_MM for v in (x, y, z, min(xs), max(xs), min(ys), max(ys))]
+                raise SpecError(f"{{payload_at}}: the payload at {mm[0]:g} {mm[1]:g} {mm[2]:g} mm is outside the body "
+                                f"(x {mm[3]:g}..{mm[4]:g} mm, y {mm[5]:g}..{mm[6]:g} mm between the hips, z within "
+                                "120 mm)", ("payload_at",))
 
     def walk_command(self):
         """The :class:`~cosim.hexapod.gait.WalkCommand` of this walk (the defaults of stride and cycles filled in)."""
@@ -627,9 +636,9 @@ class WalkSpec(_WalkOptions):
     """The hexapod walking (``python -m cosim walk``)."""
 
     COMMAND: ClassVar[str] = "walk"
-    DEFAULT_CYCLES: ClassVar[float] = 3.0
+    DEFAULT_CYCLES: ClassVar[float] = tables.WALK.cycles
 
-    fmu: str = option("fmus/HexapodLeg.fmu", "the leg FMU, one instance per leg", type=str, file=True)
+    fmu: str = option(tables.fmu("HexapodLeg").path, "the leg FMU, one instance per leg", type=str, file=True)
     body_mass: float | None = option(None, "body mass in kg, without the legs (default: the robot file's)",
                                      unit="kg", check=at_least_zero)
     cycles: float | None = option(None, f"gait cycles to walk (default {DEFAULT_CYCLES:g})", check=positive)
@@ -644,7 +653,7 @@ class PayloadSpec(_WalkOptions):
     # One cycle holds every phase of the gait, each leg's stance and swing, and the start and stop ramps.
     DEFAULT_CYCLES: ClassVar[float] = 1.0
 
-    fmu: str = option("fmus/HexapodLegDynamic.fmu", "the dynamic leg FMU, one instance per leg", type=str,
+    fmu: str = option(tables.fmu("HexapodLegDynamic").path, "the dynamic leg FMU, one instance per leg", type=str,
                       file=True)
     body_mass: float | None = option(None, "first body mass walked, kg, without the legs (default: the robot "
                                            "file's)", unit="kg", check=at_least_zero)
@@ -693,15 +702,15 @@ class DesignSpec(Spec):
 
     COMMAND: ClassVar[str] = "design"
 
-    fmu: str = option("fmus/HexapodLegDynamic.fmu", "leg FMU with Model Exchange", type=str, file=True)
+    fmu: str = option(tables.fmu("HexapodLegDynamic").path, "leg FMU with Model Exchange", type=str, file=True)
     step: float = _step()
     crossover: float = option(4.0, "loop crossover in Hz", unit="Hz", check=positive)
     phase_margin: float = option(60.0, "least phase margin in deg", unit="deg", check=below_half_turn)
     gain_margin: float = option(10.0, "least gain margin in dB", unit="dB", check=at_least_zero)
     delay_steps: int = option(0, "extra steps of loop delay: 0 for this master, 1 for a Jacobi engine such as Ecos",
                               type=int, choices=(0, 1))
-    target_step: float = option(1 * MM, "step of the foot target along x for the check, mm", unit="m",
-                                user_unit="mm", scale=MM, check=positive)
+    target_step: float = option(1 * M_PER_MM, "step of the foot target along x for the check, mm", unit="m",
+                                user_unit="mm", scale=M_PER_MM, check=positive)
     max_steps: int = _max_steps()
 
 
@@ -713,7 +722,7 @@ class KinematicsSpec(Spec):
 
     q: tuple = option(help="joint angles (rad, or degrees with --deg)", unit="rad", names=("Q1", "Q2", "Q3"),
                       check=within_a_turn_rad)
-    lengths: tuple | None = _lengths("link lengths in m (default 0.05 0.10 0.10)")
+    lengths: tuple | None = _lengths(f"link lengths in m (default {_study_lengths()})")
 
 
 @dataclass(frozen=True)
@@ -722,12 +731,12 @@ class ReportSpec(Spec):
 
     COMMAND: ClassVar[str] = "report"
 
-    fmu: str = option("fmus/HexapodLeg.fmu", "the leg FMU to co-simulate", type=str, file=True)
-    dynamic_fmu: str = option("fmus/HexapodLegDynamic.fmu", "the dynamic leg FMU of sections 9-10", type=str,
+    fmu: str = option(tables.fmu("HexapodLeg").path, "the leg FMU to co-simulate", type=str, file=True)
+    dynamic_fmu: str = option(tables.fmu("HexapodLegDynamic").path, "the dynamic leg FMU of sections 9-10", type=str,
                               file=True)
     lengths: tuple | None = _lengths()
     # Section 12, dynamic vs quasi-static (issue 19): what it runs.
-    robot_fmu: str = option("fmus/HexapodRobotDynamic.fmu", "the dynamic robot FMU of section 12", type=str,
+    robot_fmu: str = option(tables.fmu("HexapodRobotDynamic").path, "the dynamic robot FMU of section 12", type=str,
                             file=True)
     searches: str = option("on", "section 12's payload searches: on (default), or off (its walks only)", type=str,
                            choices=("on", "off"))
@@ -763,7 +772,7 @@ class UrdfSpec(Spec):
 
     robot: str | None = option(None, "robot file (TOML; default: the shipped one)", type=str, file=True,
                                metavar="FILE")
-    dynamic_fmu: str = option("fmus/HexapodLegDynamic.fmu", "the dynamic leg FMU whose body parameters give the "
+    dynamic_fmu: str = option(tables.fmu("HexapodLegDynamic").path, "the dynamic leg FMU whose body parameters give the "
                                                              "links' masses and inertias", type=str, file=True)
 
 

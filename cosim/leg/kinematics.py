@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 # The study's leg is defined in cosim.leg.description; re-exported here as the functions' default.
+from cosim import tables
 from cosim.leg.description import STUDY_LEG
 
 
@@ -62,12 +63,7 @@ def dh_table(leg=STUDY_LEG):
     -------
     tuple of 3 DHRow
     """
-    L1, L2, L3 = leg.lengths
-    return (
-        DHRow(a=L1, alpha=-np.pi / 2),
-        DHRow(a=L2, alpha=0.0),
-        DHRow(a=L3, alpha=0.0),
-    )
+    return tuple(DHRow(a=L, alpha=alpha) for L, alpha in zip(leg.lengths, tables.DH_ALPHA))
 
 
 def dh_transform(row: DHRow, theta: float) -> np.ndarray:
@@ -571,3 +567,46 @@ def _joint_frames(Q, leg):
         t = tuple(_sum(tc, _mul(xc, row.a), _mul(zc, row.d)) for tc, xc, zc in zip(t, x, z))
         y, z = (tuple(_sum(_mul(yc, ca), _mul(zc, sa)) for yc, zc in zip(y, z)),
                 tuple(_sub(_mul(zc, ca), _mul(yc, sa)) for yc, zc in zip(y, z)))
+
+
+def leg_frame_origins(Q, lengths):
+    """Origins of a leg's four DH frames in its base frame, for many legs and configurations at once.
+
+    The leg's DH table (:func:`cosim.leg.kinematics.dh_table`: alpha = -pi/2, 0, 0; no offsets) written
+    out: the hip turns the leg's plane by theta_1, knee and ankle fold it, so the origins are
+    ``(r c_1, r s_1, z)`` with ``r = L1 + L2 c_2 + L3 c_23`` and ``z = -(L2 s_2 + L3 s_23)``, built up link by
+    link. The loop calls it every step for the six feet: one numpy expression instead of six chains of
+    4x4 products.
+
+    Parameters
+    ----------
+    Q : array_like, shape (..., 3)
+        Joint angles, rad.
+    lengths : array_like, shape (..., 3)
+        Link lengths L1, L2, L3, m (broadcast against ``Q``).
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 3)
+        The origins t_0..t_3, m.
+    """
+    Q = np.asarray(Q, dtype=float)
+    L = np.broadcast_to(np.asarray(lengths, dtype=float), Q.shape)
+    t1, t2, t23 = Q[..., 0], Q[..., 1], Q[..., 1] + Q[..., 2]
+    r = np.stack([np.zeros_like(t1), L[..., 0], L[..., 0] + L[..., 1] * np.cos(t2),
+                  L[..., 0] + L[..., 1] * np.cos(t2) + L[..., 2] * np.cos(t23)], axis=-1)
+    z = np.stack([np.zeros_like(t1), np.zeros_like(t1), -L[..., 1] * np.sin(t2),
+                  -L[..., 1] * np.sin(t2) - L[..., 2] * np.sin(t23)], axis=-1)
+    return np.stack([r * np.cos(t1)[..., None], r * np.sin(t1)[..., None], z], axis=-1)
+
+
+def feet_in_leg_frames(Q, lengths):
+    """The feet of :func:`leg_frame_origins` alone (its t_3), shape (n, 3), m, for ``Q`` and ``lengths`` (n, 3).
+
+    The same formula in fewer numpy calls: the loop runs it every step.
+    """
+    angles = Q.copy()
+    angles[:, 2] += Q[:, 1]
+    c, s = np.cos(angles), np.sin(angles)
+    r = lengths[:, 0] + lengths[:, 1] * c[:, 1] + lengths[:, 2] * c[:, 2]
+    return np.column_stack([r * c[:, 0], r * s[:, 0], -(lengths[:, 1] * s[:, 1] + lengths[:, 2] * s[:, 2])])

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cosim import tables
 from cosim.errors import ConfigError, UnreachableError, read_toml
 from cosim.leg import kinematics
 from cosim.leg.description import STUDY_LEG
@@ -369,7 +370,7 @@ def _branch_cost(U, q):
     return cost
 
 
-def stroke(p0, length=0.04, speed=0.02, direction=EX):
+def stroke(p0, length=tables.STROKE.length, speed=tables.STROKE.speed, direction=EX):
     """The study's strictly forward stroke: ``length`` (m) along ``direction`` at ``speed`` (m/s).
 
     Only the foot's coordinate along ``direction`` changes; the other two
@@ -384,7 +385,7 @@ def stroke(p0, length=0.04, speed=0.02, direction=EX):
     return Trajectory([Line(p0, p1, 0.0, T, "stroke")], "stroke", [("end of stroke", p1)])
 
 
-def step_cycle(p0, length=0.04, speed=0.02, lift=0.02, swing_time=1.0, cycles=1):
+def step_cycle(p0, length=tables.STROKE.length, speed=tables.STROKE.speed, lift=0.02, swing_time=1.0, cycles=1):
     """Closed step cycles from the foot's initial position ``p0`` (m).
 
     Each cycle is a straight stance stroke of ``length`` (m) along -x at

@@ -15,6 +15,7 @@ import datetime
 import os
 import time
 
+from cosim import tables
 from cosim.engine.results import atomic_outputs, file_sha256
 from cosim.fmi import leg_fmu
 from cosim.report import (
@@ -49,13 +50,13 @@ SECTIONS = (
 )
 
 #: The dynamic leg FMU (issue 4, ``make fmu``) of sections 9 and 10.
-DYNAMIC_FMU = "fmus/HexapodLegDynamic.fmu"
+DYNAMIC_FMU = tables.fmu("HexapodLegDynamic").path
 
 #: The study's open-loop inverse-Jacobian controller (cosim.control.InverseJacobianController).
 CONTROLLER = "open"
 
 
-def simulate_runs(fmu, leg, step=1e-3):
+def simulate_runs(fmu, leg, step=tables.STEP):
     """The report's two co-simulation runs, ``python -m cosim simulate``'s stroke and step scenarios.
 
     Each at the command's defaults (:class:`cosim.jobs.specs.SimulateSpec`:
@@ -73,7 +74,7 @@ def simulate_runs(fmu, leg, step=1e-3):
     return [runs.simulate_run(spec.replace(scenario=name)) for name in ("stroke", "step")]
 
 
-def render(fmu, leg=None, step=1e-3, dynamic_fmu=DYNAMIC_FMU, quiet=False, spec=None):
+def render(fmu, leg=None, step=tables.STEP, dynamic_fmu=DYNAMIC_FMU, quiet=False, spec=None):
     """The report's HTML text.
 
     Parameters
@@ -139,7 +140,7 @@ def render(fmu, leg=None, step=1e-3, dynamic_fmu=DYNAMIC_FMU, quiet=False, spec=
     return html.page("Hexapod leg: kinematic analysis and co-simulation", subtitle, list(zip(SECTIONS, bodies)))
 
 
-def hexapod_section(fmu, dynamic_fmu, step=1e-3, leg=None):
+def hexapod_section(fmu, dynamic_fmu, step=tables.STEP, leg=None):
     """Section 11: the default robot's walks (run now) and the payloads ``make payload`` found.
 
     With a ``leg`` whose lengths are other than the robot file's, all six legs
@@ -160,7 +161,7 @@ def hexapod_section(fmu, dynamic_fmu, step=1e-3, leg=None):
                                             sections_hexapod.inertial_share(robot, step=step), figure_number="11")
 
 
-def dynamic_robot_section(spec, step=1e-3, leg=None):
+def dynamic_robot_section(spec, step=tables.STEP, leg=None):
     """Section 12: the dynamic robot against the quasi-static model, everything run now (``spec``'s sets).
 
     With a ``leg`` whose lengths are other than the robot file's, all six legs get them, in the walks and
@@ -178,7 +179,7 @@ def dynamic_robot_section(spec, step=1e-3, leg=None):
                                           figure_number="12")
 
 
-def build(out_dir="reports", fmu="fmus/HexapodLeg.fmu", leg=None, step=1e-3, make_pdf=True,
+def build(out_dir="reports", fmu=tables.fmu("HexapodLeg").path, leg=None, step=tables.STEP, make_pdf=True,
           dynamic_fmu=DYNAMIC_FMU, quiet=False, spec=None):
     """Write ``out_dir``/report.html and report.pdf; nothing is left half-written on failure.
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from cosim import tables
 from cosim.control import DEFAULT_GAIN, DEFAULT_SPEED_LIMIT, InverseJacobianController
 from cosim.design import gain as design
 from cosim.engine import master
@@ -25,7 +26,7 @@ from cosim.leg import trajectory
 from cosim.report.html import esc, figure, p, table
 
 
-def controller_runs(ideal_fmu, step=1e-3, cycles=100, leg=None):
+def controller_runs(ideal_fmu, step=tables.STEP, cycles=100, leg=None):
     """The open and the closed controller on the two cases: drift over ``cycles`` step cycles, stretched leg.
 
     ``leg`` (a Leg: its lengths, m, and initial angles, rad, are set in the
@@ -52,7 +53,7 @@ def controller_runs(ideal_fmu, step=1e-3, cycles=100, leg=None):
     return {"drift": drift, "stretch": stretch, "cycles": cycles}
 
 
-def controller_section(ideal_fmu, dynamic_fmu, step=1e-3, cycles=100, figure_number="10", leg=None):
+def controller_section(ideal_fmu, dynamic_fmu, step=tables.STEP, cycles=100, figure_number="10", leg=None):
     """The section's HTML.
 
     Parameters

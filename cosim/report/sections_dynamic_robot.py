@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cosim import tables
 from cosim.report.html import esc, figure, p, table
 
 #: Gait cycles of the section's two walks: a start-up cycle, then steady ones (as the dynamic payload walks).
@@ -59,7 +60,7 @@ class RobotRuns:
     spec: object = None
 
 
-def robot_runs(spec, robot, step=1e-3, lengths=None):
+def robot_runs(spec, robot, step=tables.STEP, lengths=None):
     """Run the section's walks and searches.
 
     Parameters
@@ -117,7 +118,7 @@ def peak_torques(quasi, dynamic):
     -------
     list of (leg name, joint name, quasi-static N m, dynamic N m)
     """
-    from cosim.hexapod.dynamic_walk import steady_rows
+    from cosim.hexapod.dynamic_results import steady_rows
 
     q, d = (res.servo_loads(rows=steady_rows(res))["joints"] for res in (quasi, dynamic))
     return [(a["leg"], a["joint"], a["peak_torque_Nm"], b["peak_torque_Nm"]) for a, b in zip(q, d)]
@@ -152,7 +153,7 @@ class Swap:
 
 def load_swap(quasi, dynamic):
     """The first planned touch-down of the steady cycles, measured in both walks (:class:`Swap`)."""
-    from cosim.hexapod.dynamic_walk import steady_rows
+    from cosim.hexapod.dynamic_results import steady_rows
 
     stance, t = quasi.stance, quasi.time
     first = steady_rows(quasi)[0]

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from cosim import tables
 from cosim.engine import master
 from cosim.figures.report import comparison_figure
 from cosim.fmi import leg_fmu
@@ -26,8 +27,8 @@ JOINTS = ("hip", "knee", "ankle")
 #: The scenarios compared: name -> (stroke m, stance speed m/s, lift m, swing time s). The first is the
 #: report's step cycle; the second swings ten times faster, beyond what the servos can follow.
 SCENARIOS = {
-    "step cycle": (0.04, 0.02, 0.02, 1.0),
-    "fast swing": (0.04, 0.02, 0.02, 0.1),
+    "step cycle": (tables.STROKE.length, tables.STROKE.speed, 0.02, 1.0),
+    "fast swing": (tables.STROKE.length, tables.STROKE.speed, 0.02, 0.1),
 }
 
 
@@ -52,7 +53,7 @@ def holding_start_values(dynamic_fmu, leg=None):
     return {f"{name}_servo.tau_i": float(x) for name, x in zip(JOINTS, g)}
 
 
-def comparison_runs(ideal_fmu, dynamic_fmu, leg=None, step=1e-3, controller="open", hold=True):
+def comparison_runs(ideal_fmu, dynamic_fmu, leg=None, step=tables.STEP, controller="open", hold=True):
     """Each scenario of :data:`SCENARIOS` on both FMUs.
 
     ``leg`` (a Leg, optional): the lengths (m) and initial angles (rad) of

@@ -19,6 +19,7 @@ import os
 
 import numpy as np
 
+from cosim import tables
 from cosim.engine.results import file_sha256
 from cosim.figures.common import png_bytes
 from cosim.hexapod.gait import GAITS, WalkCommand, plan_walk
@@ -31,7 +32,7 @@ PAYLOAD_DIR = os.path.join("reports", "payload")
 COMMAND = WalkCommand(cycles=1.0)
 
 
-def hexapod_walks(fmu, dynamic_fmu, robot=None, step=1e-3, command=COMMAND):
+def hexapod_walks(fmu, dynamic_fmu, robot=None, step=tables.STEP, command=COMMAND):
     """The section's walks: ``{gait: WalkResults}`` on the kinematic leg, and the dynamic tripod walk.
 
     Returns
@@ -48,7 +49,7 @@ def hexapod_walks(fmu, dynamic_fmu, robot=None, step=1e-3, command=COMMAND):
     return kinematic, dynamic
 
 
-def inertial_share(robot, command=COMMAND, step=1e-3):
+def inertial_share(robot, command=COMMAND, step=tables.STEP):
     """Largest planned accelerations as a share of g, per gait: the inertial forces the quasi-static body neglects.
 
     The body's acceleration is the second difference of its planned path;

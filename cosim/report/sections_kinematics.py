@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from cosim import tables
 from cosim.figures import report as figures
 from cosim.leg import kinematics, study, symbolic
 from cosim.report import analysis as an
@@ -239,7 +240,7 @@ def forward_step(a, stroke=None):
     out.append(p("The study's statements at this configuration, checked on the computed J:"))
     out.append(table(["", "study", "check", "evidence (linear entries in mm/rad)"], rows,
                      left_columns=(0, 1, 2, 3), cell_classes=classes))
-    v = 0.02  # the study's stroke speed, m/s
+    v = tables.STROKE.speed  # the study's stroke speed, m/s
     out.append("<h3>What a pure forward foot translation costs</h3>")
     out.append(p("Solving J<sub>v</sub>(q0) q̇ = (1, 0, 0) m/s gives the joint speeds of a purely forward foot "
                  "velocity; the angular rows of J then give the rotation that comes with it:"))

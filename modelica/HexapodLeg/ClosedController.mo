@@ -48,7 +48,7 @@ protected
   Types.AngularVelocity u_3 "Ankle speed before the speed limit";
   Types.Ratio peak "Largest joint speed over the limit, max |u_j| / speed_limit";
 equation
-  // The feedback law of cosim.controller.resolved_rate.closed_command, without its angle-limit
+  // The feedback law of cosim.control.resolved_rate.closed_command, without its angle-limit
   // look-ahead (see the Documentation). Written out in closed form: J_v = R(theta_1) B with B
   // block-diagonal, so the damped least squares is a scalar one and a 2x2 one.
   v_x = foot_vx_des + K * (foot_x_des - foot_x);
@@ -83,7 +83,7 @@ equation
 <p>The closed-loop leg controller of the hexapod system: the resolved-rate
 law with feedback on the sensed foot position,
 <code>qdot = J_v(q)^+ (xdot_d + K (x_d - x))</code>, the law of
-<code>cosim.controller.resolved_rate</code> (the Python master's default
+<code>cosim.control.resolved_rate</code> (the Python master's default
 controller) as an FMU. <code>J_v^+</code> is the damped least-squares inverse
 <code>V diag(sigma / (sigma^2 + lambda^2)) U^T</code>, which is the exact
 inverse <code>J_v^-1</code> while the smallest singular value
@@ -97,7 +97,7 @@ Python controller looks one step ahead and stops a joint whose next step
 <code>h qdot</code> would cross its limit exactly on it, re-solving the task
 for the free joints (up to three rounds of a 1- or 2-column least-squares
 solve): an iteration over changing sets of joints that this block does not
-replicate. Walks planned by <code>cosim.gait.plan_walk</code> are checked
+replicate. Walks planned by <code>cosim.hexapod.gait.plan_walk</code> are checked
 against the joint limits before they run, so the limits do not act there.
 The gain is one number for the three axes (the Python law allows one per
 axis), and the speed limit one for the three joints.</p>

@@ -565,7 +565,7 @@ protected
   Types.Position leg6_1_to_gx "Walking frame x at leg6_1_s_to, world";
   Types.Position leg6_1_to_gy "Walking frame y at leg6_1_s_to, world";
 equation
-  // The plan of cosim.gait.plan_walk in closed form, evaluated at tau_0 = clock and at tau_1 = clock + h
+  // The plan of cosim.hexapod.gait.plan_walk in closed form, evaluated at tau_0 = clock and at tau_1 = clock + h
   // (the velocity is the chord between them). Swing k of a leg lifts off at (k + duty - offset) T and
   // touches down at (k + 1 - offset) T; the indices come from floor() and are then corrected with the
   // plan's own comparisons in its order of operations, so the start and stop rules decide as it does.
@@ -1084,7 +1084,7 @@ equation
     experiment(StartTime = 0, StopTime = 8, Interval = 0.001),
     Documentation(info = "<html>
 <p>The gait generator of the hexapod system (<code>fmus/HexapodTripod.ssp</code>):
-the walk plan of <code>cosim.gait.plan_walk</code> as outputs that are pure
+the walk plan of <code>cosim.hexapod.gait.plan_walk</code> as outputs that are pure
 functions of time. For each leg <code>i</code> it gives the desired foot
 position <code>leg{i}_foot_{x,y,z}_des</code> in that leg's base frame and the
 desired velocity over the coming step <code>leg{i}_foot_v{x,y,z}_des =

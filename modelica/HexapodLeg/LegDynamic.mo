@@ -388,7 +388,7 @@ axis theorem. They are computed in equations, not bound parameters (rumoca
 initialisation and read <code>m_i</code>, <code>rc_i_*</code>,
 <code>I_i_*</code> with <code>fmi3GetFloat64</code> after
 <code>fmi3ExitInitializationMode</code> (for example
-<code>cosim.fmu.CoSimulationFMU(path, start_values).get([\"m_1\", ...])</code>).
+<code>cosim.fmi.fmu.CoSimulationFMU(path, start_values).get([\"m_1\", ...])</code>).
 They have no start value in the modelDescription.</p>
 <h4>Default parameters: where the numbers come from</h4>
 <ul>

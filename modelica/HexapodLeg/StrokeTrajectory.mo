@@ -43,7 +43,7 @@ equation
     experiment(StartTime = 0, StopTime = 2, Interval = 0.001),
     Documentation(info = "<html>
 <p>The desired foot path of the study's stroke scenario
-(<code>cosim.trajectory.stroke</code>): from the start point the foot moves
+(<code>cosim.leg.trajectory.stroke</code>): from the start point the foot moves
 <code>stroke</code> along the unit vector of <code>(dir_x, dir_y, dir_z)</code>
 at <code>speed</code>; at and after <code>time = stroke / speed</code> the
 velocity is 0 and the position holds the end point. The defaults are the

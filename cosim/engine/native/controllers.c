@@ -194,3 +194,22 @@ int cosim_open_command(const double q[3], const double xdot_d[3], const double *
     *det_sign = sign;
     return 0;
 }
+
+
+/* The laws, each in the one signature the loops call them by (cosim_layout.h: cosim_laws, by kind). */
+
+int cosim_law_closed(const double q[3], const double x[3], const double x_d[3], const double xdot_d[3],
+                     const double *params, double *state, double qdot[3], double diag[COSIM_N_DIAG])
+{
+    (void)state;
+    cosim_closed_command(q, x, x_d, xdot_d, params, qdot, diag);
+    return 0;
+}
+
+int cosim_law_open(const double q[3], const double x[3], const double x_d[3], const double xdot_d[3],
+                   const double *params, double *state, double qdot[3], double diag[COSIM_N_DIAG])
+{
+    (void)x;
+    (void)x_d;
+    return cosim_open_command(q, xdot_d, params, state, qdot, diag);
+}

@@ -7,8 +7,8 @@
  * two agree to rounding (tests/test_compiled.py). Units are SI throughout:
  * angles rad, lengths m, speeds rad/s and m/s, times s.
  *
- * Every struct here is mirrored by a ctypes.Structure in cosim/engine/compiled.py;
- * change both together (the library exports cosim_abi_version()).
+ * The structs, codes and laws' layouts are generated (cosim_layout.h, from cosim/tables.py); ctypes
+ * mirrors the structs from the same table and compiled.py checks them against cosim_struct_layout() at load.
  */
 #ifndef COSIM_NATIVE_H
 #define COSIM_NATIVE_H
@@ -16,60 +16,11 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "fmi3FunctionTypes.h"
+#define COSIM_ABI_VERSION 2
 
-#define COSIM_ABI_VERSION 1
-
-/* The controllers' parameter vectors (CLOSED_*, OPEN_*) and COSIM_N_DIAG, generated from cosim/tables.py. */
+/* The laws (kinds, parameter vectors, the function signature), the codes and the structs, generated from
+ * cosim/tables.py. */
 #include "cosim_layout.h"
-
-enum { CONTROLLER_OPEN = 0, CONTROLLER_CLOSED = 1 };
-
-/* Loop status codes. */
-enum {
-    COSIM_OK = 0,
-    COSIM_FMI_ERROR = 1,    /* an FMI call returned a status above fmi3Warning */
-    COSIM_TERMINATE = 2,    /* fmi3DoStep asked to terminate the simulation */
-    COSIM_NON_FINITE = 3,   /* an output read after a step is not finite */
-    COSIM_SINGULAR = 4,     /* the open controller met a singular configuration */
-    COSIM_BAD_PLAN = 5      /* a kind or size the loop does not know */
-};
-/* Which FMI function failed (cosim_status.function). */
-enum { FN_NONE = 0, FN_GET_FLOAT64 = 1, FN_SET_FLOAT64 = 2, FN_DO_STEP = 3 };
-
-/* One FMU instance of the loop with its controller and its arrays.
- * Arrays are row-major with rows k = 0..n; a row of Y holds n_out values,
- * of U and P_des/V_des 3, of D COSIM_N_DIAG, of S n_sched; *_stride is the
- * distance between rows in doubles (columns are contiguous). */
-typedef struct {
-    fmi3Instance instance;
-    fmi3GetFloat64TYPE *get;
-    fmi3SetFloat64TYPE *set;
-    fmi3DoStepTYPE *do_step;
-    const fmi3ValueReference *out_refs;   /* n_out: outputs 0..2 are q, 3..5 the foot x */
-    const fmi3ValueReference *in_refs;    /* 3 commands, then n_sched scheduled inputs */
-    int64_t n_out;
-    int64_t n_sched;
-    int64_t kind;                         /* CONTROLLER_OPEN or CONTROLLER_CLOSED */
-    const double *params;                 /* CLOSED_N_PARAMS or OPEN_N_PARAMS values */
-    const double *p_des; int64_t p_stride;  /* desired foot position, m */
-    const double *v_des; int64_t v_stride;  /* desired foot velocity, m/s */
-    const double *S; int64_t s_stride;      /* scheduled inputs over step k (may be NULL if n_sched = 0) */
-    double *Y; int64_t y_stride;            /* outputs at t_k */
-    double *U; int64_t u_stride;            /* commands computed at t_k, rad/s */
-    double *D; int64_t d_stride;            /* controller diagnostics at t_k */
-    double det_sign;                        /* open controller: last nonzero sign of det J_v (0: none yet) */
-    double *in_buffer;                      /* 3 + n_sched doubles of scratch */
-} cosim_instance;
-
-typedef struct {
-    int64_t code;        /* COSIM_* */
-    int64_t instance;    /* index of the instance concerned, -1 for none */
-    int64_t k;           /* communication point index concerned */
-    int64_t function;    /* FN_* for COSIM_FMI_ERROR */
-    int64_t fmi_status;  /* the FMI status returned */
-    double value;        /* singular: normalised det J_v; terminate: last successful time, s */
-} cosim_status;
 
 int cosim_abi_version(void);
 

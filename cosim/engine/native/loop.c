@@ -33,8 +33,7 @@ int64_t cosim_run(int64_t k_begin, int64_t k_end, int64_t n, double h, cosim_ins
 {
     fail(st, COSIM_OK, -1, k_begin, FN_NONE, 0, 0.0);
     for (int64_t i = 0; i < n_inst; i++)
-        if ((inst[i].kind != CONTROLLER_OPEN && inst[i].kind != CONTROLLER_CLOSED) || inst[i].n_out < 6
-            || inst[i].n_sched < 0)
+        if (inst[i].kind < 0 || inst[i].kind >= COSIM_N_LAWS || inst[i].n_out < 6 || inst[i].n_sched < 0)
             return fail(st, COSIM_BAD_PLAN, i, k_begin, FN_NONE, 0, 0.0);
     if (k_end > n + 1)
         k_end = n + 1;
@@ -56,11 +55,8 @@ int64_t cosim_run(int64_t k_begin, int64_t k_end, int64_t n, double h, cosim_ins
             const double *y = c->Y + k * c->y_stride;
             double *u = c->U + k * c->u_stride, *dg = c->D + k * c->d_stride;
             const double *v = c->v_des + k * c->v_stride;
-            if (c->kind == CONTROLLER_CLOSED) {
-                cosim_closed_command(y, y + 3, c->p_des + k * c->p_stride, v, c->params, u, dg);
-            } else if (cosim_open_command(y, v, c->params, &c->det_sign, u, dg)) {
+            if (cosim_laws[c->kind](y, y + 3, c->p_des + k * c->p_stride, v, c->params, c->state, u, dg))
                 return fail(st, COSIM_SINGULAR, i, k, FN_NONE, 0, dg[0]);
-            }
         }
         if (k == n)
             break;

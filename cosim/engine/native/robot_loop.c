@@ -4,7 +4,7 @@
  * Per step the sequence of walk_dynamic's Python loop (cosim/hexapod/dynamic_walk.py): read the FMU's
  * outputs; the posture loop's PI update (cosim/hexapod/posture.py PostureLoop.update) and its shift of
  * the foot targets (foot_shift); the feet from q by the leg's DH chain (feet_in_leg_frames); the six
- * closed laws (cosim_closed_command); then write the 18 commands and step the FMU. The arithmetic is
+ * legs' law (cosim_laws[kind], any law of cosim.tables.LAWS); then write the 18 commands and step the FMU. The arithmetic is
  * numpy's, operation for operation in the same order (numpy's float64 sin and cos are the C library's
  * here: tests/test_robot_dynamic.py compares the two loops' results).
  */
@@ -24,8 +24,9 @@ static int64_t fail(cosim_status *st, int64_t code, int64_t j, int64_t function,
     return code;
 }
 
-/* The commands u (18) and diagnostics d (6 x COSIM_N_DIAG) at the plan's point k for the outputs y. */
-static void command_at(cosim_robot *r, int64_t k, const double *y, double u[18], double *d)
+/* The commands u (18) and diagnostics d (6 x COSIM_N_DIAG) at the plan's point k for the outputs y; nonzero
+ * (the leg's index + 1) when a leg's law stops the run. */
+static int command_at(cosim_robot *r, int64_t k, const double *y, double u[18], double *d)
 {
     const double *p = r->posture;
     if (p[POSTURE_ON] != 0.0) {
@@ -45,8 +46,9 @@ static void command_at(cosim_robot *r, int64_t k, const double *y, double u[18],
             const double *fb = r->feet_body + at;
             shift = -(r->correction[0] + r->correction[1] * fb[1] - r->correction[2] * fb[0]);
         }
-        const double *law = r->params + i * CLOSED_N_PARAMS;
-        double L1 = law[CLOSED_L1], L2 = law[CLOSED_L2], L3 = law[CLOSED_L3];
+        /* Every law's vector starts with the leg's lengths (cosim.tables.NativeLaw). */
+        const double *law = r->params + i * cosim_law_n_params[r->kind];
+        double L1 = law[0], L2 = law[1], L3 = law[2];
         double q[3] = {y[r->iq[3 * i]], y[r->iq[3 * i + 1]], y[r->iq[3 * i + 2]]};
         double a2 = q[2] + q[1];
         double c0 = cos(q[0]), c1 = cos(q[1]), c2 = cos(a2);
@@ -58,15 +60,18 @@ static void command_at(cosim_robot *r, int64_t k, const double *y, double u[18],
         target[0] = plan[0];
         target[1] = plan[1];
         target[2] = plan[2] + shift;
-        cosim_closed_command(q, x, target, r->foot_velocity + at, law, u + 3 * i, d + i * COSIM_N_DIAG);
+        if (cosim_laws[r->kind](q, x, target, r->foot_velocity + at, law, r->state + i * COSIM_LAW_STATE, u + 3 * i,
+                                d + i * COSIM_N_DIAG))
+            return i + 1;
     }
+    return 0;
 }
 
 int64_t cosim_robot_run(cosim_robot *r, int64_t j_begin, int64_t j_end, cosim_status *st)
 {
     int64_t n_steps = r->n_settle + r->n_points;
     fail(st, COSIM_OK, j_begin, FN_NONE, 0, 0.0);
-    if (r->n_points < 1 || r->n_settle < 0 || r->n_out < 1 || j_begin < 0)
+    if (r->n_points < 1 || r->n_settle < 0 || r->n_out < 1 || j_begin < 0 || r->kind < 0 || r->kind >= COSIM_N_LAWS)
         return fail(st, COSIM_BAD_PLAN, j_begin, FN_NONE, 0, 0.0);
     if (j_end > n_steps)
         j_end = n_steps;
@@ -75,6 +80,8 @@ int64_t cosim_robot_run(cosim_robot *r, int64_t j_begin, int64_t j_end, cosim_st
     for (int64_t j = j_begin; j < j_end; j++) {
         int settling = j < r->n_settle;
         int64_t k = settling ? 0 : j - r->n_settle;
+        if (j == r->n_settle)  /* the walk's laws start afresh after the settling's, as in the Python loop */
+            memset(r->state, 0, sizeof r->state);
         double *y = settling ? r->scratch : r->Y + k * r->n_out;
         fmi3Status s = r->get(r->instance, r->out_refs, m, y, m);
         if (s > fmi3Warning)
@@ -83,7 +90,13 @@ int64_t cosim_robot_run(cosim_robot *r, int64_t j_begin, int64_t j_end, cosim_st
             for (size_t c = 0; c < m; c++)
                 if (!isfinite(y[c]))
                     return fail(st, COSIM_NON_FINITE, j, FN_NONE, 0, y[c]);
-        command_at(r, k, y, u, settling ? settle_diag : r->D + k * COSIM_ROBOT_LEGS * COSIM_N_DIAG);
+        double *d = settling ? settle_diag : r->D + k * COSIM_ROBOT_LEGS * COSIM_N_DIAG;
+        int stopped = command_at(r, k, y, u, d);
+        if (stopped) {
+            fail(st, COSIM_SINGULAR, j, FN_NONE, 0, d[(stopped - 1) * COSIM_N_DIAG]);
+            st->instance = stopped - 1;  /* the leg whose law stopped */
+            return COSIM_SINGULAR;
+        }
         if (!settling) {
             for (int i = 0; i < COSIM_ROBOT_LEGS; i++)
                 memcpy(r->U + (i * r->n_points + k) * 3, u + 3 * i, 3 * sizeof(double));
