@@ -3,8 +3,9 @@
 A figure in docs/ that comes from a run (drift, margins, torques, ...) is
 read out of its sentence with a regular expression and compared with the
 same figure recomputed here from the real FMU, at the precision the page
-shows: a page that drifts from the code fails. Timings are not quoted in
-docs/ at all (`make bench` prints and writes its own). Every page has at
+shows: a page that drifts from the code fails. Timings quoted in docs/ are
+one machine's, dated where they stand, and recomputed by nothing here
+(`make bench` prints and writes its own). Every page has at
 least one test here (:func:`checks` records which), every module path and
 dotted name a page mentions must exist, and the tables of things the code
 keeps in a registry (gaits, FMUs, layers, sweep files) are read back

@@ -243,7 +243,7 @@ def test_poison_and_hung_points_become_error_rows_and_the_workers_come_back(faul
         else:
             assert row["status"] == "error"
             assert "died on each of its 2 tries" in row["error"] and "\n" not in row["error"]
-    assert f"{len(faults)} points (3 ok, 0 infeasible, 3 failed)" in stdout
+    assert f"{len(faults)} points (3 ok, 0 infeasible, 3 error)" in stdout
     assert json.loads((out / "sweep.json").read_text())["counts"] == {"ok": 3, "infeasible": 0, "error": 3}
 
 

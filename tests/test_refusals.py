@@ -62,9 +62,14 @@ def test_the_estimate_comes_before_the_plan(tmp_path):
 @pytest.mark.fmu
 @pytest.mark.parametrize("args, fragments", [
     (["simulate", "--fmu", LEG, "--speed", "0.001"], ["--max-steps", "--speed 0.001 mm/s", "a speed in m/s?"]),
-    (["simulate", "--fmu", LEG, "--step", "1e-7"], ["--max-steps", "--step 1e-07 s", "a step in ms?"]),
+    (["simulate", "--fmu", LEG, "--step", "1e-7"], ["--max-steps", "--step 1e-07 s: a step that small? (1e-07 s is "
+                                                   "0.1 us; the default is 1 ms)"]),
+    (["simulate", "--fmu", LEG, "--scenario", "step", "--swing-time", "1e9"], ["--swing-time 1e+09 s: a swing time"]),
     (["simulate", "--fmu", LEG, "--duration", "5000"], ["5,000,000 steps", "--duration 5000 s"]),
-    (["walk", "--fmu", LEG, "--cycles", "1000"], ["--max-steps", "--cycles 1000"]),
+    (["walk", "--fmu", LEG, "--cycles", "1000"], ["--max-steps", "--cycles 1000: that many cycles"]),
+    (["walk", "--fmu", LEG, "--cycles", "1e7"], ["at least 26,666,666,667 steps", "--cycles 1e+07: that many"]),
+    (["walk", "--fmu", LEG, "--distance", "1e12"], ["at least", "--distance 1e+12 mm"]),
+    (["walk", "--fmu", LEG, "--speed", "0.1", "--max-steps", "3000000"], ["5.66 GB", "--max-output 1000 MB"]),
     (["payload", "--fmu", DYN, "--speed", "0.01"], ["--max-steps", "--speed 0.01 mm/s"]),
     (["walk", "--fmu", LEG, "--max-output", "1"], ["--max-output 1 MB", "results.csv", "MB"]),
     (["simulate", "--fmu", LEG, "--max-steps", "1000"], ["2,000 steps", "--max-steps 1,000"]),
@@ -105,9 +110,13 @@ def test_the_output_estimate_is_the_table_written(tmp_path, args, monkeypatch):
                         (seen.append((rows, columns)), real(rows, columns, name))[1])
     out = tmp_path / "o"
     assert main([*args, "--out", str(out), "--no-plot", "--quiet"]) == 0
-    (rows, columns), = seen
     lines = (out / "results.csv").read_text().splitlines()
-    assert (rows, columns) == (len(lines) - 1, len(lines[0].split(",")))
+    # Checked once the plan's length is known (a walk's, before the plan: its commanded time; the last swings'
+    # landing may add rows), and again where the run's own table is known.
+    assert seen and all(columns == len(lines[0].split(",")) for _, columns in seen)
+    assert all(rows <= len(lines) - 1 for rows, _ in seen)
+    rows, columns = seen[-1]
+    assert rows >= 0.9 * (len(lines) - 1)
     size = (out / "results.csv").stat().st_size
     assert 0.7 < limits.output_bytes(rows, columns) / size < 1.3
 
@@ -208,18 +217,25 @@ def test_a_gait_that_falls_is_one_line_naming_phase_and_legs(tmp_path, gait, fra
 
 
 @pytest.mark.fmu
+def _not_json(constant):
+    raise ValueError(f"{constant} is not JSON")
+
+
 def test_a_falling_gait_walked_for_study_says_it_falls(tmp_path):
     robot = _robot_with_gaits(tmp_path)
     out = tmp_path / "w"
     proc = run_cli("walk", "--fmu", LEG, "--robot", robot, "--gait", "short", "--allow-falling", "--out", out,
                    "--no-plot", "--quiet")
     assert proc.returncode == 0, proc.stderr
-    assert "FALLS" in proc.stdout and "weight carried" not in proc.stdout
-    falls = json.loads((out / "summary.json").read_text())["summary"]["falls"]
+    assert "the plan falls" in proc.stdout and "weight carried" not in proc.stdout
+    # Strict JSON (no NaN or -Infinity, which other readers refuse): the margin with no foot down is null.
+    summary = json.loads((out / "summary.json").read_text(), parse_constant=_not_json)["summary"]
+    assert summary["min_stability_margin_mm"] is None
+    falls = summary["plan_falls"]
     assert falls["phase"] == [0.3, 0.5] and falls["legs_down"] == []
     ok = run_cli("walk", "--fmu", LEG, "--cycles", "1", "--out", tmp_path / "ok", "--no-plot", "--quiet")
     assert "weight carried" in ok.stdout
-    assert json.loads((tmp_path / "ok/summary.json").read_text())["summary"]["falls"] is None
+    assert json.loads((tmp_path / "ok/summary.json").read_text())["summary"]["plan_falls"] is None
 
 
 def test_a_planned_margin_below_zero_is_found_where_it_is():
@@ -324,5 +340,5 @@ best = 5
     printed = [line.split(":")[0].split()[1] for line in proc.stdout.splitlines() if line.startswith("    point ")]
     best = (out / "best.csv").read_text().splitlines()[1:]
     assert len(printed) == 5 and printed == [row.split(",")[0] for row in best]
-    assert "6 ok, 0 infeasible, 0 failed" in proc.stdout
+    assert "6 ok, 0 infeasible, 0 error" in proc.stdout
     assert math.isfinite(float(best[0].split(",")[-1]))

@@ -240,7 +240,7 @@ def test_a_worker_with_two_threads_gives_the_rows_of_one_thread(tmp_path):
             except subprocess.TimeoutExpired:
                 p.kill()
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert " 0 failed" in proc.stdout and "1 worker (2 threads)" in proc.stdout, proc.stdout
+    assert " 0 error" in proc.stdout and "1 worker (2 threads)" in proc.stdout, proc.stdout
     assert sum(r["status"] == "ok" for r in rows.values()) >= 6
     assert rows.keys() == ref_rows.keys()
     for k, r in rows.items():

@@ -169,7 +169,7 @@ def _report(spec, args):
 def _ssp(spec, args):
     import os
 
-    from cosim.engine import limits
+    from cosim.engine import limits, results
     from cosim.engine.results import atomic_outputs, check_out_dir
     from cosim.exchange.engines import SSP_ENGINES
     from cosim.exchange.ssp import read_ssp
@@ -188,8 +188,7 @@ def _ssp(spec, args):
         np.savetxt(path, np.column_stack([run.time] + [run.values[n] for n in names]), delimiter=",",
                    header=",".join(["time"] + names), comments="", fmt="%.17g")
         with open(target("summary.json"), "w") as f:
-            json.dump(summary, f, indent=2)
-            f.write("\n")
+            f.write(results.json_text(summary))
         if not args.no_plot:
             from cosim.figures.ssp import feet_figure
 
@@ -317,8 +316,7 @@ def _payload(spec, args):
     names = ["payload.json"] + ([] if args.no_plot else ["payload.png"])
     with results.atomic_outputs(args.out, run="payload") as target:
         with open(target("payload.json"), "w") as f:
-            json.dump(data, f, indent=2, default=results.jsonable)
-            f.write("\n")
+            f.write(results.json_text(data))
         if not args.no_plot:
             from cosim.figures.payload import payload_figure
 
@@ -340,8 +338,7 @@ def _write_slopes(rows, args, seconds):
     names = ["slopes.json"] + ([] if args.no_plot else ["slopes.png"])
     with results.atomic_outputs(args.out, run="payload") as target:
         with open(target("slopes.json"), "w") as f:
-            json.dump({"seconds": seconds, "searches": rows}, f, indent=2, default=results.jsonable)
-            f.write("\n")
+            f.write(results.json_text({"seconds": seconds, "searches": rows}))
         if not args.no_plot:
             from cosim.figures.payload import slope_figure
 

@@ -31,6 +31,24 @@ def finite(kind):
     return parse
 
 
+def whole(kind):
+    """An argparse ``type``: the text as an int, written as one or as a float with no fraction (``3e6``)."""
+    def parse(text):
+        try:
+            return int(text)
+        except ValueError:
+            pass
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{kind} must be a whole number, got {text!r}") from None
+        if not (math.isfinite(v) and v.is_integer()):
+            raise argparse.ArgumentTypeError(f"{kind} must be a whole number, got {text!r}")
+        return int(v)
+
+    return parse
+
+
 def add_options(parser, spec_class, only=None):
     """Add an option to ``parser`` for every field of ``spec_class`` (those named in ``only``, if given).
 
@@ -44,7 +62,7 @@ def add_options(parser, spec_class, only=None):
         if o.type is float:
             kwargs["type"] = finite(f.name.replace("_", " "))
         elif o.type is int:
-            kwargs["type"] = int
+            kwargs["type"] = whole(f.name.replace("_", " "))
         if o.allowed() is not None:
             kwargs["choices"] = o.allowed()
         if o.names:

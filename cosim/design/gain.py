@@ -38,7 +38,6 @@ Spec of the default design (:data:`SPEC`), and why:
 
 from __future__ import annotations
 
-import json
 import math
 import os
 from dataclasses import dataclass, field
@@ -46,7 +45,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cosim import tables
-from cosim.engine.results import jsonable
 from cosim.errors import ConfigError
 from cosim.leg import kinematics
 from cosim.leg.description import Leg
@@ -481,7 +479,7 @@ def run_design(fmu_path=DEFAULT_DYNAMIC_FMU, out_dir="reports/design", step=tabl
         :func:`compare_step`, without the arrays), ``written`` (paths) and
         ``design_object`` (the :class:`Design`).
     """
-    from cosim.engine.results import atomic_outputs
+    from cosim.engine.results import atomic_outputs, json_text
 
     spec = {**SPEC, **(spec or {})}
     d = design_gain(fmu_path, step, spec["crossover_hz"], spec["phase_margin_deg"], spec["gain_margin_db"],
@@ -491,8 +489,7 @@ def run_design(fmu_path=DEFAULT_DYNAMIC_FMU, out_dir="reports/design", step=tabl
     names = []
     with atomic_outputs(out_dir, run="design") as target:
         with open(target("design.json"), "w") as fh:
-            json.dump({"design": d.summary(), "step": step_summary}, fh, indent=2, default=jsonable)
-            fh.write("\n")
+            fh.write(json_text({"design": d.summary(), "step": step_summary}))
         names.append("design.json")
         if plot:
             from cosim.figures.gain import bode_figure, step_figure

@@ -85,7 +85,7 @@ def applied(limits):
         _current.reset(token)
 
 
-def check_steps(n, step, what="the run"):
+def check_steps(n, step, what="the run", at_least=False):
     """RunSizeError if ``n`` communication steps of ``step`` s are more than the limits in force allow.
 
     Parameters
@@ -96,10 +96,13 @@ def check_steps(n, step, what="the run"):
         Communication step, s.
     what : str
         The run, as the message names it.
+    at_least : bool
+        ``n`` is a lower bound of the run's steps (the message says so).
     """
     lim = current()
     if n > lim.max_steps:
-        raise RunSizeError(f"{what} would take {n:,.0f} steps of {step:g} s ({n * step:,.6g} s simulated), more "
+        raise RunSizeError(f"{what} would take {'at least ' if at_least else ''}{n:,.0f} steps of {step:g} s "
+                           f"({n * step:,.6g} s simulated), more "
                            f"than --max-steps {lim.max_steps:,}{lim._cause()}; fix that, or raise --max-steps to "
                            "run it anyway")
 

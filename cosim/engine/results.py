@@ -316,8 +316,7 @@ def write_results(results, out_dir, writers=(), run=None):
         with open(target("results.csv"), "w") as f:
             f.write(csv_text(results))
         with open(target("summary.json"), "w") as f:
-            json.dump({"summary": results.summary(), "meta": results.meta}, f, indent=2, default=jsonable)
-            f.write("\n")
+            f.write(json_text({"summary": results.summary(), "meta": results.meta}))
         names = ["results.csv", "summary.json"]
         for writer in writers:
             names += writer(results, target)
@@ -327,6 +326,27 @@ def write_results(results, out_dir, writers=(), run=None):
 def has_torques(results):
     """Whether the run comes from an FMU with actuator torque outputs tau_1..tau_3 (a dynamic leg)."""
     return all(f"tau_{j}" in results.outputs for j in (1, 2, 3))
+
+
+def json_text(obj, indent=2):
+    """``obj`` as strict JSON text (numpy arrays and scalars as lists and numbers; NaN and infinities as null).
+
+    Python's json writes NaN and -Infinity, which are not JSON: a margin of -inf mm (no foot down) broke every
+    other reader of summary.json. A number that is not finite is null here, and the text ends with a newline.
+    """
+    return json.dumps(_finite(obj), indent=indent, default=jsonable, allow_nan=False) + "\n"
+
+
+def _finite(x):
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _finite(x.tolist())
+    if isinstance(x, (float, np.floating)):
+        return float(x) if np.isfinite(x) else None
+    return x
 
 
 def jsonable(x):

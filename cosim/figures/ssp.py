@@ -9,9 +9,15 @@ from cosim.figures.common import new_figure, save
 from cosim.figures.hexapod import LEG_COLOURS
 from cosim.units import MM_PER_M
 
+#: Line styles by leg: legs that move alike (a tripod's three) are drawn on top of each other, so each also
+#: has a dash pattern of its own.
+STYLES = ("-", (0, (5, 2)), (0, (1, 1.5)), "-.", (0, (8, 2, 1, 2)), (0, (3, 1, 1, 1, 1, 1)))
+#: The least span of an axis, mm: a foot that barely moves along it is shown still, not its rounding magnified.
+MIN_SPAN_MM = 5.0
+
 
 def feet_figure(structure, run, path, summary):
-    """Foot x, y, z (mm, each leg's base frame) of every leg component against time; dashed: its target.
+    """Foot x, y, z (mm, each leg's base frame) of every leg component against time; grey dashed: its target.
 
     Parameters
     ----------
@@ -27,23 +33,32 @@ def feet_figure(structure, run, path, summary):
     axes = fig.subplots(3, 1, sharex=True)
     t = np.asarray(run.time)
     legs = [c for c in foot_components(structure) if f"{c.name}::foot_x" in run.values]
+    targeted = False
     for n, c in enumerate(legs):
-        colour = LEG_COLOURS[n % len(LEG_COLOURS)]
+        colour, style = LEG_COLOURS[n % len(LEG_COLOURS)], STYLES[n % len(STYLES)]
         target = foot_targets(structure, c.name)
         for k, a in enumerate("xyz"):
-            axes[k].plot(t, MM_PER_M * np.asarray(run.values[f"{c.name}::foot_{a}"]), color=colour, lw=1.1,
-                         label=c.name if k == 0 else None)
             if target is not None and target[k] in run.values:
-                axes[k].plot(t, MM_PER_M * np.asarray(run.values[target[k]]), "--", color=colour, lw=0.8, alpha=0.7,
-                             label=f"{c.name} target" if k == 0 and n == 0 else None)
+                targeted = True
+                axes[k].plot(t, MM_PER_M * np.asarray(run.values[target[k]]), color="0.6", lw=2.5, ls=(0, (2, 2)),
+                             zorder=1, label="target" if k == 0 and n == 0 else None)
+            axes[k].plot(t, MM_PER_M * np.asarray(run.values[f"{c.name}::foot_{a}"]), color=colour, ls=style, lw=1.2,
+                         zorder=2, label=c.name if k == 0 else None)
     for k, a in enumerate("xyz"):
-        axes[k].set_ylabel(f"foot {a} [mm]")
-        axes[k].grid(True, alpha=0.3)
+        ax = axes[k]
+        ax.set_ylabel(f"foot {a} [mm]")
+        ax.grid(True, alpha=0.3)
+        ax.ticklabel_format(axis="y", useOffset=False, style="plain")
+        lo, hi = ax.get_ylim()
+        if hi - lo < MIN_SPAN_MM:
+            mid = 0.5 * (lo + hi)
+            ax.set_ylim(mid - MIN_SPAN_MM / 2, mid + MIN_SPAN_MM / 2)
     axes[-1].set_xlabel("time [s]")
-    axes[0].legend(fontsize=7, ncol=min(len(legs) + 1, 7), loc="upper left")
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside right upper", fontsize=9)
     walk = summary.get("walk")
-    extra = (f"; advance planned {MM_PER_M * walk['planned_distance_m']:.1f} mm, from the stance feet "
+    extra = (f"\nthe walk's advance: planned {MM_PER_M * walk['planned_distance_m']:.1f} mm, from the stance feet "
              f"{MM_PER_M * walk['stance_distance_m']:.1f} mm" if walk else "")
-    fig.suptitle(f"{summary['system']} in {summary['engine']}: each foot in its leg's base frame "
-                 f"(dashed: the target its controller follows){extra}", fontsize=9)
+    what = "grey dashed: the target its controller follows" if targeted else "no target among the recorded outputs"
+    fig.suptitle(f"{summary['system']} in {summary['engine']}: each foot in its leg's base frame ({what}){extra}",
+                 fontsize=10)
     save(fig, path, dpi=120)

@@ -190,7 +190,7 @@ def dynamic_results(robot, plan, legs, controllers, Y, col, U, targets, correcti
         "ground": {"mu": ground.mu, "slope_rad": list(ground.slope), "contact_stiffness_N_m": ground.stiffness},
         "payload": {"mass_kg": setting["payload_kg"], "at_m": list(setting["payload_at"])},
         "posture": {"on": bool(setting["posture"]), **gains.as_dict()},
-        "falls": setting["fall"],
+        "plan_falls": setting["fall"],
         "mass": {"total_kg": setting["mass"], "body_kg": robot.body_mass, "payload_kg": setting["payload_kg"],
                  "legs_kg": setting["mass"] - robot.body_mass - setting["payload_kg"]},
         "stall_torque_Nm": setting["stall"],

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from cosim import tables
-from cosim.engine import compiled, limits, master, robot_loop
+from cosim.engine import compiled, master, robot_loop
 from cosim.hexapod import dynamic_body as db
 from cosim.hexapod.dynamic_results import dynamic_results, dynamic_walk_columns
 from cosim.hexapod.gait import plan_walk
@@ -80,13 +80,13 @@ def walk_dynamic(robot, g, command, fmu_path, step=tables.STEP, controller="clos
     DynamicWalkResults
     """
     fall = refuse_fall(support_fall(g, robot), allow_falling)
-    plan = on_ground(plan_walk(robot, g, command, step), ground.slope)
+    signals = len(master.make_controller(controller, robot.legs[0].leg, step).signals())
+    plan = on_ground(plan_walk(robot, g, command, step, columns=dynamic_walk_columns(signals)), ground.slope)
     legs = [rl.leg.replace(q0=plan.q0[i]) for i, rl in enumerate(robot.legs)]
     if fall is None:
         fall = refuse_fall(planned_fall(robot, plan, robot_com(robot, plan.body_T, plan.q_path,
                                                                leg_masses(robot, None, legs))), allow_falling)
     controllers = [master.make_controller(controller, leg, step) for leg in legs]
-    limits.check_output(len(plan.time), dynamic_walk_columns(len(controllers[0].signals())))
     settlers = [master.make_controller(controller, leg, step) for leg in legs]
     gains = design_posture_gains(tables.CLOSED.gain, step)
     loop = PostureLoop(gains, step)

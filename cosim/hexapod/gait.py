@@ -133,7 +133,11 @@ def gait(name, robot=None):
     try:
         return known[name]
     except KeyError:
-        raise ConfigError(f"unknown gait {name!r}; choose one of {', '.join(known)}") from None
+        import difflib
+
+        near = difflib.get_close_matches(str(name), list(known), n=1, cutoff=0.6)
+        hint = f"did you mean {near[0]!r}? " if near else ""
+        raise ConfigError(f"unknown gait {name!r}; {hint}choose one of {', '.join(known)}") from None
 
 
 @dataclass(frozen=True)
@@ -325,7 +329,7 @@ def _min_jerk(u):
     return u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
 
 
-def plan_walk(robot, g, command, step, native=False):
+def plan_walk(robot, g, command, step, native=False, columns=None):
     """Plan a walk of ``robot`` in gait ``g`` under ``command``, sampled every ``step`` s.
 
     Parameters
@@ -339,6 +343,9 @@ def plan_walk(robot, g, command, step, native=False):
         The targets' inverse kinematics in the compiled library
         (:func:`cosim.engine.compiled.inverse_kinematics_branch`, the same values)
         when it can be used, else numpy.
+    columns : int, optional
+        The columns of the walk's results table, when it writes one: its size is checked against the limits
+        in force (:mod:`cosim.engine.limits`) before the plan is made, as its steps are.
 
     Returns
     -------
@@ -352,6 +359,7 @@ def plan_walk(robot, g, command, step, native=False):
         If a foot target of any leg leaves its reach or joint limits (the
         first failure names the leg, the time and the limit).
     """
+    from cosim.engine import limits
     from cosim.engine.master import check_step, check_step_count
 
     check_step(step)
@@ -391,6 +399,12 @@ def plan_walk(robot, g, command, step, native=False):
     if swing_time < 10 * step:
         raise ConfigError(f"a swing of {swing_time:.3g} s is under ten {step:g} s steps; use a longer cycle "
                           "(--stride or --cycle-time) or a smaller --step")
+    # The walk lasts at least T_walk (then its last swings land): refused here if longer than allowed, before
+    # the swings are listed and the samples allocated (10^7 cycles would take seconds and gigabytes to list).
+    what = f"the walk (gait cycles of {T:,.6g} s)"
+    limits.check_steps(T_walk / step, step, what, at_least=True)
+    if columns is not None:
+        limits.check_output(int(T_walk / step) + 1, columns)
 
     # Lift-off and touch-down times per leg; no lift-off after the walk, swings under way land.
     swings = []  # per leg: list of (t_lift, t_touch)
@@ -415,7 +429,7 @@ def plan_walk(robot, g, command, step, native=False):
         swings.append(legs)
     t_end = max([T_walk] + [s[-1][1] for s in swings if s])
     n = max(1, int(math.ceil(t_end / step * (1.0 - 1e-12))))
-    check_step_count(n, step, f"the walk (gait cycles of {T:,.6g} s)")
+    check_step_count(n, step, what)
     time = np.arange(n + 1) * step
 
     def frame_at(t):
@@ -545,15 +559,19 @@ def check_targets(robot, foot_leg, time, native=False):
                 r = float(np.hypot(*foot_leg[i, k, :2]))
                 msg = (f"leg {leg.name!r} cannot reach its foot target at t = {time[k]:.3f} s "
                        f"({', '.join(f'{1e3 * x:.1f}' for x in foot_leg[i, k])} mm in its base frame, "
-                       f"{1e3 * r:.1f} mm from the hip axis); use a shorter --stride, a lower --step-height "
-                       "or another --body-height")
+                       f"{1e3 * r:.1f} mm from the hip axis); use a shorter --stride, a lower --step-height, "
+                       "smaller pose offsets (--shift, --roll, --pitch, --yaw) or another --body-height")
             else:
                 k = k_lim
                 j = int(np.argmax(below[k] | above[k]))
                 side, limit = ("lower", lo[j]) if below[k, j] else ("upper", hi[j])
-                msg = (f"leg {leg.name!r} would cross its {joint_names[j]} {side} limit {np.rad2deg(limit):.1f} deg "
-                       f"at t = {time[k]:.3f} s (it would need {np.rad2deg(path[k, j]):.1f} deg); use a shorter "
-                       "--stride, a lower --step-height, smaller pose offsets or another --body-height")
+                # As many digits as it takes to tell the angle needed from the limit.
+                need, lim = np.rad2deg(path[k, j]), np.rad2deg(limit)
+                digits = next((d for d in range(1, 7) if round(need, d) != round(lim, d)), 6)
+                msg = (f"leg {leg.name!r} would cross its {joint_names[j]} {side} limit {lim:.{digits}f} deg "
+                       f"at t = {time[k]:.3f} s (it would need {need:.{digits}f} deg); use a shorter "
+                       "--stride, a lower --step-height, smaller pose offsets (--shift, --roll, --pitch, --yaw) or "
+                       "another --body-height")
             failures.append((k, msg))
             continue
         q_path[i] = path

@@ -15,6 +15,7 @@ import contextlib
 import math
 import os
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -22,6 +23,7 @@ from cosim import tables
 from cosim.engine import limits, master
 from cosim.engine.results import file_sha256
 from cosim.errors import ConfigError
+from cosim.fmi.fmu import read_model_description
 from cosim.fmi.leg_fmu import STANDARD_OUTPUTS, fmu_defaults
 from cosim.fmi.leg_fmu import start_values as leg_start_values
 from cosim.fmi.params import instance_stall_torques, link_bodies
@@ -171,7 +173,7 @@ class WalkResults:
             "min_stance_foot_force_N": float(self.forces[:, :, 2][self.stance.T].min()),
         }
         # A walk that cannot stand (walked with --allow-falling): says so, and where, instead of what it carries.
-        out["falls"] = self.meta.get("falls")
+        out["plan_falls"] = self.meta.get("plan_falls")
         loads = self.servo_loads()
         if loads is not None:
             out["servo_loads"] = loads
@@ -223,7 +225,7 @@ class WalkResults:
             "  limits acted          " + (", ".join(
                 f"{p['leg']} (speed {p['speed_limited_steps']}, angle {p['angle_limited_steps']} steps)"
                 for p in s["legs"] if p["speed_limited_steps"] or p["angle_limited_steps"]) or "none"),
-            (f"  FALLS                 {s['falls']['reason']}" if s.get("falls") else
+            (f"  the plan falls        {s['plan_falls']['reason']}" if s.get("plan_falls") else
              f"  weight carried        {s['total_mass_kg']:.3f} kg, largest foot force {s['max_foot_force_N']:.2f} N"),
         ]
         if "servo_loads" in s:
@@ -300,9 +302,13 @@ def walk(robot, g, command, fmu_path, step=tables.STEP, controller="closed", pro
     fmu_defaults(fmu_path)  # a wrong or incomplete FMU fails here, before the plan
     native = engine == "compiled"  # the kinematics around the loop in the compiled library too
     fall = refuse_fall(support_fall(g, robot), allow_falling)
-    plan = plan_walk(robot, g, command, step, native=native)
-    legs = [rl.leg.replace(q0=plan.q0[i]) for i, rl in enumerate(robot.legs)]
     make = controller if callable(controller) else (lambda leg, h: master.make_controller(controller, leg, h))
+    # The table's columns before the plan (its size is checked with its steps): the FMU's other outputs and a
+    # controller's signals, per leg.
+    extra = len(master.extra_outputs(SimpleNamespace(model_description=read_model_description(fmu_path))))
+    signals = len(make(robot.legs[0].leg, step).signals())
+    plan = plan_walk(robot, g, command, step, native=native, columns=walk_columns([extra + signals] * len(robot.legs)))
+    legs = [rl.leg.replace(q0=plan.q0[i]) for i, rl in enumerate(robot.legs)]
     controllers = [make(leg, step) for leg in legs]
     with contextlib.ExitStack() as stack:
         fmus = []
@@ -334,7 +340,7 @@ def walk(robot, g, command, fmu_path, step=tables.STEP, controller="closed", pro
     res.forces = forces
     res.meta["mass"] = mass.as_dict()
     res.meta["stall_torque_Nm"] = None if stall is None else stall.tolist()
-    res.meta["falls"] = fall
+    res.meta["plan_falls"] = fall
     return res
 
 

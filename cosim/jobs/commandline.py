@@ -82,5 +82,6 @@ def guarded(run, *args, outputs="no results were written"):
         sys.stdout = None
         return 0
     except MemoryError:
-        print(f"error: out of memory; {outputs}: use a larger --step or a shorter --duration", file=sys.stderr)
+        print(f"error: out of memory; {outputs}: make the run shorter (--duration, --cycles, --distance), its step "
+              "larger (--step), or --max-steps lower", file=sys.stderr)
         return 2

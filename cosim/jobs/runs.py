@@ -162,15 +162,32 @@ def payload_run(spec, report=None, pool=None, start_values=None, trying=None):
     return search(pool)
 
 
+def payload_json_run(spec):
+    """payload.json's content (:func:`cosim.hexapod.payload.payload_json`) of :func:`payload_run` of ``spec``, with
+    its wall time: one search, as a process of :func:`cosim.jobs.parallel.map_runs` runs it.
+    """
+    import time
+
+    from cosim.hexapod import payload
+
+    t0 = time.perf_counter()
+    found, meta = payload_run(spec)
+    return payload.payload_json(found, meta, time.perf_counter() - t0)
+
+
 def slope_payload_run(spec, report=None, trying=None, done=None):
     """The payload against slope: :func:`payload_run` at every angle of ``spec.slopes`` in each of its directions.
+
+    The searches run in ``spec.workers`` processes at once (0: one per core; :mod:`cosim.jobs.parallel`), with
+    the answers of one after the other.
 
     Parameters
     ----------
     spec : PayloadSpec
         With ``slopes`` (rad) and ``slope_directions`` (see :data:`cosim.hexapod.payload.SLOPE_DIRECTIONS`).
     report, trying
-        As for :func:`payload_run`; ``report`` also gets a line before each search.
+        As for :func:`payload_run` when the searches run one after the other; ``report`` also gets a line
+        before each search, and, when they run at once, one line as each ends.
     done : dict of (float, float) to payload.json content, optional
         Searches already made for this spec, by ground inclination (rad): not made again. The searches
         made here are added to it, so a slope met twice (0 deg up and across) is searched once.
@@ -185,20 +202,35 @@ def slope_payload_run(spec, report=None, trying=None, done=None):
 
     from cosim.errors import ConfigError
     from cosim.hexapod import payload
+    from cosim.jobs import parallel
 
     if spec.slopes is None:
         raise ConfigError("the payload against slope needs slope angles: pass --slopes DEG [DEG ...]")
     done = {} if done is None else done
-    out = []
-    for direction in spec.slope_directions:
-        for angle in spec.slopes:
-            slope = tuple(x + 0.0 for x in payload.slope_of(direction, angle))  # + 0.0: -0.0 is 0.0
-            if slope not in done:
-                if report is not None:
-                    report(f"slope {direction} {math.degrees(angle):g} deg (--slope "
-                           f"{math.degrees(slope[0]):g} {math.degrees(slope[1]):g}):")
-                t0 = time.perf_counter()
-                found, meta = payload_run(spec.replace(slopes=None, slope=slope), report=report, trying=trying)
-                done[slope] = payload.payload_json(found, meta, time.perf_counter() - t0)
-            out.append({"direction": direction, "angle_rad": float(angle), "slope_rad": list(slope), **done[slope]})
-    return out
+    cases = [(direction, angle, tuple(x + 0.0 for x in payload.slope_of(direction, angle)))  # + 0.0: -0.0 is 0.0
+             for direction in spec.slope_directions for angle in spec.slopes]
+    todo = list(dict.fromkeys(slope for _, _, slope in cases if slope not in done))
+
+    def label(slope):
+        direction, angle = next((d, a) for d, a, s in cases if s == slope)
+        return (f"slope {direction} {math.degrees(angle):g} deg (--slope {math.degrees(slope[0]):g} "
+                f"{math.degrees(slope[1]):g})")
+
+    if parallel.workers_for(spec.workers, len(todo)) <= 1:
+        for slope in todo:
+            if report is not None:
+                report(label(slope) + ":")
+            t0 = time.perf_counter()
+            found, meta = payload_run(spec.replace(slopes=None, slope=slope), report=report, trying=trying)
+            done[slope] = payload.payload_json(found, meta, time.perf_counter() - t0)
+    else:
+        def ended(k, data):
+            done[todo[k]] = data
+            if report is not None:
+                report(f"{label(todo[k])}: payload {data['payload_kg']:.4f} kg, {data['evaluations']} walks in "
+                       f"{data['seconds']:.1f} s")
+
+        parallel.map_runs(payload_json_run, [spec.replace(slopes=None, slope=slope) for slope in todo],
+                          spec.workers, done=ended)
+    return [{"direction": direction, "angle_rad": float(angle), "slope_rad": list(slope), **done[slope]}
+            for direction, angle, slope in cases]

@@ -458,6 +458,11 @@ def _step():
     return option(tables.STEP, "communication step in s", unit="s", check=positive)
 
 
+def _workers(what):
+    return option(0, f"processes that run {what} at once, each on a core (0, the default: one per core; the "
+                     "answers are those of one after the other)", type=int, check=at_least_zero)
+
+
 def _max_steps():
     return option(limits.DEFAULT_MAX_STEPS, "most communication steps a run may take: a larger one (a speed typed in "
                                             "m/s, a step in ms) is refused before it starts, naming the likely cause",
@@ -594,7 +599,11 @@ class _WalkOptions(Spec):
             from cosim.hexapod.robot import load_robot
 
             if self.gait not in (load_robot(None).gaits or {}):
-                raise SpecError(f"{{gait}}: unknown gait {self.gait!r}; choose one of {', '.join(_gaits())}, "
+                import difflib
+
+                near = difflib.get_close_matches(self.gait, list(_gaits()), n=1, cutoff=0.6)
+                hint = f"did you mean {near[0]!r}? " if near else ""
+                raise SpecError(f"{{gait}}: unknown gait {self.gait!r}; {hint}choose one of {', '.join(_gaits())}, "
                                 "or give a robot file ({robot}) that defines it", ("gait", "robot"))
 
     def _check_dynamic(self):
@@ -671,6 +680,7 @@ class PayloadSpec(_WalkOptions):
     slope_directions: tuple = option(("up", "across"), lambda: "with --slopes: " + "; ".join(
         f"{k}: {v}" for k, v in _slope_directions().items()) + " (default: both)", type=str, many=True,
         choices=_slope_directions, metavar="DIR")
+    workers: int = _workers("the searches of --slopes")
 
     #: Gait cycles per walk of the dynamic robot: the first (the start-up) is not judged, two steady ones are.
     DYNAMIC_CYCLES: ClassVar[float] = 3.0
@@ -748,6 +758,7 @@ class ReportSpec(Spec):
                            user_unit="deg", scale=DEG, many=True, check=within_slope, metavar="DEG")
     slope_directions: tuple = option(("up", "across"), "section 12: the directions of --slopes (up, across)",
                                      type=str, many=True, choices=_slope_directions, metavar="DIR")
+    workers: int = _workers("section 12's payload searches")
 
 
 @dataclass(frozen=True)
@@ -781,7 +792,9 @@ class UrdfSpec(Spec):
 #: Typed values that make a run far longer than meant, by field: (test on the typed value, what it suggests).
 _SUSPECTS = {
     "speed": (lambda v: 0 < v < 1, lambda v: f"a speed in m/s? ({v:g} m/s is {1e3 * v:g} mm/s)"),
-    "step": (lambda v: v < 1e-4, lambda v: f"a step in ms? ({v:g} ms is {1e-3 * v:g} s)"),
+    "step": (lambda v: v < 1e-4, lambda v: f"a step that small? ({v:g} s is {1e6 * v:g} us; the default is "
+                                           f"{1e3 * tables.STEP:g} ms)"),
+    "swing_time": (lambda v: v > 100, lambda v: "a swing time in ms?"),
     "duration": (lambda v: v > 1e3, lambda v: "a duration in ms?"),
     "cycle_time": (lambda v: v > 100, lambda v: "a cycle time in ms?"),
     "distance": (lambda v: v > 1e5, lambda v: f"a distance in um? ({v:g} mm is {1e-3 * v:g} m)"),
@@ -799,7 +812,8 @@ def likely_cause(spec):
             continue
         typed = o.to_user(value)
         if test[0](typed):
-            found.append(f"{flag(f.name)} {format_value(typed)} {o.typed_unit}: {test[1](typed)}".replace("  ", " "))
+            value = f"{format_value(typed)} {o.typed_unit}".strip()
+            found.append(f"{flag(f.name)} {value}: {test[1](typed)}")
     if getattr(spec, "trajectory", None) and not found:
         found.append(f"the trajectory file's speed or times ({spec.trajectory}: speed in mm/s, times in s)")
     return "; ".join(found)

@@ -80,8 +80,8 @@ def robot_runs(spec, robot, step=tables.STEP, lengths=None):
     RobotRuns
     """
     from cosim.hexapod.gait import GAITS
-    from cosim.hexapod.payload import payload_json
-    from cosim.jobs import runs, specs
+    from cosim.hexapod.payload import slope_of
+    from cosim.jobs import parallel, runs, specs
 
     common = dict(step=step, lengths=lengths)
     quasi_spec = specs.WalkSpec(fmu=spec.dynamic_fmu, cycles=CYCLES, **common)
@@ -92,22 +92,27 @@ def robot_runs(spec, robot, step=tables.STEP, lengths=None):
     out.seconds["walks"] = time.perf_counter() - t0
     if spec.searches != "on":
         return out
+    # Every search at once, as many as there are cores (spec.workers): the gaits' by both models, then the slopes'
+    # (the flat tripod's is the gaits' own); the answers those of one after the other.
     t0 = time.perf_counter()
-    for g in spec.payload_gaits or tuple(GAITS):
-        out.payloads[g] = {}
-        for model, pspec in (("quasi", specs.PayloadSpec(fmu=spec.dynamic_fmu, gait=g, **common)),
-                             ("dynamic", specs.PayloadSpec(body="dynamic", robot_fmu=spec.robot_fmu, gait=g,
-                                                           **common))):
-            t1 = time.perf_counter()
-            found, meta = runs.payload_run(pspec)
-            out.payloads[g][model] = payload_json(found, meta, time.perf_counter() - t1)
-    out.seconds["payloads"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
+    gaits = spec.payload_gaits or tuple(GAITS)
+    searches = [(g, "quasi", specs.PayloadSpec(fmu=spec.dynamic_fmu, gait=g, **common)) for g in gaits]
+    searches += [(g, "dynamic", specs.PayloadSpec(body="dynamic", robot_fmu=spec.robot_fmu, gait=g, **common))
+                 for g in gaits]
     slope_spec = specs.PayloadSpec(body="dynamic", robot_fmu=spec.robot_fmu, gait="tripod", slopes=spec.slopes,
                                    slope_directions=spec.slope_directions, **common)
-    done = {(0.0, 0.0): out.payloads["tripod"]["dynamic"]} if "tripod" in out.payloads else {}
+    slopes = [s for s in dict.fromkeys(tuple(x + 0.0 for x in slope_of(d, a)) for d in spec.slope_directions
+                                       for a in spec.slopes) if not ("tripod" in gaits and s == (0.0, 0.0))]
+    tasks = [p for _, _, p in searches] + [slope_spec.replace(slopes=None, slope=s) for s in slopes]
+    answers = parallel.map_runs(runs.payload_json_run, tasks, spec.workers)
+    for (g, model, _), data in zip(searches, answers):
+        out.payloads.setdefault(g, {})[model] = data
+    done = dict(zip(slopes, answers[len(searches):]))
+    if "tripod" in out.payloads:
+        done[(0.0, 0.0)] = out.payloads["tripod"]["dynamic"]
     out.slopes = runs.slope_payload_run(slope_spec, done=done)
-    out.seconds["slopes"] = time.perf_counter() - t0
+    out.seconds["searches"] = time.perf_counter() - t0  # all of them, at once
+    out.seconds["slopes"] = sum(data["seconds"] for data in answers[len(searches):])  # the slopes', each alone
     return out
 
 
@@ -327,8 +332,8 @@ def section(data, figure_number="12"):
             "the body stays parallel to the ground and gravity tilts against the robot "
             f"(<code>python -m cosim payload --body dynamic --slopes "
             f"{' '.join(f'{math.degrees(a):g}' for a in spec.slopes)} --slope-directions "
-            f"{' '.join(spec.slope_directions)}</code>, {data.seconds['slopes']:.0f} s; the flat ground's search "
-            "is the table's above)."))
+            f"{' '.join(spec.slope_directions)}</code>, searches of {data.seconds['slopes']:.0f} s together; the "
+            "flat ground's search is the table's above)."))
         flat = {r["direction"]: r["payload_kg"] for r in data.slopes if r["angle_rad"] == 0.0}
         steepest = max(r["angle_rad"] for r in data.slopes)
         at = [r for r in data.slopes if r["angle_rad"] == steepest and r["direction"] in flat]

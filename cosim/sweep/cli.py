@@ -142,8 +142,8 @@ def status_counts(rows):
 
 
 def counts_text(counts):
-    """``"22 ok, 3 infeasible, 0 failed"``: the counts of :func:`status_counts` as a person reads them."""
-    return f"{counts['ok']} ok, {counts['infeasible']} infeasible, {counts['error']} failed"
+    """``"22 ok, 3 infeasible, 0 error"``: the counts of :func:`status_counts` under the statuses the table has."""
+    return ", ".join(f"{counts[status]} {status}" for status in _statuses())
 
 
 def connect(scheduler, workers, timeout):
@@ -448,7 +448,8 @@ def _best_and_figures(rows, sweep, metrics, out_dir, plot):
                 for r in best:
                     w.writerow([repr(r[c]) if isinstance(r[c], float) else r[c] for c in cols])
             written.append("best.csv")
-            fewer = f" (only {len(best)} completed points of the {sweep.best} asked for)" if len(best) < sweep.best else ""
+            fewer = (f" ({len(best)} completed point{'s' if len(best) != 1 else ''}, {sweep.best} asked for)"
+                     if len(best) < sweep.best else "")
             print(f"  best by {sweep.objective} ({sweep.goal}){fewer}:")
             for r in best:
                 values = ", ".join(f"{p} = {r[p]:.6g}" if isinstance(r[p], float) else f"{p} = {r[p]}"

@@ -197,7 +197,7 @@ def best_figure(best, params, objective, goal):
                 parts.append(f"{p} {vs[0]:.4g}{(' ' + unit) if unit else ''}")
             else:
                 parts.append(f"{p} {v}")
-        labels.append(f"#{r['point'] + 1}: " + ", ".join(parts))
+        labels.append(f"point {r['point']}: " + ", ".join(parts))
     y = np.arange(len(best))[::-1]
     ax.barh(y, z)
     ax.set_yticks(y, labels, fontsize=8)

@@ -449,7 +449,7 @@ def _point(index, values, params, base, base_start, fields, command, where):
     try:
         spec = specs.from_user(KINDS[command].spec_class, opts)
     except ConfigError as exc:
-        raise ConfigError(f"{where}: point {index + 1} ({_describe(values)}): {exc}") from None
+        raise ConfigError(f"{where}: point {index} ({_describe(values)}): {exc}") from None
     return Point(index=index, values=dict(values), options=opts, spec=spec, start_values=start, files=spec.files())
 
 

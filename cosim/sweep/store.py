@@ -18,7 +18,6 @@ has no such number).
 from __future__ import annotations
 
 import csv
-import json
 import math
 import os
 
@@ -241,7 +240,9 @@ class SweepStore:
             return []
         self._csv.close()
         self._flush_parquet()
-        meta_json = json.dumps(meta, indent=2, sort_keys=False)
+        from cosim.engine.results import json_text
+
+        meta_json = json_text(meta).rstrip("\n")
         self._pq.close()
         # The metadata rides in the Parquet file too, so the table alone says where it came from.
         table = pq.read_table(self._pq_tmp)
