@@ -1,6 +1,6 @@
-"""Sweep throughput: points per second with 1 and 2 local worker processes on the same sweep.
+"""Sweep and optimisation throughput: points (trials) per second with 1 and 2 local worker processes.
 
-    python bench/sweep_bench.py [--fmu fmus/HexapodLeg.fmu] [--points 100] [--quick] [--json FILE]
+    python bench/sweep_bench.py [--fmu fmus/HexapodLeg.fmu] [--points 100] [--trials 32] [--quick] [--json FILE]
 
 The sweep is a grid of link lengths L2 x L3 on the step scenario (the shape
 of ``make sweep``). Each cluster is started and warmed up (every worker has
@@ -20,6 +20,12 @@ over the time of its co-simulation loop (:func:`cosim.engine.master.run_loop`),
 for ``simulate`` (the step scenario) and ``walk`` (tripod), both on the
 compiled engine (goal, issue 23: at most 1.5 for both), and a payload
 search's time over the sum of its walks' loop times.
+
+After the sweep: an optimisation (``sweeps/optimise/payload_lengths.toml``,
+``--trials`` trials in batches of 8) on warmed-up clusters of 1 and 2
+workers, back to back; trials per second as ``python -m cosim optimise``
+runs them, sampler and batch barriers included. Goal (issue 33): 2 workers
+>= 1.8 x 1 worker.
 """
 
 from __future__ import annotations
@@ -168,7 +174,7 @@ def throughput(sweep, workers):
             files = {path: open(path, "rb").read() for path in sweep.file_sha256}
             store = SweepStore(os.path.join(tmp, "run"), sweep)
             t0, c0 = time.perf_counter(), time.process_time()
-            cli._run_points(client, sweep, sweep.points, files, store, total=len(sweep.points), quiet=True)
+            cli.run_on_cluster(client, sweep, sweep.points, files, store, total=len(sweep.points), quiet=True)
             seconds = time.perf_counter() - t0
             client_cpu = time.process_time() - c0
             store.close({})
@@ -178,6 +184,61 @@ def throughput(sweep, workers):
     n = len(sweep.points)
     return {"workers": workers, "points": n, "failed": failed, "seconds": seconds,
             "client_cpu_s": client_cpu, "points_per_s": n / seconds}
+
+
+#: The optimisation of the bench: the shipped file's (the tripod payload over L2 and L3), smaller.
+OPTIMISATION = os.path.join(ROOT, "sweeps", "optimise", "payload_lengths.toml")
+
+
+def bench_optimisation(fmu, budget, batch):
+    """The :class:`cosim.optimise.spec.Optimisation` of :data:`OPTIMISATION` with ``budget`` trials in batches
+    of ``batch``, on the dynamic leg ``fmu``.
+    """
+    import tomllib
+
+    from cosim.optimise import spec
+
+    with open(OPTIMISATION, "rb") as f:
+        data = tomllib.load(f)
+    data.update(budget=budget, batch=batch)
+    data["options"]["fmu"] = fmu
+    return spec.from_dict(data, OPTIMISATION)
+
+
+def optimise_throughput(opt, workers):
+    """Trials per second of the optimisation ``opt`` on a warmed-up local cluster of ``workers`` processes.
+
+    As ``python -m cosim optimise`` runs it (:func:`cosim.optimise.cli.run_trials`: the sampler asked a batch
+    at a time, the batch's trials on the cluster, each trial's row written as its batch ends); every worker
+    has run the file's first design once before the clock starts.
+
+    Returns
+    -------
+    dict
+        ``workers``, ``trials``, ``failed``, ``seconds`` (wall, s), ``trials_per_s``.
+    """
+    from cosim.optimise import cli as optimise_cli
+    from cosim.optimise.store import TrialStore
+    from cosim.sweep import cli
+    from cosim.sweep.worker import run_point
+
+    client, cluster = cli.connect(None, workers, 60.0)
+    try:
+        p = opt.point(0, {v.name: v.low for v in opt.variables})
+        warm = [client.submit(run_point, opt.command, p.spec, p.start_values, {}, pure=False, workers=[w])
+                for w in client.scheduler_info()["workers"]]
+        client.gather(warm)
+        with tempfile.TemporaryDirectory() as tmp:
+            store = TrialStore(os.path.join(tmp, "run"), opt, False, False)
+            t0 = time.perf_counter()
+            optimise_cli.run_trials(client, opt, store, quiet=True)
+            seconds = time.perf_counter() - t0
+            store.close()
+            failed = sum(r["status"] == "error" for r in store.rows.values())
+    finally:
+        cli._shutdown(client, cluster)
+    return {"workers": workers, "trials": len(store.rows), "failed": failed, "seconds": seconds,
+            "trials_per_s": len(store.rows) / seconds}
 
 
 def point_files(sweep):
@@ -236,6 +297,21 @@ def median_run(runs):
 #: The four configurations of a repeat: (JSON key, what runs it, its process count).
 CONFIGURATIONS = (("dask_1", throughput, 1), ("dask_2", throughput, 2),
                   ("plain_1", process_ceiling, 1), ("plain_2", process_ceiling, 2))
+#: The optimisation's two configurations of a repeat, run after the sweep's.
+OPTIMISE_CONFIGURATIONS = (("optimise_1", 1), ("optimise_2", 2))
+
+
+def repeated_optimisations(opt, repeats):
+    """:func:`optimise_throughput` on 1 and 2 workers, back to back, ``repeats`` times (every other repeat the
+    other way round); per repeat both runs and ``ratio`` (trials per second, 2 over 1).
+    """
+    out = []
+    for k in range(repeats):
+        order = OPTIMISE_CONFIGURATIONS if k % 2 == 0 else OPTIMISE_CONFIGURATIONS[::-1]
+        rep = {key: optimise_throughput(opt, n) for key, n in order}
+        rep["ratio"] = rep["optimise_2"]["trials_per_s"] / rep["optimise_1"]["trials_per_s"]
+        out.append(rep)
+    return out
 
 
 def repeated_runs(sweep, repeats):
@@ -272,13 +348,17 @@ def main(argv=None):
     ap.add_argument("--points", type=int, default=400, help="points in the sweep (a square grid; default 400)")
     ap.add_argument("--repeats", type=int, default=5, help="repeats of the four throughput runs (1 and 2 "
                     "workers, 1 and 2 plain processes), back to back (default 5; the medians count)")
-    ap.add_argument("--quick", action="store_true", help="9 points, one repeat (tests)")
+    ap.add_argument("--trials", type=int, default=32, help="trials of the optimisation timed on 1 and 2 workers "
+                    "(the tripod payload over L2 and L3, batches of 8; default 32)")
+    ap.add_argument("--quick", action="store_true", help="9 points, 4 trials, one repeat (tests)")
     ap.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     args = ap.parse_args(argv)
     try:
         per_point = point_figures(args.fmu, args.dynamic_fmu, args.quick)
         sweep = bench_sweep(args.fmu, 9 if args.quick else args.points)
         reps = repeated_runs(sweep, 1 if args.quick else args.repeats)
+        opt = bench_optimisation(args.dynamic_fmu, 4 if args.quick else args.trials, 4 if args.quick else 8)
+        opt_reps = repeated_optimisations(opt, 1 if args.quick else max(1, args.repeats // 2))
     except CosimError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -315,6 +395,17 @@ def main(argv=None):
               f"points/s ({r['seconds']:.2f} s)")
     print(f"  2 processes / 1 process = {ceiling:.2f}, the median of the repeats' {spread(ceilings)}; "
           f"in the same repeats the Dask sweep reached {share:.0%} of it ({spread(shares, '{:.0%}')})")
+    opt_runs = [median_run([{**r[f"optimise_{n}"], "points_per_s": r[f"optimise_{n}"]["trials_per_s"]}
+                            for r in opt_reps]) for n in (1, 2)]
+    opt_ratio = statistics.median(r["ratio"] for r in opt_reps)
+    print(f"optimisation throughput ({opt.budget} trials of {os.path.relpath(OPTIMISATION, ROOT)}, batches of "
+          f"{opt.batch}; medians of {len(opt_reps)} repeats, 1 and 2 workers back to back):")
+    for r in opt_runs:
+        failed = f", {r['failed']} trials failed" if r["failed"] else ""
+        print(f"  {r['workers']} worker{'s' if r['workers'] > 1 else ' '}: {r['trials_per_s']:7.2f} trials/s "
+              f"({r['seconds']:.2f} s{failed})")
+    print(f"  2 workers / 1 worker = {opt_ratio:.2f} (goal >= 1.8, issue 33; the median of the repeats' "
+          f"{spread([r['ratio'] for r in opt_reps])})")
     if args.json:
         with open(args.json + ".partial", "w") as f:
             json.dump({"sweep_points_per_s_1": runs[0]["points_per_s"],
@@ -322,7 +413,10 @@ def main(argv=None):
                        "sweep_ratio_2_1": ratio, "runs": runs, "plain_ratio_2_1": ceiling, "plain_runs": plain,
                        "share_of_ceiling": share, "repeats": reps,
                        **{f"{p['command']}_point_over_loop": p["ratio"] for p in per_point},
-                       "point_over_loop_goal": POINT_GOAL, "points": per_point}, f, indent=2)
+                       "point_over_loop_goal": POINT_GOAL, "points": per_point,
+                       "optimise_trials_per_s_1": opt_runs[0]["trials_per_s"],
+                       "optimise_trials_per_s_2": opt_runs[1]["trials_per_s"], "optimise_ratio_2_1": opt_ratio,
+                       "optimise_repeats": opt_reps}, f, indent=2)
         os.replace(args.json + ".partial", args.json)
     return 0
 

@@ -80,6 +80,11 @@ def test_bench_json_has_every_entry(bench):
     for p in sweep["points"]:
         assert len(p["ratios"]) == p["points"] and all(_positive(r) for r in p["ratios"]), p
         assert sweep[f"{p['command']}_point_over_loop"] == pytest.approx(float(np.median(p["ratios"])))
+    # The optimisation ran its whole budget on 1 and 2 workers, its ratio the median of the repeats' own.
+    for rep in sweep["optimise_repeats"]:
+        assert rep["optimise_1"]["trials"] == rep["optimise_2"]["trials"] == 4, rep
+        assert rep["ratio"] == pytest.approx(rep["optimise_2"]["trials_per_s"] / rep["optimise_1"]["trials_per_s"])
+    assert sweep["optimise_ratio_2_1"] == pytest.approx(float(np.median([r["ratio"] for r in sweep["optimise_repeats"]])))
     for key, per_repeat in (("sweep_ratio_2_1", "sweep_ratio"), ("plain_ratio_2_1", "plain_ratio"),
                             ("share_of_ceiling", "share_of_ceiling")):
         assert sweep[key] == pytest.approx(float(np.median([r[per_repeat] for r in sweep["repeats"]]))), key

@@ -646,9 +646,14 @@ def test_the_robot_file_defaults(tmp_path):
 
 # -- design sweeps (docs/sweeps.md) -----------------------------------------------------------------
 
-def sweep_rows():
-    """{file: (what, points)} of docs/sweeps.md's table of shipped sweep files."""
-    rows = re.findall(r"^\| `(\w+\.toml)` \| (.+) \| (\d+) \|$", (DOCS / "sweeps.md").read_text(encoding="utf-8"), re.M)
+def sweep_rows(section=None):
+    """{file: (what, points)} of docs/sweeps.md's table of shipped sweep files (``section``: the table of the
+    section of that title, the shipped optimisation files of "Design optimisation").
+    """
+    text = (DOCS / "sweeps.md").read_text(encoding="utf-8")
+    text = text.split("## The sweep file")[0] if section is None else text.split(f"## {section}\n", 1)[1]
+    text = text.split("\n## ")[0].split("\n### ")[0]
+    rows = re.findall(r"^\| `(\w+\.toml)` \| (.+) \| (\d+) \|$", text, re.M)
     return {name: (what, int(n)) for name, what, n in rows}
 
 
@@ -694,6 +699,41 @@ def test_the_shipped_sweeps_and_the_pages_example_load(leg_fmu, dyn_fmu, monkeyp
     text = (DOCS / "sweeps.md").read_text(encoding="utf-8")
     example = tomllib.loads(text.split("## The sweep file", 1)[1].split("```toml\n", 1)[1].split("```", 1)[0])
     assert len(spec.from_dict(example).points) == points_of(example)
+
+
+@checks("sweeps.md")
+def test_the_optimisation_table_lists_every_shipped_file_its_budget_and_span():
+    from cosim.optimise import spec
+
+    rows = sweep_rows("Design optimisation")
+    folder = ROOT / "sweeps" / "optimise"
+    assert rows.keys() == {p.name for p in folder.glob("*.toml")}, "docs/sweeps.md: not the list of sweeps/optimise/"
+    for name, (what, n) in rows.items():
+        opt = spec.load(str(folder / name))
+        assert n == opt.budget, f"docs/sweeps.md: {name} has a budget of {opt.budget}, not {n}"
+        named = {v.name for v in opt.variables}
+        for words, variable in (("L1", "L1"), ("L2", "L2"), ("L3", "L3"), ("stance height", "body_height"),
+                                ("stance radius", "foot_radius")):
+            assert (words in what) == (variable in named), (name, words)
+        span = re.search(r"over (\d+)-(\d+) mm", what)
+        if span:
+            for v in opt.variables:
+                if re.fullmatch(r"L\d", v.name):
+                    assert (f"{1e3 * v.low:.0f}", f"{1e3 * v.high:.0f}") == span.groups(), name
+        assert ("--robust" in what) == bool(opt.perturbations), name
+        assert ("NSGA-II" in what) == (opt.sampler == "nsga2"), name
+
+
+@checks("sweeps.md")
+def test_the_pages_optimisation_and_robust_examples_load():
+    from cosim.optimise import spec
+
+    text = (DOCS / "sweeps.md").read_text(encoding="utf-8").split("## Design optimisation", 1)[1]
+    blocks = re.findall(r"```toml\n(.*?)```", text, re.S)
+    example, robust = (tomllib.loads(b) for b in blocks[:2])
+    opt = spec.from_dict({**example, **robust}, "<docs/sweeps.md>")
+    assert [v.name for v in opt.variables] == list(example["variables"])
+    assert opt.robust_n == robust["robust"]["n"] and len(opt.perturbations) == 4
 
 
 @checks("sweeps.md")

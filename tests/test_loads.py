@@ -192,6 +192,22 @@ def test_stance_torques_are_gravity_friction_and_ground_force(walks, dyn_fmu):
     assert force_term > 0.2 and without_force > 0.2
 
 
+def test_the_servo_work_and_cost_of_transport_against_a_trapezoid_and_the_stride(walks, dyn_fmu):
+    from scipy.integrate import trapezoid
+
+    res, command = walks["tripod"]
+    s = res.summary()
+    # Another quadrature of the same power: the trapezoid over the time column, every joint of every leg.
+    power = sum(np.abs(leg[f"tau_{j}"] * leg[f"qd_{j}"]) for leg in res.outputs for j in (1, 2, 3))
+    energy = trapezoid(power, res.time)
+    assert energy > 0.1
+    assert s["mechanical_energy_J"] == pytest.approx(energy, rel=1e-3)
+    # The weight from the FMU's own link masses, the way from the command (one stride a cycle).
+    m, _, _, g = fmu_bodies(dyn_fmu)
+    weight = (ROBOT.body_mass + len(ROBOT.legs) * m.sum()) * g
+    assert s["cost_of_transport"] == pytest.approx(energy / (weight * command.stride * command.cycles), rel=1e-3)
+
+
 def test_a_nan_force_is_refused_before_the_fmu(dyn_fmu):
     # A body mass of NaN past the robot's own check: the forces are NaN and walk refuses them before the loop.
     broken = dataclasses.replace(ROBOT, body_mass=float("nan"))
@@ -228,6 +244,9 @@ def test_payload_carries_and_one_percent_more_saturates(dyn_fmu, searches):
     w = at["weakest_joint"]
     assert (data["limiting_leg"], data["limiting_joint"]) == (w["leg"], w["joint"])
     assert data["limiting"]["peak_torque_Nm"] == pytest.approx(w["peak_torque_Nm"], rel=1e-12)
+    # What carrying it costs is that walk's.
+    assert data["payload_cost_of_transport"] == pytest.approx(at["cost_of_transport"], rel=1e-9)
+    assert data["payload_energy_J"] == pytest.approx(at["mechanical_energy_J"], rel=1e-9)
     # Every step's peak torques are recorded for the figure.
     assert all(len(s["peak_torque_Nm"]) == 6 for s in data["steps"])
 

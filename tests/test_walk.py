@@ -229,3 +229,35 @@ def test_the_robot_files_leg_masses_are_the_dynamic_legs_bodies():
     body = {d.name: d.values for d in tables.BODY}
     expected = [rho * L + m for rho, L, m in zip(body["rho"], STUDY_LEG.lengths, body["m_end"])]
     assert load_robot(None).leg_link_masses == pytest.approx(expected, rel=0, abs=1e-12)
+
+
+def test_a_stance_written_as_a_robot_file_reads_back_and_stands_where_it_says(tmp_path, leg_fmu):
+    # An optimised design (other lengths, a lower body, feet nearer the hips) as best_robot.toml writes it.
+    design = load_robot().with_leg_lengths((0.045, 0.08, 0.12)).with_stance(height=0.09, foot_radius=0.095)
+    path = tmp_path / "best_robot.toml"
+    path.write_text(robot_mod.robot_toml(design))
+    back = load_robot(str(path))
+    assert back.stance_height == design.stance_height == 0.09
+    assert (back.body_mass, back.body_com, back.leg_link_masses) == (design.body_mass, design.body_com,
+                                                                      design.leg_link_masses)
+    for rl, rb in zip(design.legs, back.legs):
+        assert (rb.name, rb.mount, rb.neutral, rb.leg.lengths) == (rl.name, rl.mount, rl.neutral, (0.045, 0.08, 0.12))
+        np.testing.assert_array_equal(rb.leg.q0, rl.leg.q0)
+        # The neutral foot 95 mm from the hip along the leg's rest direction (its base +y, turned by the yaw) ...
+        d = np.subtract(rb.neutral, (rb.mount.x, rb.mount.y))
+        np.testing.assert_allclose(d, 0.095 * np.array([-math.sin(rb.mount.yaw), math.cos(rb.mount.yaw)]), atol=1e-12)
+        # ... and the standing angles put the foot there, 90 mm below the body (the DH kinematics, the mount).
+        foot = rb.mount.transform() @ np.append(kin.foot_position(rb.leg.q0, rb.leg), 1)
+        np.testing.assert_allclose(foot[:3], [*rb.neutral, -0.09], atol=1e-9)
+    # walk --robot takes it, and --foot-radius on the default robot puts the feet at the same radius.
+    proc = run_cli("walk", "--robot", path, "--fmu", leg_fmu, "--cycles", "1", "--out", tmp_path / "w")
+    assert proc.returncode == 0, proc.stderr
+    radius = run_cli("walk", "--foot-radius", "95", "--fmu", leg_fmu, "--cycles", "1", "--out", tmp_path / "r")
+    assert radius.returncode == 0, radius.stderr
+    import csv
+
+    with open(tmp_path / "r" / "results.csv", newline="") as f:
+        first = next(csv.DictReader(f))
+    for i, rl in enumerate(load_robot().legs, start=1):
+        foot = np.array([float(first[f"leg{i}_foot_{a}"]) for a in "xy"]) - float(first["body_x"]) * np.array([1, 0])
+        assert np.hypot(*(foot - (rl.mount.x, rl.mount.y))) == pytest.approx(0.095, abs=1e-6), rl.name

@@ -109,9 +109,11 @@ def build_parser():
              help="regenerate the study: reports/report.html and report.pdf",
              description="Derive, simulate and write the study as one self-contained HTML file "
                          "and its PDF (printed by headless Chromium).")
+    from cosim.optimise.cli import add_parser as add_optimise_parser
     from cosim.sweep.cli import add_parser as add_sweep_parser
 
     add_sweep_parser(sub).set_defaults(spec_class=None)
+    add_optimise_parser(sub).set_defaults(spec_class=None)
     return p
 
 

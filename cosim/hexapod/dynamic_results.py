@@ -94,6 +94,13 @@ class DynamicWalkResults(WalkResults):
             "joints": joints,
         }
 
+    def travelled_m(self):
+        """How far the body went, as simulated: along the plan's way (a body sliding back goes less than none), m."""
+        plan_d = self.body[-1, :2] - self.body[0, :2]
+        actual_d = self.body_actual[-1, :2] - self.body_actual[0, :2]
+        planned = float(np.linalg.norm(plan_d))
+        return float(actual_d @ plan_d) / planned if planned > 0 else float(np.linalg.norm(actual_d))
+
     def summary(self):
         """WalkResults' summary plus ``dynamic`` (:meth:`dynamic_summary`)."""
         out = super().summary()

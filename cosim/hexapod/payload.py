@@ -86,6 +86,9 @@ class Evaluation:
         ``peak_torque_Nm``, ``peak_share_of_stall``, ``peak_time_s``.
     seconds : float
         Wall time of the walk.
+    energy_J, cost_of_transport : float or None
+        The servos' mechanical work over the walk, J, and the walk's mechanical cost of transport
+        (:meth:`cosim.hexapod.walk.WalkResults.cost_of_transport`); None where the walk went nowhere.
     """
 
     body_mass_kg: float
@@ -95,12 +98,15 @@ class Evaluation:
     saturated: list
     worst: dict
     seconds: float
+    energy_J: float | None = None
+    cost_of_transport: float | None = None
 
     def as_dict(self):
         """For payload.json."""
         return {"body_mass_kg": self.body_mass_kg, "total_mass_kg": self.total_mass_kg, "carries": self.carries,
                 "peak_torque_Nm": self.peak_torque_Nm, "saturated": [list(x) for x in self.saturated],
-                "worst": self.worst, "seconds": self.seconds}
+                "worst": self.worst, "seconds": self.seconds, "energy_J": self.energy_J,
+                "cost_of_transport": self.cost_of_transport}
 
     def line(self, k):
         """The progress line of evaluation ``k`` (1-based)."""
@@ -158,7 +164,8 @@ def evaluate(walk_at, mass, judge=None):
         carries, saturated = judge(res)
     return Evaluation(float(mass), float(res.meta["mass"]["total_kg"]), carries, peaks,
                       saturated, {k: worst[k] for k in ("leg", "joint", "peak_torque_Nm", "peak_share_of_stall",
-                                                         "peak_time_s", "stall_torque_Nm")}, seconds)
+                                                         "peak_time_s", "stall_torque_Nm")}, seconds,
+                      res.mechanical_energy(), res.cost_of_transport())
 
 
 @dataclass
@@ -323,6 +330,9 @@ def payload_json(found, meta, seconds):
         "payload_over_robot_body_kg": found.payload_kg - meta["robot"]["body_mass_kg"],
         "saturating_kg": found.upper_kg,
         "bracket_width_kg": found.tolerance_kg,
+        # The walk at the payload: what carrying it costs (mechanical, E / m g d with m the robot and payload).
+        "payload_energy_J": found.at_payload.energy_J,
+        "payload_cost_of_transport": found.at_payload.cost_of_transport,
         "limiting_leg": found.limiting["leg"],
         "limiting_joint": found.limiting["joint"],
         "limiting": found.limiting,
@@ -336,12 +346,16 @@ def payload_json(found, meta, seconds):
 def summary_text(found, meta):
     """The printed answer."""
     w = found.limiting
+    at = found.at_payload
+    cost = ("" if at.cost_of_transport is None else
+            f"\n  carrying it           servo work {at.energy_J:.3f} J: cost of transport {at.cost_of_transport:.3f} "
+            "(mechanical, E / m g d)")
     return (f"payload: {meta['gait']['name']} gait at {1e3 * meta['command']['speed']:g} mm/s: largest body mass "
             f"{found.payload_kg:.3f} kg (robot {found.at_payload.total_mass_kg:.3f} kg with the legs; "
             f"{found.upper_kg:.3f} kg saturates), {len(found.steps)} walks\n"
             f"  limiting joint        {w['leg']} {w['joint']}: {w['peak_torque_Nm']:.3f} N m = "
             f"{100 * w['peak_share_of_stall']:.2f} % of its {w['stall_torque_Nm']:.3f} N m stall at t = "
-            f"{w['peak_time_s']:.3f} s")
+            f"{w['peak_time_s']:.3f} s" + cost)
 
 
 def slope_table_text(rows):

@@ -150,6 +150,35 @@ class Robot:
                 for i, (rl, leg, foot) in enumerate(zip(self.legs, new, feet))]
         return dataclasses.replace(self, legs=tuple(legs))
 
+    def with_stance(self, height=None, foot_radius=None):
+        """A copy standing at another ``height`` (m, the body frame above the ground) and/or with every neutral
+        foot ``foot_radius`` (m) from its hip axis along the leg's rest direction (base +y, theta_1 = 90 deg),
+        as a robot file's ``[stance]`` places the feet it names no ``neutral`` for; standing poses solved again.
+
+        Raises
+        ------
+        ConfigError
+            For a height or radius that is not a positive number of m.
+        UnreachableError
+            If a neutral foot is out of the legs' reach or joint limits.
+        """
+        import dataclasses
+
+        for name, v in (("stance height", height), ("foot radius", foot_radius)):
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float)) or not (
+                    math.isfinite(v) and v > 0)):
+                raise ConfigError(f"the {name} must be a positive number of m, got {v!r}")
+        h = self.stance_height if height is None else float(height)
+        legs = []
+        for rl in self.legs:
+            neutral = rl.neutral
+            if foot_radius is not None:
+                c, s = math.cos(rl.mount.yaw), math.sin(rl.mount.yaw)
+                neutral = (rl.mount.x - s * foot_radius, rl.mount.y + c * foot_radius)
+            foot = rl.body_to_leg([neutral[0], neutral[1], -h])
+            legs.append(RobotLeg(rl.leg.replace(q0=standing_angles(rl.leg, foot)), rl.mount, tuple(neutral)))
+        return dataclasses.replace(self, stance_height=h, legs=tuple(legs))
+
     @property
     def mass(self):
         """Total mass, kg: body and legs."""
@@ -174,6 +203,38 @@ class Robot:
                 "q0_rad": list(rl.leg.q0),
             } for rl in self.legs],
         }
+
+
+def robot_toml(robot):
+    """The robot as a robot file (TOML text) that :func:`load_robot` reads back as the same robot.
+
+    Every leg's mount, lengths, limits and neutral foot are written out (no defaults left to the reader),
+    with the body, the standing height, the legs' link masses and the robot's own gaits.
+    """
+    def num(x):
+        return repr(float(x))
+
+    def vec(v):
+        return "[" + ", ".join(num(x) for x in v) + "]"
+
+    lines = [f"name = {_quoted(robot.name)}", "", "[body]", f"mass = {num(robot.body_mass)}",
+             f"com = {vec(robot.body_com)}", "", "[stance]", f"height = {num(robot.stance_height)}", "",
+             "[leg_mass]", f"links = {vec(robot.leg_link_masses)}"]
+    for rl in robot.legs:
+        m = rl.mount
+        lines += ["", "[[legs]]", f"name = {_quoted(rl.name)}",
+                  f"mount = {{ x = {num(m.x)}, y = {num(m.y)}, z = {num(m.z)}, yaw = {num(m.yaw)} }}",
+                  f"lengths = {vec(rl.leg.lengths)}",
+                  "limits = [" + ", ".join(vec(pair) for pair in rl.leg.qlim) + "]",
+                  f"neutral = {vec(rl.neutral)}"]
+    for name, g in (robot.gaits or {}).items():
+        lines += ["", f"[gaits.{_quoted(name)}]", f"duty = {num(g.duty)}", f"offsets = {vec(g.offsets)}"]
+    return "\n".join(lines) + "\n"
+
+
+def _quoted(text):
+    """A TOML basic string."""
+    return '"' + str(text).replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
 def standing_angles(leg, foot, branches=None):

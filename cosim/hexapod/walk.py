@@ -180,7 +180,36 @@ class WalkResults:
             worst = max(loads["joints"], key=lambda j: j["peak_share_of_stall"])
             out["weakest_joint"] = {k: worst[k] for k in ("leg", "joint", "peak_torque_Nm", "peak_share_of_stall")}
             out["saturated"] = any(j["saturated_fraction"] > 0 for j in loads["joints"])
+            out["mechanical_energy_J"] = self.mechanical_energy()
+            out["cost_of_transport"] = self.cost_of_transport()
         return out
+
+    def mechanical_energy(self):
+        """The servos' mechanical work over the walk, every joint's ``sum |tau * qdot| h``, J; None without torques.
+
+        Absolute: a hobby servo spends current braking a joint as it does driving it and gives none back. Each
+        product is held over the step after its communication point, as the co-simulation holds the inputs.
+        """
+        if not all(f"{stem}_{j}" in self.outputs[0] for stem in ("tau", "qd") for j in (1, 2, 3)):
+            return None
+        h = self.meta["step"]
+        return float(sum(np.abs(leg[f"tau_{j}"][:-1] * leg[f"qd_{j}"][:-1]).sum() for leg in self.outputs
+                         for j in (1, 2, 3)) * h)
+
+    def travelled_m(self):
+        """How far the body went, start to end in the ground plane, m (the planned body's: a kinematic walk)."""
+        return float(np.linalg.norm(self.body[-1, :2] - self.body[0, :2]))
+
+    def cost_of_transport(self):
+        """The mechanical cost of transport ``E / (m g d)`` (dimensionless): :meth:`mechanical_energy` over the
+        weight carried times :meth:`travelled_m`; None without torques or without a way travelled.
+        """
+        energy = self.mechanical_energy()
+        distance = self.travelled_m()
+        mass = self.meta.get("mass", {})
+        if energy is None or not distance > 0 or not mass.get("total_kg"):
+            return None
+        return energy / (mass["total_kg"] * mass.get("g_m_s2", tables.GRAVITY) * distance)
 
     def servo_loads(self, rows=None):
         """Per leg and joint: peak torque, its share of the stall torque, time saturated; None without torques.
@@ -233,6 +262,9 @@ class WalkResults:
             lines.append(f"  weakest joint         {w['leg']} {w['joint']}: peak {w['peak_torque_Nm']:.3f} N m = "
                          f"{100 * w['peak_share_of_stall']:.1f} % of stall"
                          + ("; SERVOS SATURATED" if s["saturated"] else "; no servo saturated"))
+            if s["cost_of_transport"] is not None:
+                lines.append(f"  servo work            {s['mechanical_energy_J']:.3f} J: cost of transport "
+                             f"{s['cost_of_transport']:.3f} (mechanical, E / m g d)")
         return "\n".join(lines)
 
     @property

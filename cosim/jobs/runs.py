@@ -59,7 +59,9 @@ def _simulate(spec, pool, start_values, progress):
 
 
 def walk_robot(spec):
-    """The robot a walk spec walks: its robot file, with the spec's leg lengths (and body mass, if it has one)."""
+    """The robot a walk spec walks: its robot file, with the spec's leg lengths, neutral feet (``foot_radius``) and
+    body mass, where it gives them.
+    """
     from cosim.hexapod import robot
 
     r = robot.load_robot(spec.robot)
@@ -67,6 +69,8 @@ def walk_robot(spec):
         r = r.with_body_mass(spec.body_mass)
     if spec.lengths is not None:
         r = r.with_leg_lengths(spec.lengths)
+    if getattr(spec, "foot_radius", None) is not None:
+        r = r.with_stance(foot_radius=spec.foot_radius)
     return r
 
 

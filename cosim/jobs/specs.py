@@ -551,6 +551,9 @@ class _WalkOptions(Spec):
     cycle_time: float | None = option(None, "gait cycle, s (instead of --stride)", unit="s", check=positive)
     body_height: float | None = option(None, "body above the ground, mm (default: the robot's standing height)",
                                        unit="m", user_unit="mm", scale=M_PER_MM, check=positive)
+    foot_radius: float | None = option(None, "every neutral foot this far from its hip axis along the leg's rest "
+                                             "direction, mm (default: the robot file's feet)", unit="m",
+                                       user_unit="mm", scale=M_PER_MM, check=positive)
     roll: float = option(0.0, "body roll held during the walk, deg", unit="rad", user_unit="deg", scale=DEG)
     pitch: float = option(0.0, "body pitch held during the walk, deg", unit="rad", user_unit="deg", scale=DEG)
     yaw: float = option(0.0, "body yaw offset held during the walk, deg", unit="rad", user_unit="deg", scale=DEG)

@@ -40,18 +40,59 @@ def add_parser(subparsers):
                     "sweep.json, best.csv and figures to --out as points finish.")
     s.add_argument("sweep_file", metavar="SWEEP.toml", help="the sweep file (see sweeps/ for examples)")
     s.add_argument("--out", default=DEFAULT_OUT, help=f"output directory (default {DEFAULT_OUT})")
-    s.add_argument("--workers", type=int, metavar="N",
-                   help="worker processes of the local cluster (default: one per core)")
-    s.add_argument("--scheduler", metavar="ADDRESS",
-                   help="tcp://HOST:PORT of a running 'dask scheduler' to submit to instead of a local cluster")
+    add_cluster_options(s)
     s.add_argument("--resume", action="store_true",
                    help="keep the rows already in --out and run only the points missing")
-    s.add_argument("--connect-timeout", type=float, default=10.0, metavar="S",
-                   help="seconds to wait for the scheduler and its first worker (default 10)")
     s.add_argument("--no-plot", action="store_true", help="write the tables only")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(run=run)
     return s
+
+
+def add_cluster_options(parser):
+    """The options that choose the cluster (a sweep's, an optimisation's): --workers, --scheduler, TLS, the timeout."""
+    parser.add_argument("--workers", type=int, metavar="N",
+                        help="worker processes of the local cluster (default: one per core)")
+    parser.add_argument("--scheduler", metavar="ADDRESS",
+                        help="tcp://HOST:PORT (or tls://HOST:PORT) of a running 'dask scheduler' to submit to "
+                             "instead of a local cluster")
+    parser.add_argument("--connect-timeout", type=float, default=10.0, metavar="S",
+                        help="seconds to wait for the scheduler and its first worker (default 10)")
+    for name, what in (("ca", "the certificate authority's certificate (PEM)"),
+                       ("cert", "this client's certificate (PEM), signed by that authority"),
+                       ("key", "this client's private key (PEM)")):
+        parser.add_argument(f"--tls-{name}", metavar="FILE",
+                            help=f"with --scheduler tls://...: {what} (docs/sweeps.md, a cluster over TLS)")
+
+
+def cluster_of(args):
+    """(scheduler address or None, local workers or None, timeout s, distributed Security or None) of the options
+    of :func:`add_cluster_options`, checked; CosimError naming the option otherwise.
+    """
+    if args.workers is not None and args.workers < 1:
+        raise CosimError(f"--workers must be at least 1, got {args.workers}")
+    if args.workers is not None and args.scheduler:
+        raise CosimError("--workers sizes the local cluster; with --scheduler the cluster's own workers run "
+                         "the sweep: drop one of them")
+    if not (math.isfinite(args.connect_timeout) and args.connect_timeout > 0):
+        raise CosimError(f"--connect-timeout must be a positive number of seconds, got {args.connect_timeout:g}")
+    tls = {name: getattr(args, f"tls_{name}") for name in ("ca", "cert", "key")}
+    given = [name for name, path in tls.items() if path]
+    if given and not (args.scheduler or "").startswith("tls://"):
+        raise CosimError(f"--tls-{given[0]} is for a scheduler over TLS: pass --scheduler tls://HOST:PORT")
+    security = None
+    if given:
+        missing = [name for name, path in tls.items() if not path]
+        if missing:
+            raise CosimError(f"a TLS client needs --tls-ca, --tls-cert and --tls-key; --tls-{missing[0]} is missing")
+        for name, path in tls.items():
+            if not os.path.isfile(path):
+                raise CosimError(f"--tls-{name} file not found: {path}")
+        from distributed.security import Security
+
+        security = Security(tls_ca_file=tls["ca"], tls_client_cert=tls["cert"], tls_client_key=tls["key"],
+                            require_encryption=True)
+    return args.scheduler, args.workers, args.connect_timeout, security
 
 
 def run(args):
@@ -60,13 +101,7 @@ def run(args):
     from cosim.sweep import spec
     from cosim.sweep.store import CSV_NAME, SweepStore
 
-    if args.workers is not None and args.workers < 1:
-        raise CosimError(f"--workers must be at least 1, got {args.workers}")
-    if args.workers is not None and args.scheduler:
-        raise CosimError("--workers sizes the local cluster; with --scheduler the cluster's own workers run "
-                         "the sweep: drop one of them")
-    if not (math.isfinite(args.connect_timeout) and args.connect_timeout > 0):
-        raise CosimError(f"--connect-timeout must be a positive number of seconds, got {args.connect_timeout:g}")
+    scheduler, workers, timeout, security = cluster_of(args)
     sweep = spec.load(args.sweep_file)
     check_out_dir(args.out)
     store = SweepStore(args.out, sweep, resume=args.resume)
@@ -81,10 +116,10 @@ def run(args):
     n_workers = n_threads = 0
     try:
         if todo:
-            client, cluster = connect(args.scheduler, args.workers, args.connect_timeout)
+            client, cluster = connect(scheduler, workers, timeout, security)
             workers = client.scheduler_info()["workers"]
             n_workers, n_threads = len(workers), sum(int(w.get("nthreads", 1)) for w in workers.values())
-            _run_points(client, sweep, todo, files, store, total=len(sweep.points), quiet=args.quiet)
+            run_on_cluster(client, sweep, todo, files, store, total=len(sweep.points), quiet=args.quiet)
     except KeyboardInterrupt:
         interrupted = True
     except BaseException:
@@ -146,8 +181,10 @@ def counts_text(counts):
     return ", ".join(f"{counts[status]} {status}" for status in _statuses())
 
 
-def connect(scheduler, workers, timeout):
+def connect(scheduler, workers, timeout, security=None):
     """A Dask client on ``scheduler`` (an address) or on a new local cluster of ``workers`` processes.
+
+    ``security``: the client's certificates for a scheduler over TLS (:func:`cluster_of`).
 
     Returns
     -------
@@ -164,11 +201,13 @@ def connect(scheduler, workers, timeout):
 
     if scheduler:
         try:
-            client = Client(scheduler, timeout=timeout)
-        except Exception as exc:  # OSError, TimeoutError, ValueError for a malformed address
+            client = Client(scheduler, timeout=timeout, security=security)
+        except Exception as exc:  # OSError, TimeoutError, ValueError for a malformed address, TLS refused
+            hint = ("a scheduler over TLS lets in only clients with its authority's certificates: pass --tls-ca, "
+                    "--tls-cert and --tls-key (docs/sweeps.md)" if scheduler.startswith("tls://")
+                    else "start one with 'dask scheduler' (see README) or drop --scheduler for a local cluster")
             raise CosimError(f"cannot reach the Dask scheduler at {scheduler} within {timeout:g} s "
-                             f"({first_line(exc)}); start one with 'dask scheduler' (see README) or drop "
-                             "--scheduler for a local cluster") from None
+                             f"({first_line(exc)}); {hint}") from None
         try:
             client.wait_for_workers(1, timeout=timeout)
         except Exception:
@@ -237,8 +276,14 @@ def _batches(points, n_workers):
     return sorted(out, key=len, reverse=True)
 
 
-def _run_points(client, sweep, todo, files, store, total, quiet):
-    """Run ``todo`` (spec Points) on ``client``'s cluster; hand each row to ``store`` as it arrives."""
+def run_on_cluster(client, sweep, todo, files, store, total, quiet, desc="sweep"):
+    """Run ``todo`` (spec Points) on ``client``'s cluster; hand each row to ``store`` as it arrives.
+
+    ``sweep`` gives the points' ``command``, ``file_sha256`` (by path) and ``timeout_s``; ``files`` the input
+    files' bytes by path; ``store`` takes each ``add(point, row)``. A point that crashes every worker it runs on,
+    or hangs past the time limit, is an error row (:mod:`cosim.sweep.worker`); a progress bar named ``desc``
+    counts the points of ``total`` on a terminal. An optimisation (:mod:`cosim.optimise`) runs its trials so.
+    """
     from distributed import KilledWorker, as_completed
 
     from cosim.jobs import progress
@@ -272,7 +317,7 @@ def _run_points(client, sweep, todo, files, store, total, quiet):
         submit(points)
     resubmitted = {}
     # On a terminal only (cosim.jobs.progress), with the failures so far beside the count; it stays at the end.
-    bar = progress.bar(total=total, initial=total - len(todo), unit="point", desc="sweep", quiet=quiet,
+    bar = progress.bar(total=total, initial=total - len(todo), unit="point", desc=desc, quiet=quiet,
                        smoothing=0.1, postfix={"failed": 0}, leave=True)
     failed = 0
     try:

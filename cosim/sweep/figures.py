@@ -14,7 +14,8 @@ import math
 import numpy as np
 
 #: Suffix of a column name -> (factor, unit shown) for axes a person reads.
-_SHOWN = (("_m3", 1e9, "mm³"), ("_mm", 1.0, "mm"), ("_m", 1e3, "mm"), ("_rad_s", 1.0, "rad/s"), ("_s", 1.0, "s"))
+_SHOWN = (("_m3", 1e9, "mm³"), ("_mm", 1.0, "mm"), ("_m", 1e3, "mm"), ("_rad_s", 1.0, "rad/s"), ("_s", 1.0, "s"),
+          ("_kg", 1.0, "kg"), ("_Nm", 1.0, "N·m"), ("_N", 1.0, "N"), ("_J", 1.0, "J"), ("_percent", 1.0, "%"))
 #: Parameters that are link lengths in m (one value of --lengths).
 _LENGTHS = ("L1", "L2", "L3")
 

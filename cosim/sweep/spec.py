@@ -179,29 +179,48 @@ def load(path):
     return from_dict(read_toml(path, "sweep"), path)
 
 
-def from_dict(data, path="<sweep>"):
-    """The :class:`Sweep` described by ``data`` (a parsed sweep file); see :func:`load`."""
-    where = f"in {path}"
-    unknown = sorted(set(data) - set(TOP_KEYS))
+def file_command(data, where, keys, what):
+    """The command of a file of runs (a sweep's, an optimisation's) and its spec's fields, the file's top keys
+    checked against ``keys``.
+
+    Returns
+    -------
+    command : str
+        A key of :data:`cosim.sweep.kinds.KINDS`.
+    fields : dict of str to (dataclasses.Field, Option)
+        The command's spec fields by name.
+
+    Raises
+    ------
+    ConfigError
+        On a key not in ``keys`` (``what`` names the file's kind in the line), or no known command.
+    """
+    unknown = sorted(set(data) - set(keys))
     if unknown:
-        raise ConfigError(f"unknown key {unknown[0]!r} {where}; a sweep file has {', '.join(TOP_KEYS)}")
+        raise ConfigError(f"unknown key {unknown[0]!r} {where}; {what} has {', '.join(keys)}")
     command = data.get("command")
     if not isinstance(command, str) or command not in KINDS:
         raise ConfigError(f"{where}: command must be one of {', '.join(map(repr, KINDS))}, got {command!r}")
-    fields = {f.name: (f, o) for f, o in specs.options(KINDS[command].spec_class)}
+    return command, {f.name: (f, o) for f, o in specs.options(KINDS[command].spec_class)}
 
-    options = _table(data, "options", where)
+
+def from_dict(data, path="<sweep>"):
+    """The :class:`Sweep` described by ``data`` (a parsed sweep file); see :func:`load`."""
+    where = f"in {path}"
+    command, fields = file_command(data, where, TOP_KEYS, "a sweep file")
+
+    options = table(data, "options", where)
     base = {}
     for name, value in options.items():
-        dest = _option(fields, name, where, "[options]")
-        base[dest] = _option_value(fields[dest][1], value, f"{where}, [options] {name}")
+        dest = option_field(fields, name, where, "[options]")
+        base[dest] = option_value(fields[dest][1], value, f"{where}, [options] {name}")
     base_start = {}
-    for name, value in _table(data, "start_values", where).items():
+    for name, value in table(data, "start_values", where).items():
         base_start[name] = _number(value, f"{where}, [start_values] {name}")
 
-    grid = _flatten(_table(data, "grid", where))
-    samples = _table(data, "samples", where)
-    ranges = _flatten(_table(samples, "ranges", f"{where}, [samples]")) if samples else {}
+    grid = flatten_keys(table(data, "grid", where))
+    samples = table(data, "samples", where)
+    ranges = flatten_keys(table(samples, "ranges", f"{where}, [samples]")) if samples else {}
     extra = sorted(set(samples) - {"n", "seed", "ranges"})
     if extra:
         raise ConfigError(f"unknown key {extra[0]!r} in [samples] {where}; it has n, seed and ranges")
@@ -211,10 +230,10 @@ def from_dict(data, path="<sweep>"):
     if both:
         raise ConfigError(f"{where}: {both[0]!r} is both in [grid] and in [samples] ranges; keep one")
 
-    elements = _elements(fields)
+    element_names = elements(fields)
     params = {}
     for name in list(grid) + list(ranges):
-        params[name] = _parameter(name, fields, elements, where)
+        params[name] = parameter(name, fields, element_names, where)
 
     grid_values = {}
     for name, values in grid.items():
@@ -246,15 +265,15 @@ def from_dict(data, path="<sweep>"):
 
     _check_size(math.prod(len(v) for v in grid_values.values()) * len(samples_rows), where)
     combos = [{**g, **s} for g in grid_product(grid_values) for s in samples_rows]
-    points = [_point(i, values, params, base, base_start, fields, command, where)
+    points = [make_point(i, values, params, base, base_start, fields, command, where)
               for i, values in enumerate(combos)]
 
     kind = KINDS[command]
-    file_sha = _check_files(points, kind, base_start, params)
+    file_sha = check_files(points, kind, base_start, params)
     for p in points:
         p.key = point_key(p, file_sha)
 
-    metrics = _table(data, "metrics", where)
+    metrics = table(data, "metrics", where)
     extra = sorted(set(metrics) - {"keep", "objective", "goal", "best"})
     if extra:
         raise ConfigError(f"unknown key {extra[0]!r} in [metrics] {where}; it has keep, objective, goal and best")
@@ -306,7 +325,7 @@ def _names(fields):
     return ", ".join(n for n in fields)
 
 
-def _option(fields, name, where, table):
+def option_field(fields, name, where, table):
     """The spec field the sweep file's ``name`` sets."""
     dest = _normal(name)
     if dest in OUTPUT_OPTIONS:
@@ -317,7 +336,7 @@ def _option(fields, name, where, table):
     return dest
 
 
-def _elements(fields):
+def elements(fields):
     """Single values of multi-value options: (names, shared).
 
     ``names`` maps ``field.NAME`` (``slope.Y``), and NAME itself where only one field has it (``L2``), to
@@ -339,7 +358,11 @@ def _element_names(elements):
     return [k for k in names if "." not in k or k.split(".", 1)[1] in shared]
 
 
-def _parameter(name, fields, elements, where):
+def parameter(name, fields, elements, where):
+    """The :class:`Parameter` a file's ``name`` varies: an option, one value of one (``L2``) or ``start.NAME``.
+
+    ``fields``: the command spec's fields by name; ``elements``: :func:`elements` of them; ``where``: for errors.
+    """
     if name.startswith(START):
         var = name[len(START):]
         if not var:
@@ -352,7 +375,7 @@ def _parameter(name, fields, elements, where):
         dest, i = names[name]
         return Parameter(name=name, dest=dest, index=i, integer=fields[dest][1].type is int)
     try:
-        dest = _option(fields, name, where, "parameter")
+        dest = option_field(fields, name, where, "parameter")
     except ConfigError:
         raise ConfigError(f"{where}: unknown parameter {name!r}; sweep an option ({_names(fields)}), one value of a "
                           f"multi-value option ({', '.join(_element_names(elements))}) or an FMU variable as "
@@ -363,7 +386,10 @@ def _parameter(name, fields, elements, where):
     return Parameter(name=name, dest=dest, integer=o.type is int)
 
 
-def _option_value(o, value, where):
+def option_value(o, value, where):
+    """A file's ``value`` of an option (its :class:`~cosim.jobs.specs.Option` ``o``), checked: a list of its values
+    for a multi-value option, else one number or string.
+    """
     if o.names:
         if not isinstance(value, list) or len(value) != len(o.names):
             raise ConfigError(f"{where}: takes a list of {len(o.names)} values ({', '.join(o.names)}), "
@@ -405,7 +431,8 @@ def _range(param, fields, r, where):
     return low, high
 
 
-def _flatten(table):
+def flatten_keys(table):
+    """A TOML table with its dotted keys (``start.Kp_2``, ``slope.Y``) as flat ``"a.b"`` keys."""
     # A dotted key (start.Kp_2 = ..., slope.Y = ...) arrives as a nested table; "start.Kp_2" quoted arrives flat.
     out = {}
     for k, v in table.items():
@@ -417,7 +444,8 @@ def _flatten(table):
     return out
 
 
-def _table(data, key, where):
+def table(data, key, where):
+    """``data[key]``, a TOML table (``{}`` if absent), or ConfigError."""
     t = data.get(key, {})
     if not isinstance(t, dict):
         raise ConfigError(f"{where}: {key} must be a table ([{key}]), got {t!r}")
@@ -426,7 +454,10 @@ def _table(data, key, where):
 
 # -- points ----------------------------------------------------------------------
 
-def _point(index, values, params, base, base_start, fields, command, where):
+def make_point(index, values, params, base, base_start, fields, command, where):
+    """The :class:`Point` ``index`` of the parameters' ``values`` on top of the file's ``base`` options and
+    ``base_start`` values: its spec made, and so checked, as the command line would.
+    """
     opts = {k: (list(v) if isinstance(v, list) else v) for k, v in base.items()}
     start = dict(base_start)
     for name, value in values.items():
@@ -457,7 +488,7 @@ def _describe(values):
     return ", ".join(f"{k} = {v!r}" for k, v in values.items())
 
 
-def _check_files(points, kind, base_start, params):
+def check_files(points, kind, base_start, params):
     """SHA-256 of every input file; every FMU variable set as a start value checked in its FMU."""
     from cosim.engine.results import file_sha256
     from cosim.fmi.fmu import read_model_description
