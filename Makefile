@@ -16,6 +16,8 @@
 #   make sweep      a design sweep on a local Dask cluster of 2 workers: reports/sweep/
 #   make payload    largest body mass the servos carry, tripod and wave gait: reports/payload/ (~30 s)
 #   make lint       ruff check and the import layers (pyproject.toml)
+#   make mutants    mutation testing (mutmut) of the modules that give the answers, one at a time: mutants/scores.md
+#                   (MODULE=payload_criterion for one; not part of make test; minutes a module)
 
 PY      := .venv/bin/python
 STAMP   := .venv/.setup-done
@@ -58,11 +60,14 @@ WALK_ARGS ?=
 PAYLOAD_GAITS ?= tripod wave
 PAYLOAD_ARGS  ?=
 
+# make mutants [MODULE=payload_criterion] (the modules: python tools/mutants.py --list)
+MODULE ?=
+
 # make sweep [SWEEP=sweeps/leg_lengths.toml] [SWEEP_ARGS=...]
 SWEEP ?= sweeps/hexapod_payload.toml
 SWEEP_ARGS ?=
 
-.PHONY: all setup generate fmu ssp simulate test report design bench interfaces walk urdf payload sweep lint clean distclean
+.PHONY: all setup generate fmu ssp simulate test report design bench interfaces walk urdf payload sweep lint mutants clean distclean
 
 all: simulate
 
@@ -132,9 +137,13 @@ payload: $(STAMP) $(DYN_FMU)
 sweep: $(STAMP) $(LEG_FMU) $(DYN_FMU)
 	$(PY) -m cosim sweep $(SWEEP) --out reports/sweep --workers 2 $(SWEEP_ARGS)
 
+# One module after the other, one process (mutmut --max-children 1); each in mutants/MODULE/ (git-ignored).
+mutants: $(STAMP) $(FMUS)
+	$(PY) tools/mutants.py $(MODULE)
+
 # ruff, then the packages' layers (pyproject.toml's import-linter contract; docs/architecture.md).
 lint: $(STAMP)
-	$(PY) -m ruff check cosim tests bench fmus
+	$(PY) -m ruff check cosim tests bench fmus tools
 	.venv/bin/lint-imports
 
 # Sections 9-10 of the report run the dynamic leg too, section 12 the dynamic robot (its searches: minutes).
@@ -158,7 +167,7 @@ interfaces: $(FMUS)
 	$(PY) -m cosim interfaces --out fmus/INTERFACES.md $(FMUS)
 
 clean:
-	rm -rf reports fmus/build fmus/*.fmu fmus/*.ssp fmus/fmi2 .pytest_cache
+	rm -rf reports fmus/build fmus/*.fmu fmus/*.ssp fmus/fmi2 .pytest_cache mutants
 	find . -name __pycache__ -prune -exec rm -rf {} +
 
 distclean: clean
