@@ -100,6 +100,23 @@ def test_a_point_on_a_pool_or_with_its_files_sent_gives_the_row_of_a_plain_run()
     assert sent["status"] == "ok" and sent["metrics"] == plain["metrics"]
 
 
+@pytest.mark.fmu
+def test_a_trajectory_file_sent_with_the_point_is_the_one_walked(tmp_path):
+    # A file the worker has never seen (its SHA-256 made new by a comment of this test's own path): it is
+    # written from the bytes sent, and the run is the run of the client's file.
+    text = (f"# {tmp_path}\nunits = \"mm\"\nspeed = 20.0\n"
+            "points = [[40.0, 37.67, -140.88], [40.0, 37.67, -130.88]]\n")
+    path = tmp_path / "t.toml"
+    path.write_text(text)
+    spec = specs.from_user(specs.SimulateSpec, {"fmu": str(LEG_FMU), "trajectory": str(path)})
+    here = run_point("simulate", spec, {}, {})
+    data = text.encode()
+    away = spec.replace(trajectory=str(tmp_path / "gone" / "t.toml"))
+    sent = run_point("simulate", away, {}, {"trajectory": (hashlib.sha256(data).hexdigest(), "t.toml")}, data)
+    assert here["status"] == sent["status"] == "ok", (here, sent)
+    assert sent["metrics"] == here["metrics"]
+
+
 def test_a_row_without_a_run_is_an_error_with_no_numbers():
     row = error_row("timed out after 5 s", 5.0, worker="tcp://w:1", timed_out=True)
     assert row == {"status": "error", "error": "timed out after 5 s", "wall_s": 5.0, "worker": "tcp://w:1",
