@@ -87,8 +87,11 @@ def test_gaits_by_name_from_the_registry_and_the_robot_file():
     own = Gait("mine", 0.7, (0.0,) * 6)
     robot = ROBOT.__class__(**{**ROBOT.__dict__, "gaits": {"mine": own}})
     assert gait.gait("mine", robot) is own and gait.gait("tripod", robot) is GAITS["tripod"]
-    with pytest.raises(ConfigError, match="unknown gait 'trot'; choose one of tripod, ripple, amble, wave, mine"):
+    with pytest.raises(ConfigError, match="unknown gait 'trot'; did you mean 'tripod'[?] choose one of tripod, ripple, "
+                                          "amble, wave, mine$"):
         gait.gait("trot", robot)
+    with pytest.raises(ConfigError, match="unknown gait 'zzz'; choose one of tripod, ripple, amble, wave, mine$"):
+        gait.gait("zzz", robot)
     with pytest.raises(ConfigError, match="unknown gait 'mine'; choose one of tripod, ripple, amble, wave$"):
         gait.gait("mine")
 

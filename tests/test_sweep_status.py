@@ -33,8 +33,8 @@ def test_counts_name_every_status_zero_or_not():
     rows = rows_of(("ok", 1.0), ("error", 0.0), ("ok", 2.0), ("infeasible", 0.0), ("ok", 3.0), ("error", 0.0))
     assert status_counts(rows) == {"ok": 3, "infeasible": 1, "error": 2}
     assert list(status_counts(rows)) == ["ok", "infeasible", "error"]
-    assert counts_text(status_counts(rows)) == "3 ok, 1 infeasible, 2 failed"
-    assert counts_text({"ok": 0, "infeasible": 7, "error": 1}) == "0 ok, 7 infeasible, 1 failed"
+    assert counts_text(status_counts(rows)) == "3 ok, 1 infeasible, 2 error"
+    assert counts_text({"ok": 0, "infeasible": 7, "error": 1}) == "0 ok, 7 infeasible, 1 error"
     # A status of a journal written by another version is counted under its own name, not lost.
     assert status_counts([{"status": "skipped"}, {"status": "ok"}, {"status": "skipped"}]) == {
         "ok": 1, "infeasible": 0, "error": 0, "skipped": 2}
