@@ -31,6 +31,13 @@ def test_steps_up_to_the_limit_run_and_one_more_is_refused_in_one_line():
     assert "\n" not in str(e.value)
 
 
+def test_a_lower_bound_of_the_steps_says_at_least():
+    with limits.applied(limits.RunLimits(max_steps=2000)):
+        with pytest.raises(limits.RunSizeError) as e:
+            limits.check_steps(3000, 1e-3, what="the plan", at_least=True)
+    assert str(e.value).startswith("the plan would take at least 3,000 steps of 0.001 s (3 s simulated), more than")
+
+
 def test_the_likely_cause_is_named_when_known():
     with limits.applied(limits.RunLimits(max_steps=10, cause="--speed 0.03 mm/s: a speed in m/s?")):
         with pytest.raises(limits.RunSizeError, match=r"more than --max-steps 10; likely cause: --speed 0\.03 mm/s: "

@@ -5,6 +5,7 @@ certificates. The runs are the real leg FMU's (cheap simulate runs), on real Das
 
 import csv
 import json
+import math
 import os
 import signal
 import subprocess
@@ -145,6 +146,52 @@ def test_a_client_killed_then_resumed_gives_the_uninterrupted_table(tmp_path):
         assert sum(1 for _ in f) == 25  # no trial recorded twice
 
 
+def test_resume_takes_only_the_trials_of_the_same_file(tmp_path):
+    path, out = tmp_path / "o.toml", tmp_path / "out"
+    path.write_text(text(budget=4, batch=2))
+    assert optimise(path, out, "--workers", "1", "--no-plot").returncode == 0
+    first = table(out)
+    for old, new, key in (("seed = 3", "seed = 4", "seed"), ('scenario = "stroke"', 'scenario = "step"', "options"),
+                          ("batch = 2", "batch = 1", "batch")):
+        other = tmp_path / f"{key}.toml"
+        other.write_text(path.read_text().replace(old, new))
+        one_line(optimise(other, out, "--workers", "1", "--resume"), "holds the trials of another optimisation",
+                 f"differs in {key}")
+    assert table(out) == first  # nothing of the refused runs written
+    # A larger budget is the same optimisation, gone on.
+    path.write_text(text(budget=6, batch=2))
+    assert optimise(path, out, "--workers", "1", "--resume", "--no-plot").returncode == 0
+    assert table(out)[:4] == first and len(table(out)) == 6
+
+
+@pytest.mark.slow
+def test_the_best_robot_file_run_as_its_comment_says_carries_the_best_payload(tmp_path):
+    import shlex
+    import tomllib
+
+    data = tomllib.loads((ROOT / "sweeps/optimise/payload_lengths.toml").read_text())
+    lines = [f"{k} = {json.dumps(v)}" for k, v in {**data, "budget": 2, "batch": 2}.items() if not isinstance(v, dict)]
+    tables = [f"[{name}]\n" + "\n".join(f"{k} = {json.dumps(v)}" for k, v in data[name].items())
+              for name in ("options", "variables", "objectives")]
+    path = tmp_path / "o.toml"
+    path.write_text("\n".join(lines + tables).replace('"fmus/', f'"{ROOT}/fmus/') + "\n")
+    proc = optimise(path, tmp_path / "out", "--workers", "1")
+    assert proc.returncode == 0, proc.stderr
+    best = json.loads((tmp_path / "out/best.json").read_text())["best"]
+    robot = (tmp_path / "out/best_robot.toml").read_text()
+    assert tomllib.loads(robot)["name"] == f"best of o.toml, trial {best['trial']}"
+    payload = next(line for line in robot.splitlines() if line.startswith("#   python -m cosim payload "))
+    argv = shlex.split(payload[len("#   python -m cosim "):])
+    again = run_cli(*argv, "--out", tmp_path / "again")
+    assert again.returncode == 0, again.stderr
+    carried = json.loads((tmp_path / "again/payload.json").read_text())
+    # The robot file's lengths and the comment's options are the trial's: the same search, the same answer.
+    assert carried["payload_kg"] == best["objectives"]["payload_kg"]
+    lengths = [leg["lengths"] for leg in tomllib.loads(robot)["legs"]]
+    assert all(abs(l2 - best["variables"]["L2"]) < 1e-12 and abs(l3 - best["variables"]["L3"]) < 1e-12
+               for _, l2, l3 in lengths)
+
+
 def _certificates(tmp):
     """A certificate authority, and a certificate and key signed by it for a peer on 127.0.0.1, with openssl."""
     def run(*args):
@@ -233,3 +280,53 @@ speed = { scale = [0.8, 1.2] }
     assert (band["min"], band["median"], band["max"]) == (min(values), statistics.median(values), max(values))
     # The objective the optimiser was told is the band's worst: its maximum, for a "min" objective.
     assert best["objectives"]["max_abs_qdot_rad_s"] == max(values)
+
+
+def staircase(points):
+    """The non-dominated points of (a, b) pairs, both to be made smaller, by the textbook sweep: sorted by a (then b),
+    a point is on the front when its b is below every b before it. An algorithm of its own, not the package's
+    pairwise comparison.
+    """
+    front, last = [], (math.inf, math.inf)
+    for key, a, b in sorted(points, key=lambda p: (p[1], p[2])):
+        if b < last[1] or (a, b) == last:  # an equal point does not dominate: both are on the front
+            front.append(key)
+            last = (a, b)
+    return sorted(front)
+
+
+@pytest.mark.slow
+def test_two_objectives_give_the_front_of_the_table_by_a_sweep_of_its_own(tmp_path):
+    path = tmp_path / "o.toml"
+    # One objective down, one up: the front depends on each direction's sign being right.
+    path.write_text(text(budget=16, batch=4, objectives='max_error_m = "min"\nmax_abs_qdot_rad_s = "max"'))
+    proc = optimise(path, tmp_path / "out", "--workers", "1")
+    assert proc.returncode == 0, proc.stderr
+    rows = [r for r in table(tmp_path / "out") if r["status"] == "ok" and not r["same_as"]]  # a design once
+    assert len(rows) >= 10
+    expected = staircase([(int(r["trial"]), float(r["max_error_m"]), -float(r["max_abs_qdot_rad_s"])) for r in rows])
+    with open(tmp_path / "out/pareto.csv", newline="") as f:
+        front = list(csv.DictReader(f))
+    assert [int(r["trial"]) for r in front] == expected
+    assert 1 < len(expected) < len(rows)  # a front, not one design nor every one
+    data = json.loads((tmp_path / "out/best.json").read_text())
+    assert data["sampler"] == "nsga2"  # several objectives' default
+    assert [p["trial"] for p in data["pareto"]] == expected
+    # The best is the front's best by the first objective.
+    assert data["best"]["trial"] == min(expected, key=lambda t: float(rows[[int(r["trial"]) for r in rows]
+                                                                            .index(t)]["max_error_m"]))
+    assert (tmp_path / "out/pareto.png").stat().st_size > 10_000
+    # NSGA-II's crossover asks some designs twice: the repeat takes the first trial's answer without a run.
+    by_trial = {int(r["trial"]): r for r in table(tmp_path / "out")}
+    repeats = [r for r in by_trial.values() if r["same_as"]]
+    assert repeats, "this seed's NSGA-II repeats a design (trials 4 and 6 of 16)"
+    for r in repeats:
+        first = by_trial[int(r["same_as"])]
+        assert not first["same_as"] and int(first["trial"]) < int(r["trial"])
+        assert [r[k] for k in ("speed", "stroke", "max_error_m", "status")] == [
+            first[k] for k in ("speed", "stroke", "max_error_m", "status")]
+    with open(tmp_path / "out/trials.csv", newline="") as f:
+        walls = {int(r["trial"]): float(r["wall_s"]) for r in csv.DictReader(f)}
+    assert all((walls[int(r["trial"])] == 0.0) == bool(r["same_as"]) for r in by_trial.values())
+    designs = {(r["speed"], r["stroke"]) for r in by_trial.values()}
+    assert len(designs) == len(by_trial) - len(repeats)  # every other trial a design of its own

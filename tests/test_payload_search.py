@@ -227,3 +227,21 @@ def test_slopes_up_and_across():
     assert payload.slope_of("up", 0.2) == (0.0, -0.2) and payload.slope_of("across", 0.2) == (0.2, 0.0)
     with pytest.raises(ConfigError, match="unknown slope direction 'down': choose one of up, across"):
         payload.slope_of("down", 0.2)
+
+
+def test_an_evaluation_carries_its_walks_servo_work_and_cost_of_transport():
+    mass = THRESHOLD_KG - 0.5  # below stall: the knees unclamped, peak * sin
+    res = hand_walk(mass)
+    for out in res.outputs:
+        out.update(qd_1=np.zeros(N), qd_2=np.full(N, 2.0), qd_3=np.zeros(N))  # only the knees turn, 2 rad/s
+    res.body[:, 0] = np.linspace(0.0, 0.1, N)  # 100 mm forward
+    e = payload.evaluate(lambda m: res, mass)
+    # The knee torque of leg i is peak (1 - 0.01 i) sin(pi t / 0.1): its work at 2 rad/s over 0.1 s is
+    # 2 peak (1 - 0.01 i) 0.2 / pi (the integral; the sum over the steps is within 1e-4 of it).
+    peak = (mass + LEGS_KG) / (THRESHOLD_KG + LEGS_KG)
+    work = sum(2.0 * peak * (1.0 - 0.01 * i) * 0.2 / np.pi for i in range(6))
+    assert e.energy_J == pytest.approx(work, rel=1e-3)
+    assert e.cost_of_transport == pytest.approx(work / ((mass + LEGS_KG) * 9.80665 * 0.1), rel=1e-3)
+    # A walk without joint speeds has neither.
+    bare = payload.evaluate(hand_walk, mass)
+    assert bare.energy_J is None and bare.cost_of_transport is None

@@ -135,7 +135,7 @@ def gait(name, robot=None):
     except KeyError:
         import difflib
 
-        near = difflib.get_close_matches(str(name), list(known), n=1, cutoff=0.6)
+        near = difflib.get_close_matches(str(name), list(known))  # the closest first; only it is named
         hint = f"did you mean {near[0]!r}? " if near else ""
         raise ConfigError(f"unknown gait {name!r}; {hint}choose one of {', '.join(known)}") from None
 

@@ -33,6 +33,7 @@ import math
 import time
 from dataclasses import dataclass, field
 
+from cosim import tables
 from cosim.errors import ConfigError
 
 JOINTS = ("hip", "knee", "ankle")
@@ -348,8 +349,9 @@ def summary_text(found, meta):
     w = found.limiting
     at = found.at_payload
     cost = ("" if at.cost_of_transport is None else
-            f"\n  carrying it           servo work {at.energy_J:.3f} J: cost of transport {at.cost_of_transport:.3f} "
-            "(mechanical, E / m g d)")
+            f"\n  carrying it           servo work {at.energy_J:.3f} J over "
+            f"{1e3 * at.energy_J / (at.total_mass_kg * tables.GRAVITY * at.cost_of_transport):.0f} mm: cost of "
+            f"transport {at.cost_of_transport:.3f} (mechanical, E / m g d, m = {at.total_mass_kg:.3f} kg)")
     return (f"payload: {meta['gait']['name']} gait at {1e3 * meta['command']['speed']:g} mm/s: largest body mass "
             f"{found.payload_kg:.3f} kg (robot {found.at_payload.total_mass_kg:.3f} kg with the legs; "
             f"{found.upper_kg:.3f} kg saturates), {len(found.steps)} walks\n"

@@ -139,21 +139,28 @@ def run_trials(client, opt, store, robust=False, quiet=True):
     samples = opt.robust_n if robust else 1
     files = {}
     checked = any(r["status"] == "ok" for r in store.rows.values())
+    seen = {}  # each design's first trial: a design asked again is not run again
+    for n in sorted(store.rows):
+        seen.setdefault(tuple(store.rows[n][v.name] for v in opt.variables), n)
     for b in range(math.ceil(opt.budget / opt.batch)):
         numbers = list(range(b * opt.batch, min(opt.budget, (b + 1) * opt.batch)))
         if all(n in store.rows for n in numbers):
             continue
         asked = search.ask(opt, store.rows, b, numbers)
-        todo = []
+        todo, first_of = [], {}
         for n, (values, attrs) in zip(numbers, asked):
             if n in store.rows:
                 if any(store.rows[n][v.name] != values[v.name] for v in opt.variables):
                     raise CosimError(f"trial {n} in {store.path} is not the one the file asks again (another "
                                      "file or seed?); pass another --out or run without --resume")
                 continue
-            todo.append((n, values, attrs))
+            design = tuple(values[v.name] for v in opt.variables)
+            todo.append((n, values, attrs, first_of.get(design, seen.get(design))))
+            first_of.setdefault(design, n)
         points = []
-        for n, values, _ in todo:
+        for n, values, _, same in todo:
+            if same is not None:
+                continue
             for k, p in enumerate(opt.points(n, values, robust=robust)):
                 p.sample = k
                 points.append(p)
@@ -164,13 +171,20 @@ def run_trials(client, opt, store, robust=False, quiet=True):
         collected = _Collected()
         run_on_cluster(client, opt, points, files, collected, total=opt.budget * samples, quiet=quiet,
                        desc="optimise")
-        for n, values, attrs in todo:
+        for n, values, attrs, same in todo:
+            if same is not None:
+                store.add(search.repeated_row(opt, n, b, attrs, store.rows[same]))
+                continue
             runs = [collected.rows[(n, k)] for k in range(samples)]
             if not checked and all(r["status"] == "ok" for r in runs):
                 search.check_metrics(opt, runs)  # before any row is written: nothing on a misnamed objective
                 checked = True
             store.add(search.trial_row(opt, n, b, values, attrs, runs, search.worst_values(opt, store.rows),
                                        robust))
+        for n in numbers:
+            design = tuple(store.rows[n][v.name] for v in opt.variables)
+            if not store.rows[n]["same_as"]:
+                seen.setdefault(design, n)
 
 
 def _outputs(opt, rows, args):
@@ -179,7 +193,8 @@ def _outputs(opt, rows, args):
 
     from cosim.engine.results import atomic_outputs, json_text
     from cosim.optimise import figures, search
-    from cosim.optimise.store import CSV_NAME, PARQUET_NAME
+    from cosim.optimise.store import CSV_NAME, PARQUET_NAME, SETTINGS_NAME
+    from cosim.sweep import cli as sweep_cli
 
     best = search.best(opt, rows)
     front = search.pareto(opt, rows)
@@ -198,9 +213,11 @@ def _outputs(opt, rows, args):
         o = opt.objectives[0]
         values = ", ".join(f"{n} = {best[n]:.6g}" if isinstance(best[n], float) else f"{n} = {best[n]}"
                            for n in names)
-        print(f"  best: trial {best['trial']}: {values}: {o.name} = {best[o.name]:.6g}"
-              + (f" (the worst of {opt.robust_n} samples)" if args.robust else ""))
-    kept = [n for n in (CSV_NAME, PARQUET_NAME) if os.path.isfile(os.path.join(args.out, n))]
+        scores = ", ".join(f"{x.name} = {best[x.name]:.6g}" for x in opt.objectives)
+        print(f"  best: trial {best['trial']}: {values}: {scores}"
+              + (f" (the worst of {opt.robust_n} samples)" if args.robust else "")
+              + (f"; of the {len(front)} non-dominated, the best by {o.name}" if len(opt.objectives) > 1 else ""))
+    kept = [n for n in (CSV_NAME, PARQUET_NAME, SETTINGS_NAME) if os.path.isfile(os.path.join(args.out, n))]
     written = []
     with atomic_outputs(args.out, run="optimise", kept=kept) as target:
         data = {"file": opt.path, "command": opt.command, "budget": opt.budget, "seed": opt.seed,
@@ -209,7 +226,13 @@ def _outputs(opt, rows, args):
                 "constraints": {c.name: {"min": c.low, "max": c.high} for c in opt.constraints},
                 "best": described(best) if best is not None else None,
                 "pareto": [described(r) for r in front] if len(opt.objectives) > 1 else None,
-                "trials": {s: sum(r["status"] == s for r in rows.values()) for s in ("ok", "infeasible", "error")}}
+                "trials": {s: sum(r["status"] == s for r in rows.values()) for s in ("ok", "infeasible", "error")},
+                "repeated": sum(bool(r["same_as"]) for r in rows.values()),
+                "robust_settings": ({"n": opt.robust_n, "seed": opt.robust_seed,
+                                     **{p.param.name: {p.mode: [p.low, p.high]} for p in opt.perturbations}}
+                                    if args.robust else None),
+                "file_sha256": sweep_cli.file_sha256(opt.path), "files_sha256": dict(opt.file_sha256),
+                "versions": sweep_cli.versions()}
         with open(target("best.json"), "w") as f:
             f.write(json_text(data))
         written.append("best.json")
@@ -222,18 +245,25 @@ def _outputs(opt, rows, args):
                     w.writerow([repr(r[c]) if isinstance(r[c], float) else r[c] for c in cols])
             written.append("pareto.csv")
         if not args.no_plot and rows:
-            figures.convergence_figure(opt, rows, target("convergence.png"))
+            figures.convergence_figure(opt, rows, target("convergence.png"), robust=args.robust)
             written.append("convergence.png")
             if len(opt.objectives) > 1:
                 figures.pareto_figure(opt, rows, front, target("pareto.png"))
                 written.append("pareto.png")
         if best is not None and opt.command in ("walk", "payload"):
-            written += _best_design(opt, best, target, plot=not args.no_plot)
+            written += _best_design(opt, best, target, not args.no_plot, args.out)
     return [os.path.join(args.out, n) for n in written]
 
 
-def _best_design(opt, best, target, plot):
-    """The best design as a robot file (``best_robot.toml``: ``walk --robot`` takes it) and walked (best_walk.html)."""
+def _best_design(opt, best, target, plot, out_dir):
+    """The best design as a robot file (``best_robot.toml``: ``walk --robot`` takes it) and walked (best_walk.html).
+
+    The file's comment gives the commands that run it as it was scored (the trial's options with ``--robot``;
+    start values, which no option sets, named apart).
+    """
+    import dataclasses
+    import shlex
+
     from cosim.hexapod.robot import robot_toml
     from cosim.jobs import runs, specs
 
@@ -241,18 +271,31 @@ def _best_design(opt, best, target, plot):
     robot = runs.walk_robot(point.spec)
     if point.spec.body_height is not None:
         robot = robot.with_stance(height=point.spec.body_height)
+    robot = dataclasses.replace(robot, name=f"best of {os.path.basename(opt.path)}, trial {best['trial']}")
+    walk_fields = {f.name for f, _ in specs.options(specs.WalkSpec)}
+    # The robot file holds the lengths and the stance; the body mass is the walk's own (payload: what it carries).
+    shaped = ("lengths", "robot", "body_height", "foot_radius")
+    options = {k: v for k, v in point.options.items() if k in walk_fields and k not in (*shaped, "body_mass")}
+    path = os.path.abspath(os.path.join(out_dir, "best_robot.toml"))
+    commands = [specs.command_line(specs.WalkSpec, {**options, "robot": path})]
+    if opt.command == "payload":
+        commands.append(specs.command_line(type(point.spec), {**{k: v for k, v in point.options.items()
+                                                                 if k not in shaped}, "robot": path}))
     with open(target("best_robot.toml"), "w") as f:
-        f.write(f"# The best design of {opt.path}, trial {best['trial']} (python -m cosim optimise): walk it with\n"
-                f"# python -m cosim walk --robot best_robot.toml\n")
+        f.write(f"# The best design of {opt.path}, trial {best['trial']} (python -m cosim optimise), run as it was\n"
+                "# scored with:\n")
+        for argv in commands:
+            f.write(f"#   python -m cosim {shlex.join(str(w) for w in argv)}\n")
+        if point.start_values:
+            f.write("# and the FMU start values " + ", ".join(f"{k} = {v!r}" for k, v in point.start_values.items())
+                    + " (a sweep file's [start_values])\n")
         f.write(robot_toml(robot))
     names = ["best_robot.toml"]
     if plot:
         from cosim.figures.viewer import walk_viewer_writer
 
-        walk_fields = {f.name for f, _ in specs.options(specs.WalkSpec)}
-        options = {k: v for k, v in point.options.items() if k in walk_fields and k not in ("lengths", "robot",
-                                                                                              "body_mass")}
-        spec = specs.from_user(specs.WalkSpec, options)
+        spec = specs.from_user(specs.WalkSpec, {k: v for k, v in point.options.items()
+                                                if k in walk_fields and k not in ("lengths", "robot", "body_mass")})
         res = runs.walk_run(spec, robot=robot, table=False, start_values=point.start_values or None)
         if walk_viewer_writer(res, lambda name: target("best_walk.html")):
             names.append("best_walk.html")

@@ -8,6 +8,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from cosim.optimise import search
 from cosim.sweep.figures import shown
 
 
@@ -17,7 +18,7 @@ def _figure(**kwargs):
     return fig
 
 
-def convergence_figure(opt, rows, path):
+def convergence_figure(opt, rows, path, robust=False):
     """The first objective of every trial (dots; infeasible designs and failed runs marked) and the best so far.
 
     Parameters
@@ -27,7 +28,11 @@ def convergence_figure(opt, rows, path):
         The trial table's rows by trial number.
     path : str
         Output file; the format follows its extension.
+    robust : bool
+        The objective is each design's worst over the robust samples (the title says so).
     """
+    from matplotlib.ticker import MaxNLocator
+
     o = opt.objectives[0]
     fig = _figure(figsize=(8, 4.5))
     ax = fig.add_subplot(1, 1, 1)
@@ -47,12 +52,15 @@ def convergence_figure(opt, rows, path):
             ax.plot(ks, [lo] * len(ks), marker, color=colour, ls="none",
                     label=f"{'cannot be built or walked' if status == 'infeasible' else 'run failed'} ({len(ks)})")
     for b in range(1, math.ceil(opt.budget / opt.batch)):
-        ax.axvline(b * opt.batch - 0.5, color="0.85", lw=0.6, zorder=0)
-    ax.set_xlabel(f"trial (batches of {opt.batch}, grey lines)")
+        ax.axvline(b * opt.batch - 0.5, color="0.7", lw=0.8, ls=":", zorder=0)
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_xlabel(f"trial (batches of {opt.batch}, dotted lines)")
     ax.set_ylabel(label)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, loc="best")
-    ax.set_title(f"{opt.command}: {opt.sampler} sampler, seed {opt.seed}, {len(trials)} trials", fontsize=10)
+    worst = f", each design's worst of {opt.robust_n} samples" if robust else ""
+    ax.set_title(f"{label} by trial ({opt.command}{worst}): {opt.sampler} sampler, seed {opt.seed}, "
+                 f"{len(trials)} trials", fontsize=10)
     fig.savefig(path, dpi=120)
 
 
@@ -73,6 +81,11 @@ def pareto_figure(opt, rows, front, path):
     ax.set_xlabel(f"{xlabel}, {a.direction}")
     ax.set_ylabel(f"{ylabel}, {b.direction}")
     ax.grid(True, alpha=0.3)
+    pick = search.best(opt, rows)  # the design best.json calls best: the front's best by the first objective
+    if pick is not None:
+        px, _ = shown(a.name, [pick[a.name]])
+        py, _ = shown(b.name, [pick[b.name]])
+        ax.plot(px, py, "*", ms=14, color="tab:blue", label=f"best by {a.name} (trial {pick['trial']})")
     ax.legend(fontsize=8)
     ax.set_title(f"{opt.command}: the designs of {len(rows)} trials and their Pareto front", fontsize=10)
     fig.savefig(path, dpi=120)

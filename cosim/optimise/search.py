@@ -22,6 +22,9 @@ from cosim.errors import ConfigError
 #: Where Optuna keeps a trial's constraint values, in its system attributes: ``constraints:NAME`` (what
 #: ``Trial.set_constraint`` writes and its samplers read: optuna.study._constrained_optimization).
 CONSTRAINT_PREFIX = "constraints:"
+#: The value an infeasible trial's objective is told as (the worst so far), kept in its sampler attributes: the
+#: table leaves the objective blank, as a sweep leaves an infeasible point's metrics.
+TOLD_PREFIX = "told:"
 #: The constraint every design has: it can be built and walked (a sweep's ``infeasible`` breaks it).
 BUILDABLE = "buildable"
 
@@ -65,11 +68,16 @@ def study_of(opt, rows, batch):
         attrs = dict(row["sampler_attrs"])
         if row["state"] == "COMPLETE":
             study.add_trial(optuna.trial.create_trial(params=params, distributions=dists, system_attrs=attrs,
-                                                      values=[row[o.name] for o in opt.objectives]))
+                                                      values=[told(row, o.name) for o in opt.objectives]))
         else:
             study.add_trial(optuna.trial.create_trial(params=params, distributions=dists, system_attrs=attrs,
                                                       state=optuna.trial.TrialState.FAIL))
     return study
+
+
+def told(row, name):
+    """The value objective ``name`` of a complete trial's ``row`` was told to the sampler as."""
+    return row["sampler_attrs"].get(TOLD_PREFIX + name, row[name])
 
 
 def distributions(opt):
@@ -133,7 +141,7 @@ def trial_row(opt, number, batch, values, attrs, runs, worst, robust):
     first = next((r for r in runs if r["status"] == status), runs[0])
     row = {"trial": number, "batch": batch, **values, "status": status, "error": first["error"] if status != "ok"
            else "", "wall_s": float(sum(r["wall_s"] for r in runs if math.isfinite(r["wall_s"]))),
-           "worker": first["worker"]}
+           "worker": first["worker"], "same_as": ""}
     kept = {}
     if status == "ok":
         metrics = [r["metrics"] for r in runs]
@@ -154,13 +162,24 @@ def trial_row(opt, number, batch, values, attrs, runs, worst, robust):
         row["state"] = "COMPLETE"
     elif status == "infeasible":
         for o in opt.objectives:
-            row[o.name] = worst.get(o.name, 0.0)
+            row[o.name] = math.nan
+            attrs = {**attrs, TOLD_PREFIX + o.name: worst.get(o.name, 0.0)}
         kept = {**{c.name: 0.0 for c in opt.constraints}, BUILDABLE: 1.0}
         row["state"] = "COMPLETE"
     else:
         row["state"] = "FAIL"
     row["sampler_attrs"] = {**attrs, **{CONSTRAINT_PREFIX + k: float(v) for k, v in kept.items()}}
     return row
+
+
+def repeated_row(opt, number, batch, attrs, first):
+    """The row of trial ``number``, a design the sampler asked before as trial ``first`` (a row), which is not run
+    again: the runs are deterministic, so its answer is the first one's (NSGA-II's crossover asks many designs
+    twice). ``same_as`` names the first; ``wall_s`` is 0; what the sampler is told is the first's answer.
+    """
+    kept = {k: v for k, v in first["sampler_attrs"].items() if k.startswith((CONSTRAINT_PREFIX, TOLD_PREFIX))}
+    return {**first, "trial": number, "batch": batch, "wall_s": 0.0, "worker": "", "same_as": str(first["trial"]),
+            "sampler_attrs": {**attrs, **kept}}
 
 
 def check_metrics(opt, runs):
@@ -170,8 +189,12 @@ def check_metrics(opt, runs):
                                                                                        opt.constraints])):
         missing = [n for n in names if n not in metrics]
         if missing:
+            import difflib
+
+            near = difflib.get_close_matches(missing[0], list(metrics), n=1)
+            hint = f"did you mean {near[0]!r}? " if near else ""
             raise ConfigError(f"the {kind} {missing[0]!r} is not a number the {opt.command} command writes in its "
-                              f"summary; it has {', '.join(sorted(metrics))}")
+                              f"summary; {hint}it has {', '.join(sorted(metrics))}")
 
 
 def worst_values(opt, rows):
@@ -186,9 +209,10 @@ def worst_values(opt, rows):
 
 def pareto(opt, rows):
     """The complete feasible trials no other trial dominates (better or equal in every objective, better in one),
-    in trial order.
+    in trial order; a design asked again (``same_as``) appears once, as its first trial.
     """
-    ok = [r for r in rows.values() if r["status"] == "ok" and all(v <= 0 for v in violations(r).values())]
+    ok = [r for r in rows.values() if r["status"] == "ok" and not r.get("same_as")
+          and all(v <= 0 for v in violations(r).values())]
     keys = [[o.sign * r[o.name] for o in opt.objectives] for r in ok]
     front = []
     for i, a in enumerate(keys):

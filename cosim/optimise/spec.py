@@ -170,6 +170,9 @@ class Optimisation:
     robust_seed: int = 0
     perturbations: list = field(default_factory=list)
     description: str = ""
+    #: What fixes the trials (the file's tables and keys but its budget, description and timeout): a resumed
+    #: optimisation must have the same (:class:`cosim.optimise.store.TrialStore`).
+    settings: dict = field(default_factory=dict)
 
     @property
     def kind(self):
@@ -181,10 +184,12 @@ class Optimisation:
         """The variables' and perturbations' parameters by name (what :func:`cosim.sweep.spec.make_point` takes)."""
         return {v.name: v.param for v in self.variables} | {p.param.name: p.param for p in self.perturbations}
 
-    def point(self, number, values):
-        """The :class:`~cosim.sweep.spec.Point` of trial ``number``'s variable ``values`` (by name, typed units)."""
+    def point(self, number, values, label=None):
+        """The :class:`~cosim.sweep.spec.Point` of trial ``number``'s variable ``values`` (by name, typed units);
+        ``label`` names it in an error (default ``"trial NUMBER"``).
+        """
         return sweep_spec.make_point(number, values, self.params, self.base, self.base_start, self.fields,
-                                     self.command, f"in {self.path}, trial")
+                                     self.command, f"in {self.path}", label or f"trial {number}")
 
     def points(self, number, values, robust=False):
         """The runs of one trial: its design, or (``robust``) the design at every sample of the uncertainty."""
@@ -310,10 +315,12 @@ def from_dict(data, path="<optimisation>"):
                        timeout_s=float(timeout_s), variables=variables, objectives=objectives,
                        constraints=constraints, base=base, base_start=base_start, fields=fields, file_sha256={},
                        robust_n=robust_n, robust_seed=robust_seed, perturbations=perturbations,
-                       description=description)
+                       description=description,
+                       settings={k: v for k, v in data.items() if k not in ("budget", "description", "timeout_s")})
     # Every variable at its bounds and choices makes a spec the command accepts (a bound out of an option's
     # range is named now, not at the trial that reaches it); their files and start values are checked.
-    corners = [opt.point(-1, _corner(variables, end)) for end in (0, 1)]
+    corners = [opt.point(-1, _corner(variables, end), f"the variables at their {side} bounds")
+               for end, side in ((0, "lower"), (1, "upper"))]
     opt.file_sha256 = sweep_spec.check_files(corners, KINDS[command], base_start, opt.params)
     return opt
 

@@ -7,7 +7,8 @@ in trial order, once the optimisation ends or is interrupted.
 
 Columns: ``trial`` (its number, 0-based), ``batch``, the variables under their names, ``status`` (``ok``,
 ``infeasible``, ``error``: as a sweep's points), ``state`` (what the optimiser was told: ``COMPLETE`` or
-``FAIL``), ``error`` (one line), ``wall_s`` (the trial's runs together), ``worker``, the objectives and the
+``FAIL``), ``error`` (one line), ``wall_s`` (the trial's runs together), ``worker``, ``same_as`` (the earlier
+trial whose design this one repeats, whose answer it took without running: empty when it ran), the objectives and the
 constraints' numbers under their names (with ``--robust`` each objective's band: ``NAME.min``,
 ``NAME.median``, ``NAME.max``; the objective's own column is the band's worst), and ``sampler_attrs`` (what
 the sampler kept of the trial, JSON: how a resumed optimisation asks as the uninterrupted one would).
@@ -24,7 +25,9 @@ from cosim.errors import ConfigError, CosimError
 
 CSV_NAME = "trials.csv"
 PARQUET_NAME = "trials.parquet"
-FIXED = ("status", "state", "error", "wall_s", "worker")
+#: Beside the journal: the settings that fixed its trials (the file's, ``--robust``), for ``--resume`` to compare.
+SETTINGS_NAME = "optimisation.json"
+FIXED = ("status", "state", "error", "wall_s", "worker", "same_as")
 
 
 def columns(opt, robust):
@@ -52,8 +55,25 @@ class TrialStore:
         self.path = os.path.join(out_dir, CSV_NAME)
         self.rows = {}
         self._file = None
+        self.settings = json.loads(json.dumps({**opt.settings, "robust": bool(robust)}, sort_keys=True,
+                                              default=str))
         if resume and os.path.isfile(self.path):
+            self._check_settings()
             self._read()
+
+    def _check_settings(self):
+        path = os.path.join(self.out_dir, SETTINGS_NAME)
+        try:
+            with open(path) as f:
+                kept = json.load(f)
+        except (OSError, ValueError):
+            kept = None
+        if kept != self.settings:
+            keys = sorted(k for k in set(self.settings) | set(kept or {})
+                          if (kept or {}).get(k) != self.settings.get(k))
+            what = f"differs in {', '.join(keys)}" if kept is not None else f"has no readable {SETTINGS_NAME}"
+            raise ConfigError(f"{self.path} holds the trials of another optimisation (the file {what}); run the "
+                              "file it was made with, or pass another --out or run without --resume")
 
     def _read(self):
         with open(self.path, "rb+") as f:  # a line cut short by a kill: dropped, its trial runs again
@@ -95,6 +115,10 @@ class TrialStore:
                 self._file = open(self.path, "a" if keep else "w", newline="")
                 self._writer = csv.writer(self._file, lineterminator="\n")
                 if not keep:
+                    tmp = os.path.join(self.out_dir, f".{SETTINGS_NAME}.partial")
+                    with open(tmp, "w") as f:
+                        json.dump(self.settings, f, indent=1, sort_keys=True)
+                    os.replace(tmp, os.path.join(self.out_dir, SETTINGS_NAME))
                     self._writer.writerow(self.columns)
                     for stale in (PARQUET_NAME,):
                         if os.path.exists(os.path.join(self.out_dir, stale)):

@@ -84,7 +84,9 @@ def cluster_of(args):
     if given:
         missing = [name for name, path in tls.items() if not path]
         if missing:
-            raise CosimError(f"a TLS client needs --tls-ca, --tls-cert and --tls-key; --tls-{missing[0]} is missing")
+            names = " and ".join(f"--tls-{m}" for m in missing)
+            raise CosimError(f"a TLS client needs --tls-ca, --tls-cert and --tls-key; {names} "
+                             f"{'is' if len(missing) == 1 else 'are'} missing")
         for name, path in tls.items():
             if not os.path.isfile(path):
                 raise CosimError(f"--tls-{name} file not found: {path}")
@@ -203,11 +205,15 @@ def connect(scheduler, workers, timeout, security=None):
         try:
             client = Client(scheduler, timeout=timeout, security=security)
         except Exception as exc:  # OSError, TimeoutError, ValueError for a malformed address, TLS refused
+            tls = scheduler.startswith("tls://")
             hint = ("a scheduler over TLS lets in only clients with its authority's certificates: pass --tls-ca, "
-                    "--tls-cert and --tls-key (docs/sweeps.md)" if scheduler.startswith("tls://")
-                    else "start one with 'dask scheduler' (see README) or drop --scheduler for a local cluster")
-            raise CosimError(f"cannot reach the Dask scheduler at {scheduler} within {timeout:g} s "
-                             f"({first_line(exc)}); {hint}") from None
+                    "--tls-cert and --tls-key (docs/sweeps.md)" if tls
+                    else "start one with 'dask scheduler' (see README), drop --scheduler for a local cluster, or, "
+                         "for a scheduler over TLS, give its tls:// address and certificates")
+            # Without certificates Dask's own complaint is about its internals (an ssl_context argument).
+            why = "" if tls and security is None else f" ({first_line(exc)})"
+            raise CosimError(f"cannot reach the Dask scheduler at {scheduler} within {timeout:g} s{why}; "
+                             f"{hint}") from None
         try:
             client.wait_for_workers(1, timeout=timeout)
         except Exception:
@@ -404,18 +410,16 @@ def _shutdown(client, cluster):
                 pass  # the sweep's rows are already on disk; a failing shutdown must not hide them
 
 
-def _meta(sweep, store, args, started, n_workers, complete):
+def versions():
+    """The versions of Python, the packages that run a sweep or optimisation and this tree's git commit (None
+    outside a checkout): what sweep.json and best.json record.
+    """
     import importlib.metadata as md
     import platform
     import subprocess
 
-    from cosim.sweep.store import param_types
-
-    types = param_types(sweep)
-    with open(sweep.path, "rb") as f:
-        sweep_sha = hashlib.sha256(f.read()).hexdigest()
     versions = {"python": platform.python_version()}
-    for pkg in ("hexapod-leg-cosim", "fmpy", "numpy", "scipy", "dask", "distributed", "pyarrow"):
+    for pkg in ("hexapod-leg-cosim", "fmpy", "numpy", "scipy", "dask", "distributed", "pyarrow", "optuna"):
         try:
             versions[pkg] = md.version(pkg)
         except md.PackageNotFoundError:
@@ -426,6 +430,20 @@ def _meta(sweep, store, args, started, n_workers, complete):
                                                       text=True, timeout=10).stdout.strip() or None
     except (OSError, subprocess.SubprocessError):
         versions["cosim_git_commit"] = None
+    return versions
+
+
+def file_sha256(path):
+    """The SHA-256 (hex) of the file at ``path``."""
+    with open(path, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()
+
+
+def _meta(sweep, store, args, started, n_workers, complete):
+    from cosim.sweep.store import param_types
+
+    types = param_types(sweep)
+    sweep_sha = file_sha256(sweep.path)
     fmu = sweep.kind.fmu_option
     fmus = sorted({p.files[fmu] for p in sweep.points if fmu in p.files})
     return {
@@ -449,7 +467,7 @@ def _meta(sweep, store, args, started, n_workers, complete):
         "workers": n_workers,
         "started_utc": _utc(started),
         "finished_utc": _utc(time.time()),
-        "versions": versions,
+        "versions": versions(),
     }
 
 

@@ -28,6 +28,8 @@ def shown(name, values):
     for suffix, factor, unit in _SHOWN:
         if name.endswith(suffix):
             return v * factor, f"{name.removesuffix(suffix)} ({unit})"
+    if name.endswith("cost_of_transport"):  # a pure number: the servos' work over weight times distance
+        return v, f"{name.removesuffix('cost_of_transport').replace('_', ' ')}cost of transport (E / m g d)"
     return v, name
 
 

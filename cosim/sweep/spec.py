@@ -454,9 +454,10 @@ def table(data, key, where):
 
 # -- points ----------------------------------------------------------------------
 
-def make_point(index, values, params, base, base_start, fields, command, where):
+def make_point(index, values, params, base, base_start, fields, command, where, label=None):
     """The :class:`Point` ``index`` of the parameters' ``values`` on top of the file's ``base`` options and
-    ``base_start`` values: its spec made, and so checked, as the command line would.
+    ``base_start`` values: its spec made, and so checked, as the command line would. ``label`` names the point
+    in an error (default ``"point INDEX"``).
     """
     opts = {k: (list(v) if isinstance(v, list) else v) for k, v in base.items()}
     start = dict(base_start)
@@ -480,7 +481,7 @@ def make_point(index, values, params, base, base_start, fields, command, where):
     try:
         spec = specs.from_user(KINDS[command].spec_class, opts)
     except ConfigError as exc:
-        raise ConfigError(f"{where}: point {index} ({_describe(values)}): {exc}") from None
+        raise ConfigError(f"{where}: {label or f'point {index}'} ({_describe(values)}): {exc}") from None
     return Point(index=index, values=dict(values), options=opts, spec=spec, start_values=start, files=spec.files())
 
 
@@ -499,11 +500,14 @@ def check_files(points, kind, base_start, params):
         for dest, path in p.files.items():
             if path in sha:
                 continue
+            if not os.path.isfile(path):
+                where = "" if os.path.isabs(path) else f" (a relative path is from where you run, {os.getcwd()})"
+                raise ConfigError(f"[options] {dest}: {'FMU' if dest == kind.fmu_option else 'file'} not found: "
+                                  f"{path}{where}; build it with 'make fmu' or give another {dest} = \"PATH\" in "
+                                  "the file's [options]")
             if dest == kind.fmu_option:
-                read_model_description(path)  # missing, not an FMU, not FMI 3: its own one-line error
+                read_model_description(path)  # not an FMU, not FMI 3: its own one-line error
                 fmus.add(path)
-            elif not os.path.isfile(path):
-                raise ConfigError(f"--{dest.replace('_', '-')} file not found: {path}")
             sha[path] = file_sha256(path)
     names = set(base_start) | {p.start for p in params.values() if p.start is not None}
     reserved = dict(kind.reserved_start_values)
