@@ -70,6 +70,10 @@ def run(args):
     store = TrialStore(args.out, opt, args.robust, args.resume)
     if not args.resume and os.path.isfile(os.path.join(args.out, CSV_NAME)):
         print(f"note: replacing the optimisation in {args.out} (--resume would go on with it)", file=sys.stderr)
+    kept = sum(1 for n in store.rows if n < opt.budget)
+    if args.resume and not args.quiet:
+        print(f"resuming: {kept} of {opt.budget} trials kept in {store.path}; running the "
+              f"{opt.budget - kept} missing")
     started = time.time()
     client = cluster = None
     interrupted = False
@@ -95,9 +99,11 @@ def run(args):
         return 130
     seconds = time.time() - started
     counts = {s: sum(r["status"] == s for r in store.rows.values()) for s in ("ok", "infeasible", "error")}
+    repeated = sum(bool(r["same_as"]) for r in store.rows.values())
     print(f"optimise {opt.path}: {len(store.rows)} trials ({counts['ok']} ok, {counts['infeasible']} infeasible, "
-          f"{counts['error']} error) in {seconds:.1f} s on {n_workers} worker{'s' if n_workers != 1 else ''}; "
-          f"{opt.sampler} sampler, seed {opt.seed}, batches of {opt.batch}")
+          f"{counts['error']} error{f'; {repeated} repeated designs, not run again' if repeated else ''}"
+          f"{f'; {kept} kept from before' if args.resume else ''}) in {seconds:.1f} s on {n_workers} "
+          f"worker{'s' if n_workers != 1 else ''}; {opt.sampler} sampler, seed {opt.seed}, batches of {opt.batch}")
     written += _outputs(opt, store.rows, args)
     for path in written:
         print(f"  wrote {path}")
