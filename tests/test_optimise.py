@@ -151,7 +151,8 @@ def test_resume_takes_only_the_trials_of_the_same_file(tmp_path):
     path.write_text(text(budget=4, batch=2))
     assert optimise(path, out, "--workers", "1", "--no-plot").returncode == 0
     first = table(out)
-    for old, new, key in (("seed = 3", "seed = 4", "seed"), ('scenario = "stroke"', 'scenario = "step"', "options"),
+    for old, new, key in (("seed = 3", "seed = 4", "seed"), ('scenario = "stroke"', 'scenario = "step"',
+                                                             "options.scenario"),
                           ("batch = 2", "batch = 1", "batch")):
         other = tmp_path / f"{key}.toml"
         other.write_text(path.read_text().replace(old, new))
@@ -182,9 +183,10 @@ def test_the_best_robot_file_run_as_its_comment_says_carries_the_best_payload(tm
     assert tomllib.loads(robot)["name"] == f"best of o.toml, trial {best['trial']}"
     payload = next(line for line in robot.splitlines() if line.startswith("#   python -m cosim payload "))
     argv = shlex.split(payload[len("#   python -m cosim "):])
-    again = run_cli(*argv, "--out", tmp_path / "again")
+    assert argv[-2:] == ["--out", str(tmp_path / "out/best_payload")]
+    again = run_cli(*argv)
     assert again.returncode == 0, again.stderr
-    carried = json.loads((tmp_path / "again/payload.json").read_text())
+    carried = json.loads((tmp_path / "out/best_payload/payload.json").read_text())
     # The robot file's lengths and the comment's options are the trial's: the same search, the same answer.
     assert carried["payload_kg"] == best["objectives"]["payload_kg"]
     lengths = [leg["lengths"] for leg in tomllib.loads(robot)["legs"]]

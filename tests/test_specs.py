@@ -173,6 +173,22 @@ def test_the_resume_key_reads_input_files_by_content(tmp_path):
     assert specs.spec_key(SimulateSpec(fmu=str(a)), sha, {"Kp_2": 1.0}) != key(a)
 
 
+def test_a_walk_names_the_robot_fmu_only_when_its_body_is_the_dynamic_one(tmp_path):
+    leg, robot, other = tmp_path / "leg.fmu", tmp_path / "robot.fmu", tmp_path / "other.fmu"
+    for p, data in ((leg, b"leg"), (robot, b"robot"), (other, b"other")):
+        p.write_bytes(data)
+    sha = {str(p): hashlib.sha256(p.read_bytes()).hexdigest() for p in (leg, robot, other)}
+    for cls in (WalkSpec, PayloadSpec):
+        planned = cls(fmu=str(leg), robot_fmu=str(robot))
+        assert planned.files() == {"fmu": str(leg)}
+        # An FMU the run never opens is neither checked nor part of its key.
+        assert specs.spec_key(planned, sha) == specs.spec_key(cls(fmu=str(leg), robot_fmu=str(other)), sha)
+        dynamic = cls(fmu=str(leg), robot_fmu=str(robot), body="dynamic")
+        assert dynamic.files() == {"fmu": str(leg), "robot_fmu": str(robot)}
+        assert specs.spec_key(dynamic, sha) != specs.spec_key(cls(fmu=str(leg), robot_fmu=str(other),
+                                                                   body="dynamic"), sha)
+
+
 # -- choices from their registries -----------------------------------------------------------------------------
 
 CRAWL_OFFSETS = (0.0, 1.0 / 6.0, 2.0 / 6.0, 3.0 / 6.0, 4.0 / 6.0, 5.0 / 6.0)

@@ -393,10 +393,11 @@ def spec_key(spec, file_sha256, start_values=None):
     start_values : dict of str to float, optional
     """
     fields = {}
+    used = spec.files()
     for f, o in options(spec):
         v = getattr(spec, f.name)
         if o.file and v is not None:
-            v = f"sha256:{file_sha256[v]}"
+            v = f"sha256:{file_sha256[v]}" if f.name in used else None  # a file this run does not read
         fields[f.name] = list(v) if isinstance(v, tuple) else v
     text = json.dumps({"command": spec.COMMAND, "fields": fields,
                        "start_values": sorted((start_values or {}).items())}, sort_keys=True)
@@ -608,6 +609,13 @@ class _WalkOptions(Spec):
                 hint = f"did you mean {near[0]!r}? " if near else ""
                 raise SpecError(f"{{gait}}: unknown gait {self.gait!r}; {hint}choose one of {', '.join(_gaits())}, "
                                 "or give a robot file ({robot}) that defines it", ("gait", "robot"))
+
+    def files(self):
+        """As :meth:`Spec.files`, without the robot FMU unless the body is the dynamic one (its only user)."""
+        out = super().files()
+        if self.body != "dynamic":
+            out.pop("robot_fmu", None)
+        return out
 
     def _check_dynamic(self):
         """The options of the dynamic robot only with ``--body dynamic``; the payload inside the body's box."""

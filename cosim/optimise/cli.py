@@ -58,7 +58,7 @@ def run(args):
     """The ``optimise`` command: its exit status (0; 1 when no trial completed; 130 on Ctrl-C)."""
     from cosim.engine.results import check_out_dir
     from cosim.optimise import spec
-    from cosim.optimise.store import CSV_NAME, TrialStore
+    from cosim.optimise.store import CSV_NAME, SETTINGS_NAME, TrialStore
     from cosim.sweep.cli import cluster_of, connect
 
     scheduler, workers, timeout, security = cluster_of(args)
@@ -104,7 +104,7 @@ def run(args):
           f"{counts['error']} error{f'; {repeated} repeated designs, not run again' if repeated else ''}"
           f"{f'; {kept} kept from before' if args.resume else ''}) in {seconds:.1f} s on {n_workers} "
           f"worker{'s' if n_workers != 1 else ''}; {opt.sampler} sampler, seed {opt.seed}, batches of {opt.batch}")
-    written += _outputs(opt, store.rows, args)
+    written += [os.path.join(args.out, SETTINGS_NAME)] + _outputs(opt, store.rows, args)
     for path in written:
         print(f"  wrote {path}")
     if counts["error"]:
@@ -112,7 +112,8 @@ def run(args):
         print(f"  {counts['error']} trials failed (told to the optimiser as failed, not run again); first, trial "
               f"{first['trial']}: {first['error']}")
     if not counts["ok"]:
-        print(f"error: no trial of {opt.path} completed, so there is no best design; see {store.path}",
+        print(f"error: no trial of {opt.path} gave a design that can be built and walked ({counts['infeasible']} "
+              f"infeasible, {counts['error']} failed), so there is no best design; see {store.path}",
               file=sys.stderr)
         return 1
     return 0
@@ -283,10 +284,12 @@ def _best_design(opt, best, target, plot, out_dir):
     shaped = ("lengths", "robot", "body_height", "foot_radius")
     options = {k: v for k, v in point.options.items() if k in walk_fields and k not in (*shaped, "body_mass")}
     path = os.path.abspath(os.path.join(out_dir, "best_robot.toml"))
-    commands = [specs.command_line(specs.WalkSpec, {**options, "robot": path})]
+    again = os.path.abspath(os.path.join(out_dir, "best"))
+    commands = [[*specs.command_line(specs.WalkSpec, {**options, "robot": path}), "--out", f"{again}_walk"]]
     if opt.command == "payload":
-        commands.append(specs.command_line(type(point.spec), {**{k: v for k, v in point.options.items()
-                                                                 if k not in shaped}, "robot": path}))
+        commands.append([*specs.command_line(type(point.spec), {**{k: v for k, v in point.options.items()
+                                                                   if k not in shaped}, "robot": path}),
+                         "--out", f"{again}_payload"])
     with open(target("best_robot.toml"), "w") as f:
         f.write(f"# The best design of {opt.path}, trial {best['trial']} (python -m cosim optimise), run as it was\n"
                 "# scored with:\n")

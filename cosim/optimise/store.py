@@ -69,8 +69,7 @@ class TrialStore:
         except (OSError, ValueError):
             kept = None
         if kept != self.settings:
-            keys = sorted(k for k in set(self.settings) | set(kept or {})
-                          if (kept or {}).get(k) != self.settings.get(k))
+            keys = _differing(kept or {}, self.settings)
             what = f"differs in {', '.join(keys)}" if kept is not None else f"has no readable {SETTINGS_NAME}"
             raise ConfigError(f"{self.path} holds the trials of another optimisation (the file {what}); run the "
                               "file it was made with, or pass another --out or run without --resume")
@@ -147,6 +146,18 @@ class TrialStore:
         pq.write_table(table, tmp)
         os.replace(tmp, os.path.join(self.out_dir, PARQUET_NAME))
         return [self.path, os.path.join(self.out_dir, PARQUET_NAME)]
+
+
+def _differing(a, b, prefix=""):
+    """The dotted keys at which the nested dicts ``a`` and ``b`` differ, sorted (``options.speed``)."""
+    out = []
+    for k in sorted(set(a) | set(b)):
+        x, y = a.get(k), b.get(k)
+        if isinstance(x, dict) and isinstance(y, dict):
+            out += _differing(x, y, f"{prefix}{k}.")
+        elif x != y:
+            out.append(f"{prefix}{k}")
+    return out
 
 
 def _text(v):
