@@ -278,6 +278,7 @@ speed = { scale = [0.8, 1.2] }
         assert run.returncode == 0, run.stderr
         values.append(json.loads((out / "summary.json").read_text())["summary"]["max_abs_qdot_rad_s"])
     assert len(set(values)) == 3, "the samples were to differ"
+    assert [s["max_abs_qdot_rad_s"] for s in samples] == values  # each sample's own score, in order
     band = best["bands"]["max_abs_qdot_rad_s"]
     assert (band["min"], band["median"], band["max"]) == (min(values), statistics.median(values), max(values))
     # The objective the optimiser was told is the band's worst: its maximum, for a "min" objective.

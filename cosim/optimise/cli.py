@@ -207,13 +207,19 @@ def _outputs(opt, rows, args):
     front = search.pareto(opt, rows)
     names = [v.name for v in opt.variables]
 
+    def scored(r):
+        """The robust trial ``r``'s samples: the values each run took, and its objectives' values."""
+        scores = {o.name: r["sampler_attrs"].get(search.SAMPLES_PREFIX + o.name) for o in opt.objectives}
+        return [{**v, **{name: s[k] if s else None for name, s in scores.items()}}
+                for k, v in enumerate(opt.sample_values({n: r[n] for n in names}, r["trial"]))]
+
     def described(r):
         return {"trial": r["trial"], "variables": {n: r[n] for n in names},
                 "objectives": {o.name: r[o.name] for o in opt.objectives},
                 "constraints": {c.name: r.get(c.name, r.get(c.name)) for c in opt.constraints},
                 **({"bands": {o.name: {b: r[f"{o.name}.{b}"] for b in ("min", "median", "max")}
                               for o in opt.objectives},
-                    "samples": opt.sample_values({n: r[n] for n in names}, r["trial"])} if args.robust else {}),
+                    "samples": scored(r)} if args.robust else {}),
                 "wall_s": r["wall_s"]}
 
     if best is not None:

@@ -25,6 +25,8 @@ CONSTRAINT_PREFIX = "constraints:"
 #: The value an infeasible trial's objective is told as (the worst so far), kept in its sampler attributes: the
 #: table leaves the objective blank, as a sweep leaves an infeasible point's metrics.
 TOLD_PREFIX = "told:"
+#: A robust trial's objective at each of its samples, in sample order, kept in its sampler attributes (best.json).
+SAMPLES_PREFIX = "samples:"
 #: The constraint every design has: it can be built and walked (a sweep's ``infeasible`` breaks it).
 BUILDABLE = "buildable"
 
@@ -151,6 +153,7 @@ def trial_row(opt, number, batch, values, attrs, runs, worst, robust):
             if robust:
                 row[f"{o.name}.min"], row[f"{o.name}.median"], row[f"{o.name}.max"] = (
                     min(band), statistics.median(band), max(band))
+                attrs = {**attrs, SAMPLES_PREFIX + o.name: [float(v) for v in band]}
         for c in opt.constraints:
             values_c = [m[c.name] for m in metrics]
             per = [c.violation(v) for v in values_c]
