@@ -259,13 +259,22 @@ def test_a_run_leaves_no_file_of_an_earlier_run_it_did_not_write(tmp_path):
     assert run_cli("simulate", "--fmu", LEG, "--out", out, "--draw-leg", "--quiet").returncode == 0
     assert {"leg.gif", "leg.html", "leg_stills.png", "foot_path.png"} <= {p.name for p in out.iterdir()}
     (out / "notes.txt").write_text("mine")  # a file no run of ours wrote
-    assert run_cli("simulate", "--fmu", LEG, "--out", out, "--no-plot", "--quiet").returncode == 0
+    again = run_cli("simulate", "--fmu", LEG, "--out", out, "--no-plot", "--quiet")
+    assert again.returncode == 0 and "removed" not in again.stderr  # the same command replaces its own quietly
     assert sorted(p.name for p in out.iterdir()) == [".cosim-outputs.json", "notes.txt", "results.csv", "summary.json"]
     assert json.loads((out / ".cosim-outputs.json").read_text()) == {"command": "simulate",
                                                                     "files": ["results.csv", "summary.json"]}
     # Another command into the same directory: the directory is its run's.
     assert run_cli("walk", "--fmu", LEG, "--cycles", "1", "--out", out, "--no-plot", "--quiet").returncode == 0
     assert json.loads((out / "summary.json").read_text())["summary"]["gait"] == "tripod"
+    # Whose files another command removes, it names.
+    assert run_cli("simulate", "--fmu", LEG, "--out", out, "--quiet").returncode == 0
+    plotted = sorted(json.loads((out / ".cosim-outputs.json").read_text())["files"])
+    walk = run_cli("walk", "--fmu", LEG, "--cycles", "1", "--out", out, "--no-plot", "--quiet")
+    gone = [n for n in plotted if n not in ("results.csv", "summary.json")]
+    assert walk.returncode == 0 and gone and not any((out / n).exists() for n in gone)
+    assert f"note: removed {len(gone)} files of the earlier simulate run in {out}" in walk.stderr
+    assert len(walk.stderr.strip().splitlines()) == 1
 
 
 def test_a_manifest_never_reaches_outside_its_directory(tmp_path):

@@ -10,6 +10,7 @@ import contextlib
 import hashlib
 import json
 import os
+import sys
 import tempfile
 from dataclasses import dataclass, field
 
@@ -258,15 +259,24 @@ def _replace_manifest(out_dir, run, names):
     path = os.path.join(out_dir, MANIFEST)
     try:
         with open(path, encoding="utf-8") as f:
-            earlier = json.load(f).get("files", [])
+            data = json.load(f)
+        earlier, before = data.get("files", []), data.get("command")
     except (OSError, ValueError, AttributeError):
-        earlier = []  # none, or not ours to read: remove nothing
-    for name in set(earlier) - set(names):
+        earlier, before = [], None  # none, or not ours to read: remove nothing
+    removed = []
+    for name in sorted(set(earlier) - set(names), key=str):
         # Only plain names of files in this directory (a hand-edited manifest cannot reach further).
         if isinstance(name, str) and name == os.path.basename(name) and name not in ("", ".", "..", MANIFEST):
             stale = os.path.join(out_dir, name)
             if os.path.isfile(stale) and not os.path.islink(stale):
                 os.remove(stale)
+                removed.append(name)
+    if removed and before != run:
+        # Another command's results gone from under the user: say so (a run again of the same command is expected
+        # to replace its own).
+        print(f"note: removed {len(removed)} file{'s' if len(removed) > 1 else ''} of the earlier {before} run in "
+              f"{out_dir} ({', '.join(removed[:4])}{', ...' if len(removed) > 4 else ''}): a directory holds one "
+              "run's results", file=sys.stderr)
     partial = f"{path}.{os.getpid()}.partial"
     with open(partial, "w", encoding="utf-8") as f:
         json.dump({"command": run, "files": sorted(set(names))}, f, indent=2)
