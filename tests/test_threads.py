@@ -247,3 +247,34 @@ def test_a_worker_with_two_threads_gives_the_rows_of_one_thread(tmp_path):
         for col, v in ref_rows[k].items():
             if col not in ("wall_s", "worker"):
                 assert r[col] == v or (v != v and r[col] != r[col]), (k, col, r[col], v)
+
+
+def test_fmus_opened_from_two_threads_at_once_leave_the_working_directory_where_it_was():
+    # fmpy changes the process's working directory while it loads a library: without one load at a time, a thread
+    # can end up in the other's unpacked folder, deleted when that FMU closes, and every later load fails.
+    path = str(ROOT / tables.fmu("HexapodLeg").path)
+    cwd = os.getcwd()
+    errors = []
+    start = threading.Barrier(2)
+
+    def opener():
+        try:
+            start.wait()
+            for k in range(150):
+                with CoSimulationFMU(path, instance_name=f"t{threading.get_ident()}_{k}"):
+                    pass
+        except BaseException as exc:  # noqa: BLE001 - the thread's failure is the test's
+            errors.append(exc)
+
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)  # switch threads as often as the interpreter can: the race's window is wide open
+    try:
+        threads = [threading.Thread(target=opener) for _ in range(2)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        sys.setswitchinterval(interval)
+    assert not errors, errors[0]
+    assert os.getcwd() == cwd

@@ -142,6 +142,24 @@ def check_fmi_version(md, path):
 
 
 #: The fmpy slave class and the FMI functions the driver calls, by FMI major version.
+#: fmpy loads an FMU's library with the process's working directory changed to the library's folder and back
+#: (``os.chdir``, process-wide). Two threads loading at once can leave the process in the other's folder, which
+#: is deleted when that FMU closes: every later load then fails on ``os.getcwd()``. One load at a time.
+_LOAD_LOCK = threading.Lock()
+
+
+def load_fmu_library(fmpy_class, **kwargs):
+    """``fmpy_class(**kwargs)`` (an fmpy FMU class: it loads the binary) under the process-wide load lock, the
+    working directory restored even if the load fails half-way (fmpy then leaves it in the library's folder).
+    """
+    with _LOAD_LOCK:
+        cwd = os.getcwd()
+        try:
+            return fmpy_class(**kwargs)
+        finally:
+            os.chdir(cwd)
+
+
 _API = {
     3: ("FMU3Slave", "fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep"),
     2: ("FMU2Slave", "fmi2GetReal", "fmi2SetReal", "fmi2DoStep"),
@@ -234,7 +252,8 @@ class CoSimulationFMU:
         slave_class = getattr(fmpy.fmi3 if self.fmi == 3 else fmpy.fmi2, _API[self.fmi][0])
         try:
             self._unzipdir = fmpy.extract(self.path)
-            self._slave = slave_class(
+            self._slave = load_fmu_library(
+                slave_class,
                 guid=md.guid,
                 unzipDirectory=self._unzipdir,
                 modelIdentifier=md.coSimulation.modelIdentifier,

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim.errors import FMUError
-from cosim.fmi.fmu import fmi_errors, read_model_description, release, value_references
+from cosim.fmi.fmu import fmi_errors, load_fmu_library, read_model_description, release, value_references
 
 
 @dataclass
@@ -104,8 +104,8 @@ def linearise(fmu_path, inputs, outputs, start_values=None, u0=None, rel_delta=1
     unzipdir = fmpy.extract(fmu_path)
     fmu = None
     try:
-        fmu = FMU3Model(guid=md.guid, unzipDirectory=unzipdir,
-                        modelIdentifier=md.modelExchange.modelIdentifier, instanceName="linearise")
+        fmu = load_fmu_library(FMU3Model, guid=md.guid, unzipDirectory=unzipdir,
+                               modelIdentifier=md.modelExchange.modelIdentifier, instanceName="linearise")
         with fmi_errors(fmu_path):
             fmu.instantiate()
             if start_refs:
