@@ -118,8 +118,7 @@ class DynamicWalkResults(WalkResults):
             f"largest {1e3 * d['max_sag_m']:.2f} mm",
             f"                        largest roll {math.degrees(d['max_roll_rad']):.3f} deg, pitch "
             f"{math.degrees(d['max_pitch_rad']):.3f} deg, yaw drift {math.degrees(d['yaw_drift_rad']):.3f} deg",
-            f"  contact               {d['time_below_three_feet_s']:.3f} s with fewer than three feet down; "
-            f"largest stance slip {1e3 * d['max_stance_slip_m']:.3f} mm",
+            f"  contact               {d['time_below_three_feet_s']:.3f} s with fewer than three feet down",
             f"  peak torque           {worst['leg']} {worst['joint']} {worst['peak_torque_Nm']:.3f} N m",
         ])
 
