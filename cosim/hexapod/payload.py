@@ -112,7 +112,9 @@ class Evaluation:
     def line(self, k):
         """The progress line of evaluation ``k`` (1-based)."""
         w = self.worst
-        verdict = "carries" if self.carries else (
+        # A walk may carry with a servo briefly at stall: the dynamic robot's rule lets it (under 20 ms at a stretch).
+        at_stall = self.carries and w["peak_share_of_stall"] >= 1.0 - 1e-9
+        verdict = ("carries (at stall only briefly, as the rule allows)" if at_stall else "carries") if self.carries else (
             "SATURATES " + ", ".join(f"{leg} {joint}" for leg, joint in self.saturated[:3])
             + (f" (+{len(self.saturated) - 3})" if len(self.saturated) > 3 else "") if self.saturated
             else "peak at stall")
