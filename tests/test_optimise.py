@@ -14,10 +14,9 @@ import time
 
 import pytest
 
-from conftest import ROOT, run_cli
+from conftest import ENV, ROOT, dask_processes, run_cli
 
 pytestmark = pytest.mark.fmu
-ENV = dict(os.environ, PYTHONPATH=str(ROOT))
 LEG = ROOT / "fmus/HexapodLeg.fmu"
 
 
@@ -216,19 +215,8 @@ def test_a_cluster_over_tls_runs_an_optimisation_and_refuses_a_client_without_ce
         pytest.skip("openssl is not installed")
     certs = _certificates(tmp_path)
     tls = ["--tls-ca-file", certs["ca"], "--tls-cert", certs["cert"], "--tls-key", certs["key"]]
-    info = tmp_path / "scheduler.json"
-    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--protocol", "tls", "--host",
-                               "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(info), *tls],
-                              cwd=tmp_path, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
-    try:
-        deadline = time.monotonic() + 30
-        while not info.is_file() and time.monotonic() < deadline:
-            time.sleep(0.1)
-        address = json.loads(info.read_text())["address"]
+    with dask_processes(tmp_path, tls=tls) as (address, _):
         assert address.startswith("tls://127.0.0.1:")
-        procs.append(subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
-                                       "--host", "127.0.0.1", "--no-dashboard", *tls], cwd=tmp_path, env=ENV,
-                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         path = tmp_path / "o.toml"
         path.write_text(text(budget=4, batch=4))
         ok = optimise(path, tmp_path / "out", "--scheduler", address, "--tls-ca", certs["ca"], "--tls-cert",
@@ -240,14 +228,6 @@ def test_a_cluster_over_tls_runs_an_optimisation_and_refuses_a_client_without_ce
         assert not (tmp_path / "refused").exists()
         half = run_cli("sweep", path, "--scheduler", address, "--tls-ca", certs["ca"], "--out", tmp_path / "x")
         one_line(half, "needs --tls-ca, --tls-cert and --tls-key")
-    finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
 
 
 @pytest.mark.slow

@@ -19,14 +19,13 @@ import time
 import numpy as np
 import pytest
 
-from conftest import ROOT, run_cli
+from conftest import ENV, ROOT, dask_processes, run_cli
 from cosim.sweep import spec
 from cosim.sweep.cli import MAX_BATCH, _batches, best_rows, main
 from cosim.sweep.points import grid_product, latin_hypercube
 from cosim.sweep.store import read_table
 from cosim.sweep.worker import flatten, run_point, run_points
 
-ENV = dict(os.environ, PYTHONPATH=str(ROOT))
 #: The sweep command, as a user runs it.
 SWEEP = [sys.executable, "-m", "cosim", "sweep"]
 #: With L3 = 0.02 m the stroke's end is out of the leg's reach: those points fail, as rows.
@@ -368,42 +367,17 @@ def dask_cluster(tmp_path_factory):
 
     Yields the scheduler's address and the pid of each worker's nanny by worker name.
     """
-    tmp = tmp_path_factory.mktemp("dask")
-    info = tmp / "scheduler.json"
-    dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
-    procs = [subprocess.Popen(dask + ["--host", "127.0.0.1", "--port", "0", "--no-dashboard",
-                                      "--dashboard-address", "127.0.0.1:0",
-                                      "--scheduler-file", str(info)],
-                              cwd=tmp, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
-    try:
-        deadline = time.monotonic() + 30
-        while not info.is_file() and time.monotonic() < deadline:
-            time.sleep(0.1)
-        address = json.loads(info.read_text())["address"]
-        for i in range(2):
-            procs.append(subprocess.Popen(
-                [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1", "--host",
-                 "127.0.0.1", "--no-dashboard", "--name", f"w{i}", "--local-directory", str(tmp / f"w{i}")],
-                cwd=tmp, env=ENV, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-        from distributed import Client
+    from distributed import Client
 
+    tmp = tmp_path_factory.mktemp("dask")
+
+    def named(i):
+        return "--name", f"w{i}", "--local-directory", str(tmp / f"w{i}")
+
+    with dask_processes(tmp, workers=2, worker_args=named) as (address, workers):
         with Client(address, timeout=30) as c:
             c.wait_for_workers(2, timeout=30)
-        yield address, {f"w{i}": p.pid for i, p in enumerate(procs[1:])}
-    finally:
-        try:
-            from distributed import Client
-
-            with Client(address, timeout=5) as c:
-                c.shutdown()  # the scheduler closes its workers: quicker than signalling each
-        except Exception:
-            pass
-        for p in procs:
-            try:
-                p.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+        yield address, {f"w{i}": p.pid for i, p in enumerate(workers)}
 
 
 @pytest.mark.fmu

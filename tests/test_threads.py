@@ -9,20 +9,18 @@ sweep on a ``dask worker`` with two threads (as the README starts one)
 against the rows of a one-thread sweep.
 """
 
-import json
 import os
 import shutil
 import subprocess
 import sys
 import tempfile
 import threading
-import time
 import zipfile
 
 import numpy as np
 import pytest
 
-from conftest import ROOT
+from conftest import ENV, ROOT, dask_processes
 from cosim import tables
 from cosim.fmi.fmu import CoSimulationFMU, read_model_description
 
@@ -199,7 +197,6 @@ goal = "min"
 best = 5
 """
 
-ENV = dict(os.environ, PYTHONPATH=str(ROOT))
 
 
 def _sweep(args, out):
@@ -217,28 +214,9 @@ def test_a_worker_with_two_threads_gives_the_rows_of_one_thread(tmp_path):
     sweep.write_text(SWEEP_TEXT.format(fmu=ROOT / "fmus/HexapodLegDynamic.fmu"))
     ref, ref_rows = _sweep([str(sweep), "--workers", "1"], tmp_path / "one")
     assert ref.returncode == 0, ref.stderr
-    info = tmp_path / "scheduler.json"
     work = tempfile.mkdtemp(dir=tmp_path)
-    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port",
-                               "0", "--no-dashboard", "--scheduler-file", str(info)], cwd=work, env=ENV,
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
-    try:
-        deadline = time.monotonic() + 30
-        while not info.is_file() and time.monotonic() < deadline:
-            time.sleep(0.1)
-        address = json.loads(info.read_text())["address"]
-        procs.append(subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "2",
-                                       "--host", "127.0.0.1", "--no-dashboard"], cwd=work, env=ENV,
-                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+    with dask_processes(work, nthreads=2) as (address, _):
         proc, rows = _sweep([str(sweep), "--scheduler", address], tmp_path / "two")
-    finally:
-        for p in reversed(procs):
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
     assert proc.returncode == 0, proc.stdout + proc.stderr
     assert " 0 error" in proc.stdout and "1 worker (2 threads)" in proc.stdout, proc.stdout
     assert sum(r["status"] == "ok" for r in rows.values()) >= 6
