@@ -154,7 +154,7 @@ def run_trials(client, opt, store, robust=False, quiet=True):
         if all(n in store.rows for n in numbers):
             continue
         asked = search.ask(opt, store.rows, b, numbers)
-        todo, first_of = [], {}
+        todo = []
         for n, (values, attrs) in zip(numbers, asked):
             if n in store.rows:
                 if any(store.rows[n][v.name] != values[v.name] for v in opt.variables):
@@ -162,8 +162,8 @@ def run_trials(client, opt, store, robust=False, quiet=True):
                                      "file or seed?); pass another --out or run without --resume")
                 continue
             design = tuple(values[v.name] for v in opt.variables)
-            todo.append((n, values, attrs, first_of.get(design, seen.get(design))))
-            first_of.setdefault(design, n)
+            todo.append((n, values, attrs, seen.get(design)))
+            seen.setdefault(design, n)  # rows are added in trial order: the first is stored before its repeat
         points = []
         for n, values, _, same in todo:
             if same is not None:
@@ -188,17 +188,13 @@ def run_trials(client, opt, store, robust=False, quiet=True):
                 checked = True
             store.add(search.trial_row(opt, n, b, values, attrs, runs, search.worst_values(opt, store.rows),
                                        robust))
-        for n in numbers:
-            design = tuple(store.rows[n][v.name] for v in opt.variables)
-            if not store.rows[n]["same_as"]:
-                seen.setdefault(design, n)
 
 
 def _outputs(opt, rows, args):
     """best.json, pareto.csv (several objectives), the figures, the best design's robot file and walk."""
     import csv
 
-    from cosim.engine.results import atomic_outputs, json_text
+    from cosim.engine.results import atomic_outputs, file_sha256, json_text
     from cosim.optimise import figures, search
     from cosim.optimise.store import CSV_NAME, PARQUET_NAME, SETTINGS_NAME
     from cosim.sweep import cli as sweep_cli
@@ -244,7 +240,7 @@ def _outputs(opt, rows, args):
                 "robust_settings": ({"n": opt.robust_n, "seed": opt.robust_seed,
                                      **{p.param.name: {p.mode: [p.low, p.high]} for p in opt.perturbations}}
                                     if args.robust else None),
-                "file_sha256": sweep_cli.file_sha256(opt.path), "files_sha256": dict(opt.file_sha256),
+                "file_sha256": file_sha256(opt.path), "files_sha256": dict(opt.file_sha256),
                 "versions": sweep_cli.versions()}
         with open(target("best.json"), "w") as f:
             f.write(json_text(data))
@@ -309,9 +305,9 @@ def _best_design(opt, best, target, plot, out_dir):
     if plot:
         from cosim.figures.viewer import walk_viewer_writer
 
-        spec = specs.from_user(specs.WalkSpec, {k: v for k, v in point.options.items()
-                                                if k in walk_fields and k not in ("lengths", "robot", "body_mass")})
-        res = runs.walk_run(spec, robot=robot, table=False, start_values=point.start_values or None)
+        # The walk of the comment's first command: its options, the robot as written.
+        res = runs.walk_run(specs.from_user(specs.WalkSpec, options), robot=robot, table=False,
+                            start_values=point.start_values or None)
         if walk_viewer_writer(res, lambda name: target("best_walk.html")):
             names.append("best_walk.html")
     return names

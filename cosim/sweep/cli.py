@@ -11,7 +11,6 @@ best designs follow at the end.
 from __future__ import annotations
 
 import datetime
-import hashlib
 import math
 import os
 import sys
@@ -433,13 +432,8 @@ def versions():
     return versions
 
 
-def file_sha256(path):
-    """The SHA-256 (hex) of the file at ``path``."""
-    with open(path, "rb") as f:
-        return hashlib.sha256(f.read()).hexdigest()
-
-
 def _meta(sweep, store, args, started, n_workers, complete):
+    from cosim.engine.results import file_sha256
     from cosim.sweep.store import param_types
 
     types = param_types(sweep)
