@@ -56,6 +56,20 @@ class SingularityError(CosimError, ArithmeticError):
     """The leg reached a configuration where the Jacobian cannot be solved."""
 
 
+def nearest(word, choices):
+    """The choice closest to a mistyped ``word`` (difflib's ratio at least 0.6), or None."""
+    import difflib
+
+    near = difflib.get_close_matches(str(word), list(choices), n=1)
+    return near[0] if near else None
+
+
+def did_you_mean(word, choices):
+    """``"did you mean 'X'? "`` for the choice :func:`nearest` ``word``, or ``""``: the start of an error's hint."""
+    near = nearest(word, choices)
+    return f"did you mean {near!r}? " if near is not None else ""
+
+
 def read_toml(path, what, hint=""):
     """The parsed TOML file ``path``, a user's ``what`` file (robot, sweep, trajectory), or one ConfigError line.
 

@@ -86,6 +86,7 @@ def test_a_budget_of_nothing_is_one_line(tmp_path, budget, fragment):
 @pytest.mark.parametrize("objectives, extra, fragment", [
     ('payload_kg = "max"', "", "the objective 'payload_kg' is not a number the simulate command writes"),
     ('max_error_m = "min"', "[constraints]\nmargin_mm = { min = 10.0 }", "the constraint 'margin_mm' is not"),
+    ('max_eror_m = "min"', "", "summary; did you mean 'max_error_m'? it has "),
 ])
 def test_a_number_the_command_does_not_produce_is_one_line_and_writes_nothing(tmp_path, objectives, extra, fragment):
     path = tmp_path / "o.toml"

@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cosim import tables
-from cosim.errors import ConfigError, UnreachableError
+from cosim.errors import ConfigError, UnreachableError, did_you_mean
 from cosim.hexapod.frames import body_transforms
 from cosim.leg import kinematics
 
@@ -133,11 +133,7 @@ def gait(name, robot=None):
     try:
         return known[name]
     except KeyError:
-        import difflib
-
-        near = difflib.get_close_matches(str(name), list(known))  # the closest first; only it is named
-        hint = f"did you mean {near[0]!r}? " if near else ""
-        raise ConfigError(f"unknown gait {name!r}; {hint}choose one of {', '.join(known)}") from None
+        raise ConfigError(f"unknown gait {name!r}; {did_you_mean(name, known)}choose one of {', '.join(known)}") from None
 
 
 @dataclass(frozen=True)

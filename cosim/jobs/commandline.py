@@ -7,11 +7,10 @@ command (:mod:`cosim.sweep.cli`, which may not import the app above it).
 from __future__ import annotations
 
 import argparse
-import difflib
 import re
 import sys
 
-from cosim.errors import CosimError
+from cosim.errors import CosimError, nearest
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -32,8 +31,8 @@ class OneLineParser(argparse.ArgumentParser):
             hint = ""
             if unknown:
                 flags = [f for action in parser._actions for f in action.option_strings]
-                near = difflib.get_close_matches(unknown[0].split("=")[0], flags, n=1, cutoff=0.6)
-                hint = f"; did you mean {near[0]}?" if near else ""
+                near = nearest(unknown[0].split("=")[0], flags)
+                hint = f"; did you mean {near}?" if near else ""
             parser.error(f"unrecognized arguments: {' '.join(extras)}{hint}")
         return namespace
 
@@ -52,9 +51,9 @@ class OneLineParser(argparse.ArgumentParser):
         match = _INVALID_CHOICE.search(message)
         if match:
             choices = [c.strip().strip("'") for c in match.group(2).split(",")]
-            near = difflib.get_close_matches(match.group(1), choices, n=1, cutoff=0.6)
+            near = nearest(match.group(1), choices)
             if near:
-                message += f"; did you mean {near[0]!r}?"
+                message += f"; did you mean {near!r}?"
         self.exit(2, f"error: {message} (see '{self.prog} --help')\n")
 
 

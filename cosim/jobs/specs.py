@@ -33,7 +33,7 @@ from typing import Any, ClassVar
 
 from cosim import tables
 from cosim.engine import limits
-from cosim.errors import ConfigError
+from cosim.errors import ConfigError, did_you_mean
 from cosim.tables import CONTACT
 from cosim.units import M_PER_MM
 
@@ -603,11 +603,8 @@ class _WalkOptions(Spec):
             from cosim.hexapod.robot import load_robot
 
             if self.gait not in (load_robot(None).gaits or {}):
-                import difflib
-
-                near = difflib.get_close_matches(self.gait, list(_gaits()), n=1, cutoff=0.6)
-                hint = f"did you mean {near[0]!r}? " if near else ""
-                raise SpecError(f"{{gait}}: unknown gait {self.gait!r}; {hint}choose one of {', '.join(_gaits())}, "
+                raise SpecError(f"{{gait}}: unknown gait {self.gait!r}; {did_you_mean(self.gait, _gaits())}choose "
+                                f"one of {', '.join(_gaits())}, "
                                 "or give a robot file ({robot}) that defines it", ("gait", "robot"))
 
     def files(self):

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 import statistics
 
-from cosim.errors import ConfigError
+from cosim.errors import ConfigError, did_you_mean
 
 #: Where Optuna keeps a trial's constraint values, in its system attributes: ``constraints:NAME`` (what
 #: ``Trial.set_constraint`` writes and its samplers read: optuna.study._constrained_optimization).
@@ -192,12 +192,8 @@ def check_metrics(opt, runs):
                                                                                        opt.constraints])):
         missing = [n for n in names if n not in metrics]
         if missing:
-            import difflib
-
-            near = difflib.get_close_matches(missing[0], list(metrics), n=1)
-            hint = f"did you mean {near[0]!r}? " if near else ""
             raise ConfigError(f"the {kind} {missing[0]!r} is not a number the {opt.command} command writes in its "
-                              f"summary; {hint}it has {', '.join(sorted(metrics))}")
+                              f"summary; {did_you_mean(missing[0], metrics)}it has {', '.join(sorted(metrics))}")
 
 
 def worst_values(opt, rows):
